@@ -1,0 +1,58 @@
+//! The simulated state of the vehicle.
+
+use nalgebra::{Rotation3, Vector3};
+
+/// Number of rotors of the vehicle.
+pub const N_MOTORS: usize = 4;
+
+/// Full rigid-body state of the quadcopter plus its rotor speeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    /// Position of the centre of mass in the earth frame, z up [m].
+    pub position: Vector3<f64>,
+    /// Velocity of the centre of mass in the earth frame [m/s].
+    pub velocity: Vector3<f64>,
+    /// ZYX Euler angles (φ, θ, ψ) = (roll, pitch, yaw) [rad].
+    pub euler: Vector3<f64>,
+    /// Body rates (p, q, r) about the body x, y, z axes [rad/s].
+    pub body_rates: Vector3<f64>,
+    /// Rotor speeds ω₁…ω₄ in motor order [rad/s], always ≥ 0.
+    pub rotor_speeds: [f64; N_MOTORS],
+}
+
+impl State {
+    /// A vehicle at rest at `position` [m], level, with every rotor at
+    /// `rotor_speed` [rad/s].
+    pub fn at_rest(position: Vector3<f64>, rotor_speed: f64) -> Self {
+        Self {
+            position,
+            velocity: Vector3::zeros(),
+            euler: Vector3::zeros(),
+            body_rates: Vector3::zeros(),
+            rotor_speeds: [rotor_speed; N_MOTORS],
+        }
+    }
+
+    /// Rotation taking body-frame vectors into the earth frame, from the ZYX
+    /// Euler angles: `world_from_body = Rz(ψ) · Ry(θ) · Rx(φ)`.
+    pub fn world_from_body(&self) -> Rotation3<f64> {
+        Rotation3::from_euler_angles(self.euler.x, self.euler.y, self.euler.z)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn world_from_body_is_zyx() {
+        let mut s = State::at_rest(Vector3::zeros(), 0.0);
+        s.euler = Vector3::new(0.1, -0.2, 0.3);
+        let expected = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3)
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), -0.2)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
+        let err = (s.world_from_body().matrix() - expected.matrix()).norm();
+        // Two products of exact rotations: rounding only, a few ulp.
+        assert!(err < 1e-14, "err = {err}");
+    }
+}

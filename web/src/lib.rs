@@ -1,0 +1,1 @@
+//! QuadLab in the browser.
