@@ -1,1 +1,62 @@
-fn main() {}
+//! `cargo xtask`: QuadLab's one entry point for set-up, serving, testing and
+//! benchmarks. CI calls the same verbs a person does (`.ci/run` runs
+//! `cargo xtask test`).
+
+mod bench;
+mod serve;
+mod setup;
+mod test;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const USAGE: &str = "\
+cargo xtask <COMMAND>
+
+Commands:
+  setup [--browser]        install the tools the lab needs (idempotent)
+  serve [--release]        set up, then serve the lab at http://127.0.0.1:8080
+  test [--only STAGE]      set up, then run every test stage (see --list)
+  test --list              list the test stages
+  bench                    print one JSON line per measured figure
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("setup") => {
+            let browser = args.iter().any(|a| a == "--browser");
+            setup::ensure(if browser {
+                setup::Needs::Test
+            } else {
+                setup::Needs::Serve
+            })
+        }
+        Some("serve") => serve::serve(args.iter().any(|a| a == "--release")),
+        Some("test") => return test::main(&args[1..]),
+        Some("bench") => bench::main(),
+        Some("-h") | Some("--help") | Some("help") | None => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => Err(anyhow::anyhow!(
+            "unknown command '{other}'\n\n{USAGE}"
+        )),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("xtask: error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root (the parent of `xtask/`).
+pub fn root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or(manifest)
+}

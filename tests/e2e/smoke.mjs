@@ -1,0 +1,130 @@
+// End-to-end test of the release build: loads #/sim, #/lessons and #/device
+// in headless Chromium on WebGL2 and on WebGPU, and once with every 3D API
+// disabled. Usage: node smoke.mjs BASE_URL (cargo xtask test --only e2e).
+import { BACKENDS, launch, newPage, decode, pixelStats, fail } from './lib.mjs';
+
+const base = process.argv[2];
+if (!base) {
+  console.error('usage: node smoke.mjs BASE_URL');
+  process.exit(2);
+}
+let passed = 0, failed = 0;
+async function check(name, fn) {
+  try {
+    await fn();
+    console.log(`ok   ${name}`);
+    passed++;
+  } catch (e) {
+    fail(`${name}: ${e.message}`);
+    failed++;
+  }
+}
+function assert(cond, message) {
+  if (!cond) throw new Error(message);
+}
+
+async function waitForBackend(page) {
+  await page.waitForFunction(
+    () => /Graphics: (WebGPU|WebGL2|unavailable)/.test(document.getElementById('status-backend')?.textContent ?? ''),
+    null,
+    { timeout: 60_000 },
+  );
+  return page.locator('#status-backend').textContent();
+}
+
+async function canvasStats(page) {
+  // Two frames later, so the continuous render loop has presented.
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  return pixelStats(decode(await page.locator('#view3d-canvas').screenshot()));
+}
+
+for (const backend of BACKENDS) {
+  const browser = await launch(backend.args);
+  const { page, problems, context } = await newPage(browser);
+  await check(`${backend.name}: #/sim renders the quadcopter`, async () => {
+    await page.goto(`${base}/#/sim`);
+    const status = await waitForBackend(page);
+    assert(status.includes(`Graphics: ${backend.expect}`), `status line says '${status}', expected ${backend.expect}`);
+    assert(/QuadLab v\d+\.\d+\.\d+/.test(await page.locator('#status-version').textContent()), 'version missing');
+    await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    const s = await canvasStats(page);
+    assert(s.body > 0.002, `canvas shows no body colour (${JSON.stringify(s)})`);
+    assert(s.background > 0.3, `canvas background missing (${JSON.stringify(s)})`);
+    assert(s.other > 0.001, `canvas shows no grid or axes (${JSON.stringify(s)})`);
+  });
+  await check(`${backend.name}: keyboard orbit changes the view`, async () => {
+    const canvas = page.locator('#view3d-canvas');
+    await canvas.focus();
+    const before = await canvas.screenshot();
+    for (let i = 0; i < 6; i++) await page.keyboard.press('ArrowLeft');
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const after = await canvas.screenshot();
+    const a = decode(before), b = decode(after);
+    let changed = 0;
+    for (let i = 0; i < a.data.length; i += 4) {
+      if (Math.abs(a.data[i] - b.data[i]) + Math.abs(a.data[i + 1] - b.data[i + 1]) > 30) changed++;
+    }
+    assert(changed / (a.data.length / 4) > 0.005, `orbiting changed only ${changed} pixels`);
+  });
+  for (const route of ['lessons', 'device', 'sim']) {
+    await check(`${backend.name}: header link to #/${route} (keyboard)`, async () => {
+      await page.locator(`a[data-route-link="${route}"]`).focus();
+      await page.keyboard.press('Enter');
+      await page.waitForFunction((r) => location.hash === `#/${r}`, route);
+      const visible = await page.evaluate(() =>
+        [...document.querySelectorAll('[data-route]')].filter((s) => !s.hidden).map((s) => s.dataset.route));
+      assert(visible.length === 1 && visible[0] === route, `visible sections: ${visible}`);
+      const current = await page.locator('a[aria-current="page"]').getAttribute('data-route-link');
+      assert(current === route, `aria-current is on ${current}`);
+      const focused = await page.evaluate(() => document.activeElement?.id);
+      assert(focused === `${route}-title`, `focus is on '${focused}', expected the heading`);
+    });
+  }
+  await check(`${backend.name}: direct loads of every area`, async () => {
+    for (const route of ['lessons', 'device', 'sim']) {
+      await page.goto(`${base}/#/${route}`);
+      await waitForBackend(page);
+      const title = await page.title();
+      assert(title.endsWith('— QuadLab'), `title '${title}'`);
+      assert(await page.locator(`[data-route="${route}"]`).isVisible(), `#/${route} not visible`);
+    }
+    const s = await canvasStats(page);
+    assert(s.body > 0.002, `canvas blank after reloads (${JSON.stringify(s)})`);
+  });
+  await check(`${backend.name}: tablet width keeps the shell usable`, async () => {
+    await page.setViewportSize({ width: 768, height: 1024 });
+    await page.evaluate(() => new Promise((r) => setTimeout(r, 300)));
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    assert(overflow <= 0, `page overflows horizontally by ${overflow}px`);
+    const s = await canvasStats(page);
+    assert(s.body > 0.002, `canvas blank at tablet width (${JSON.stringify(s)})`);
+  });
+  await check(`${backend.name}: no console errors`, async () => {
+    assert(problems.length === 0, problems.join('\n'));
+  });
+  await context.close();
+  await browser.close();
+}
+
+// No WebGPU, no WebGL: the shell still renders and explains.
+{
+  const browser = await launch(['--disable-3d-apis']);
+  const { page, problems, context } = await newPage(browser);
+  await check('no 3D API: the shell renders with an explanation', async () => {
+    await page.goto(`${base}/#/sim`);
+    const status = await waitForBackend(page);
+    assert(status.includes('Graphics: unavailable'), `status '${status}'`);
+    const message = await page.locator('#view3d-message').textContent();
+    assert(/WebGL2/.test(message) && /WebGPU/.test(message), `message '${message}'`);
+    assert(await page.locator('#view3d-message').isVisible(), 'message hidden');
+    await page.locator('a[data-route-link="lessons"]').click();
+    assert(await page.locator('[data-route="lessons"]').isVisible(), 'navigation broken without graphics');
+    const errors = problems.filter((p) => !p.includes('WebGL'));
+    assert(errors.length === 0, errors.join('\n'));
+  });
+  await context.close();
+  await browser.close();
+}
+
+console.log(`e2e: ${passed} passed, ${failed} failed`);
+if (failed > 0) process.exit(1);

@@ -1,0 +1,276 @@
+//! Idempotent installation of every tool the lab needs.
+//!
+//! Each step checks first and skips what is already installed at the right
+//! version; an install that fails stops with a message naming the tool and
+//! the command to run by hand.
+
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+/// The trunk version known to build with rustc 1.95 (see shared/TOOLCHAIN.md).
+pub const TRUNK_VERSION: &str = "0.21.14";
+/// Rust targets: the browser and the STM32F3 (Cortex-M4F).
+pub const RUST_TARGETS: [&str; 2] = ["wasm32-unknown-unknown", "thumbv7em-none-eabihf"];
+
+/// What the set-up must provide.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Needs {
+    /// Serving the lab: Rust targets, trunk, wasm-bindgen-cli, wasm-opt.
+    Serve,
+    /// Everything for `serve`, plus Chromium, chromedriver, lavapipe, the math
+    /// font and the end-to-end test driver.
+    Test,
+}
+
+/// Install whatever is missing for `needs`.
+pub fn ensure(needs: Needs) -> Result<()> {
+    let started = Instant::now();
+    add_cargo_bin_to_path();
+    ensure_rust_targets()?;
+    ensure_debian_packages(needs)?;
+    ensure_cargo_tool(
+        "trunk",
+        TRUNK_VERSION,
+        &["install", "trunk", "--version", TRUNK_VERSION, "--locked"],
+        "about 7 minutes",
+    )?;
+    let wb = wasm_bindgen_version()?;
+    // Without --locked: with it, wasm-bindgen-cli wants a webpki-roots
+    // release that the registry mirror lacks (shared/TOOLCHAIN.md).
+    ensure_cargo_tool(
+        "wasm-bindgen",
+        &wb,
+        &["install", "wasm-bindgen-cli", "--version", &wb],
+        "about 4 minutes",
+    )?;
+    if needs == Needs::Test {
+        ensure_e2e_driver()?;
+    }
+    let secs = started.elapsed().as_secs_f64();
+    if secs > 5.0 {
+        println!("xtask: set-up finished in {}", human(secs));
+    }
+    Ok(())
+}
+
+/// Make `~/.cargo/bin` reachable for the tools cargo installs, even when the
+/// caller's PATH lacks it.
+fn add_cargo_bin_to_path() {
+    let bin = cargo_home().join("bin");
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let mut parts: Vec<PathBuf> = std::env::split_paths(&path).collect();
+    if !parts.iter().any(|p| p == &bin) {
+        parts.insert(0, bin);
+        if let Ok(joined) = std::env::join_paths(parts) {
+            set_path(joined);
+        }
+    }
+}
+
+#[allow(unsafe_code)]
+fn set_path(joined: std::ffi::OsString) {
+    // SAFETY: called before xtask starts any thread.
+    unsafe { std::env::set_var("PATH", joined) };
+}
+
+fn cargo_home() -> PathBuf {
+    if let Some(home) = std::env::var_os("CARGO_HOME") {
+        return PathBuf::from(home);
+    }
+    let home = std::env::var_os("HOME").unwrap_or_else(|| "/root".into());
+    PathBuf::from(home).join(".cargo")
+}
+
+fn ensure_rust_targets() -> Result<()> {
+    let out = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .context("could not run `rustup target list --installed`: is rustup installed?")?;
+    let installed = String::from_utf8_lossy(&out.stdout);
+    let missing: Vec<&str> = RUST_TARGETS
+        .iter()
+        .copied()
+        .filter(|t| !installed.lines().any(|l| l.trim() == *t))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let mut args = vec!["target", "add"];
+    args.extend(missing.iter().copied());
+    step(
+        &format!("adding Rust targets {}", missing.join(", ")),
+        "rustup",
+        &args,
+        "a few seconds",
+    )
+}
+
+/// Debian packages the stage needs, with the file whose presence proves each.
+fn debian_packages(needs: Needs) -> Vec<(&'static str, &'static str)> {
+    let mut pkgs = vec![("binaryen", "/usr/bin/wasm-opt")];
+    if needs == Needs::Test {
+        pkgs.extend([
+            ("chromium", "/usr/bin/chromium"),
+            ("chromium-driver", "/usr/bin/chromedriver"),
+            ("mesa-vulkan-drivers", "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"),
+            ("libvulkan1", "/usr/lib/x86_64-linux-gnu/libvulkan.so.1"),
+            (
+                "fonts-lmodern",
+                "/usr/share/texmf/fonts/opentype/public/lm-math/latinmodern-math.otf",
+            ),
+            ("nodejs", "/usr/bin/node"),
+        ]);
+    }
+    pkgs
+}
+
+fn ensure_debian_packages(needs: Needs) -> Result<()> {
+    let missing: Vec<&str> = debian_packages(needs)
+        .into_iter()
+        .filter(|(name, file)| !Path::new(file).exists() && !dpkg_installed(name))
+        .map(|(name, _)| name)
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let sudo = if is_root() { None } else { Some("sudo") };
+    let run = |what: &str, args: &[&str]| -> Result<()> {
+        match sudo {
+            Some(s) => {
+                let mut full = vec!["-n", "apt-get"];
+                full.extend_from_slice(args);
+                step(what, s, &full, "about a minute")
+            }
+            None => step(what, "apt-get", args, "about a minute"),
+        }
+    };
+    run("updating the Debian package lists", &["update", "-q"])?;
+    let mut args = vec!["install", "-y", "-q", "--no-install-recommends"];
+    args.extend(missing.iter().copied());
+    run(&format!("installing Debian packages {}", missing.join(" ")), &args)
+}
+
+fn dpkg_installed(name: &str) -> bool {
+    Command::new("dpkg-query")
+        .args(["-W", "-f=${Status}", name])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).contains("install ok installed"))
+        .unwrap_or(false)
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}
+
+/// Install a cargo tool unless `<bin> --version` already reports `version`.
+fn ensure_cargo_tool(bin: &str, version: &str, args: &[&str], duration: &str) -> Result<()> {
+    if tool_version(bin).as_deref() == Some(version) {
+        return Ok(());
+    }
+    step(
+        &format!("installing {bin} {version} (cargo install)"),
+        "cargo",
+        args,
+        duration,
+    )?;
+    match tool_version(bin) {
+        Some(v) if v == version => Ok(()),
+        other => bail!(
+            "{bin} {version} was installed but `{bin} --version` reports {other:?}; \
+             is another {bin} earlier on PATH?"
+        ),
+    }
+}
+
+/// The version a tool reports as the last word of `--version`'s first line.
+pub fn tool_version(bin: &str) -> Option<String> {
+    let out = Command::new(bin)
+        .arg("--version")
+        .stderr(Stdio::null())
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .next()?
+        .split_whitespace()
+        .nth(1)
+        .map(str::to_owned)
+}
+
+/// wasm-bindgen's version as recorded in Cargo.lock: the CLI must match it.
+pub fn wasm_bindgen_version() -> Result<String> {
+    let lock_path = crate::root().join("Cargo.lock");
+    let lock = std::fs::read_to_string(&lock_path)
+        .with_context(|| format!("reading {}", lock_path.display()))?;
+    let mut lines = lock.lines();
+    while let Some(line) = lines.next() {
+        if line.trim() == "name = \"wasm-bindgen\"" {
+            if let Some(v) = lines.next().and_then(|l| l.trim().strip_prefix("version = ")) {
+                return Ok(v.trim_matches('"').to_owned());
+            }
+        }
+    }
+    bail!("Cargo.lock has no wasm-bindgen entry")
+}
+
+/// The Playwright driver for the end-to-end tests (npm `playwright-core`,
+/// driving Debian's Chromium; its own browser download is never used).
+fn ensure_e2e_driver() -> Result<()> {
+    let dir = crate::root().join("tests/e2e");
+    let lock = dir.join("package-lock.json");
+    let marker = dir.join("node_modules/.package-lock.json");
+    let fresh = match (std::fs::read(&lock), std::fs::read(&marker)) {
+        (Ok(_), Ok(_)) => std::fs::metadata(&marker)
+            .and_then(|m| m.modified())
+            .ok()
+            .zip(std::fs::metadata(&lock).and_then(|m| m.modified()).ok())
+            .is_some_and(|(installed, locked)| installed >= locked),
+        _ => false,
+    };
+    if fresh {
+        return Ok(());
+    }
+    let dir_s = dir.to_string_lossy().into_owned();
+    step(
+        "installing the end-to-end test driver (npm ci in tests/e2e)",
+        "npm",
+        &["ci", "--no-audit", "--no-fund", "--prefix", &dir_s],
+        "about 10 seconds",
+    )
+}
+
+/// Run one install step, printing what it does and how long it took.
+fn step(what: &str, program: &str, args: &[&str], duration: &str) -> Result<()> {
+    println!("xtask: {what}: {duration}…");
+    let started = Instant::now();
+    let status = Command::new(program).args(args).status();
+    let by_hand = format!("{program} {}", args.join(" "));
+    match status {
+        Ok(s) if s.success() => {
+            println!("xtask: {what}: done in {}", human(started.elapsed().as_secs_f64()));
+            Ok(())
+        }
+        Ok(s) => bail!(
+            "{what} failed ({s}). Run it by hand to see why:\n    {by_hand}"
+        ),
+        Err(e) => bail!("{what} failed: could not start `{program}` ({e}). Run it by hand:\n    {by_hand}"),
+    }
+}
+
+/// `12.3 s` or `7 min 16 s`.
+pub fn human(secs: f64) -> String {
+    if secs < 60.0 {
+        format!("{secs:.1} s")
+    } else {
+        format!("{} min {} s", (secs / 60.0).floor(), (secs % 60.0).round())
+    }
+}

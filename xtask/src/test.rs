@@ -1,0 +1,255 @@
+//! `cargo xtask test`: every check CI runs, in one order, with a summary.
+
+use crate::setup::{self, human};
+use anyhow::{Context, Result, bail};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+/// A test stage: its name (for `--only`), what it checks, and how to run it.
+struct Stage {
+    name: &'static str,
+    /// The `--only` group it belongs to (`wasm` covers both wasm runs).
+    group: &'static str,
+    what: &'static str,
+    run: fn() -> Result<()>,
+}
+
+const STAGES: &[Stage] = &[
+    Stage {
+        name: "fmt",
+        group: "fmt",
+        what: "cargo fmt --check",
+        run: fmt,
+    },
+    Stage {
+        name: "clippy",
+        group: "clippy",
+        what: "clippy -D warnings, native and wasm32",
+        run: clippy,
+    },
+    Stage {
+        name: "native",
+        group: "native",
+        what: "native tests of the whole workspace (incl. lavapipe rendering)",
+        run: native,
+    },
+    Stage {
+        name: "core-thumbv7em",
+        group: "core-thumbv7em",
+        what: "quadlab-core, no_std, for thumbv7em-none-eabihf",
+        run: core_thumb,
+    },
+    Stage {
+        name: "wasm-webgl2",
+        group: "wasm",
+        what: "wasm tests in headless Chromium on WebGL2",
+        run: wasm_webgl2,
+    },
+    Stage {
+        name: "wasm-webgpu",
+        group: "wasm",
+        what: "wasm tests in headless Chromium on WebGPU",
+        run: wasm_webgpu,
+    },
+    Stage {
+        name: "firmware",
+        group: "firmware",
+        what: "firmware build for the STM32F3Discovery",
+        run: firmware,
+    },
+    Stage {
+        name: "e2e",
+        group: "e2e",
+        what: "release build end to end in headless Chromium",
+        run: e2e,
+    },
+];
+
+/// Entry point of `cargo xtask test [--only STAGE] [--list]`.
+pub fn main(args: &[String]) -> ExitCode {
+    if args.iter().any(|a| a == "--list") {
+        for s in STAGES {
+            println!("{:<16} {}", s.name, s.what);
+        }
+        return ExitCode::SUCCESS;
+    }
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1))
+        .cloned();
+    if let Some(only) = &only {
+        if !STAGES.iter().any(|s| s.name == only || s.group == only) {
+            eprintln!("xtask: unknown stage '{only}'; `cargo xtask test --list` lists them");
+            return ExitCode::FAILURE;
+        }
+    }
+    let started = Instant::now();
+    if let Err(err) = setup::ensure(setup::Needs::Test) {
+        eprintln!("xtask: set-up failed: {err:#}");
+        println!("0 passed, 1 failed");
+        return ExitCode::FAILURE;
+    }
+    let mut results = Vec::new();
+    for stage in STAGES {
+        if let Some(only) = &only {
+            if stage.name != only && stage.group != only {
+                continue;
+            }
+        }
+        println!("\n==> xtask test: {} ({})", stage.name, stage.what);
+        let t = Instant::now();
+        let outcome = (stage.run)();
+        let secs = t.elapsed().as_secs_f64();
+        if let Err(err) = &outcome {
+            eprintln!(
+                "xtask: stage '{}' FAILED: {err:#}\n       reproduce it alone with: cargo xtask test --only {}",
+                stage.name, stage.name
+            );
+        }
+        results.push((stage.name, outcome.map_err(|e| format!("{e:#}")), secs));
+    }
+    println!("\nxtask test summary:");
+    for (name, outcome, secs) in &results {
+        let verdict = match outcome {
+            Ok(()) => "pass".to_owned(),
+            Err(e) => format!("FAIL  ({})", e.lines().next().unwrap_or("")),
+        };
+        println!("  {name:<16} {:>10}  {verdict}", human(*secs));
+    }
+    println!("  total            {:>10}", human(started.elapsed().as_secs_f64()));
+    let failed = results.iter().filter(|r| r.1.is_err()).count();
+    let passed = results.len() - failed;
+    println!("{passed} passed, {failed} failed");
+    if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// Run a command in the workspace root; fail with the command line.
+pub fn run(cmd: &mut Command) -> Result<()> {
+    if cmd.get_current_dir().is_none() {
+        cmd.current_dir(crate::root());
+    }
+    let line = format!(
+        "{} {}",
+        cmd.get_program().to_string_lossy(),
+        cmd.get_args()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let status = cmd
+        .status()
+        .with_context(|| format!("could not start `{line}`"))?;
+    if !status.success() {
+        bail!("`{line}` failed ({status})");
+    }
+    Ok(())
+}
+
+fn cargo(args: &[&str]) -> Command {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.args(args);
+    cmd
+}
+
+fn fmt() -> Result<()> {
+    run(&mut cargo(&["fmt", "--all", "--check"]))
+}
+
+fn clippy() -> Result<()> {
+    run(&mut cargo(&[
+        "clippy",
+        "--workspace",
+        "--all-targets",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
+    run(&mut cargo(&[
+        "clippy",
+        "-p",
+        "quadlab-core",
+        "-p",
+        "quadlab-web",
+        "--target",
+        "wasm32-unknown-unknown",
+        "--all-targets",
+        "--",
+        "-D",
+        "warnings",
+    ]))
+}
+
+fn native() -> Result<()> {
+    run(&mut cargo(&["test", "--workspace"]))
+}
+
+fn core_thumb() -> Result<()> {
+    run(&mut cargo(&[
+        "build",
+        "-p",
+        "quadlab-core",
+        "--no-default-features",
+        "--features",
+        "libm",
+        "--target",
+        "thumbv7em-none-eabihf",
+    ]))
+}
+
+/// The wasm tests of `quadlab-web` in headless Chromium, with the Chrome
+/// arguments of `tests/webdriver/<backend>.json`. The tests read
+/// `QUADLAB_EXPECT_BACKEND` at compile time and fail if the renderer did not
+/// start on that backend, so a silent fallback cannot pass as WebGPU.
+fn wasm(backend: &str) -> Result<()> {
+    let root = crate::root();
+    let json = root.join(format!("tests/webdriver/{backend}.json"));
+    run(cargo(&[
+        "test",
+        "-p",
+        "quadlab-web",
+        "--target",
+        "wasm32-unknown-unknown",
+    ])
+    .env("QUADLAB_EXPECT_BACKEND", backend)
+    .env(
+        "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER",
+        "wasm-bindgen-test-runner",
+    )
+    .env("CHROMEDRIVER", "/usr/bin/chromedriver")
+    .env("WASM_BINDGEN_TEST_WEBDRIVER_JSON", &json)
+    // Software rendering (SwiftShader) is slow to start: allow 2 minutes.
+    .env("WASM_BINDGEN_TEST_TIMEOUT", "120"))
+}
+
+fn wasm_webgl2() -> Result<()> {
+    wasm("webgl2")
+}
+
+fn wasm_webgpu() -> Result<()> {
+    wasm("webgpu")
+}
+
+fn firmware() -> Result<()> {
+    let dir = crate::root().join("firmware");
+    if !dir.join("Cargo.toml").exists() {
+        println!("xtask: firmware/ has no crate yet: nothing to build");
+        return Ok(());
+    }
+    // Run from firmware/ so its .cargo/config.toml (target, runner) applies.
+    run(cargo(&["build", "--release"]).current_dir(&dir))
+}
+
+fn e2e() -> Result<()> {
+    crate::serve::build_release()?;
+    let root = crate::root();
+    let base = crate::serve::spawn_static(root.join("dist"))?;
+    run(Command::new("node")
+        .arg(root.join("tests/e2e/smoke.mjs"))
+        .arg(&base)
+        .env("NODE_PATH", root.join("tests/e2e/node_modules")))
+}
