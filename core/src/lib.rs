@@ -7,11 +7,32 @@
 //! - the earth (world) frame has z up; the body frame has x forward, y left, z up;
 //! - attitude is ZYX Euler angles (φ roll about x, θ pitch about y, ψ yaw about z) in radians;
 //! - all quantities are SI: metres, seconds, kilograms, radians, rad/s.
+//!
+//! Code map of the paper's models:
+//! - [`params`]: vehicle parameters (eqs. 2, 4, 5, 12), motor layouts and presets;
+//! - [`newton_euler`]: eqs. (1)–(14), (24), printed and corrected;
+//! - [`lagrange`]: eqs. (16)–(23), printed and corrected;
+//! - [`dh`]: Denavit–Hartenberg engine, Table 1, eq. (15);
+//! - [`integrate`]: RK4, explicit Euler, Dormand–Prince 5(4);
+//! - [`sim`]: the fixed-step simulator with singularity and divergence checks.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
+pub mod dh;
+pub mod integrate;
+pub mod lagrange;
+mod math;
+pub mod newton_euler;
+pub mod params;
+pub mod sim;
 pub mod state;
+#[cfg(test)]
+mod testutil;
 
+pub use params::{
+    LayoutPreset, Motor, MotorLayout, ParamError, Spin, VehicleParams, VehiclePreset, VehicleSpec,
+};
+pub use sim::{Model, ModelKind, SimError, Simulator};
 pub use state::State;
 
 /// The crate version, shown in the app's status line.
