@@ -245,3 +245,160 @@ pub fn table1_rotation_eq15(q: &Vector3<f64>) -> Matrix3<f64> {
 pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-q.z, q.y + core::f64::consts::FRAC_PI_2, q.x)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::Rng;
+    use nalgebra::{Matrix4, Rotation3};
+
+    fn random_q(rng: &mut Rng) -> Vector3<f64> {
+        Vector3::new(
+            rng.range(-3.1, 3.1),
+            rng.range(-3.1, 3.1),
+            rng.range(-3.1, 3.1),
+        )
+    }
+
+    fn homogeneous_rz(t: f64) -> Matrix4<f64> {
+        Rotation3::from_axis_angle(&Vector3::z_axis(), t).to_homogeneous()
+    }
+    fn homogeneous_rx(t: f64) -> Matrix4<f64> {
+        Rotation3::from_axis_angle(&Vector3::x_axis(), t).to_homogeneous()
+    }
+    fn homogeneous_t(v: Vector3<f64>) -> Matrix4<f64> {
+        Translation3::from(v).to_homogeneous()
+    }
+
+    #[test]
+    fn link_transform_is_rz_tz_tx_rx() {
+        let mut rng = Rng::new(10);
+        for _ in 0..100 {
+            let link = DhLink {
+                d_m: rng.range(-1.0, 1.0),
+                a_m: rng.range(-1.0, 1.0),
+                theta_rad: rng.range(-3.0, 3.0),
+                alpha_rad: rng.range(-3.0, 3.0),
+                joint: if rng.next_f64() < 0.5 {
+                    JointKind::Revolute
+                } else {
+                    JointKind::Prismatic
+                },
+            };
+            let q = rng.range(-1.0, 1.0);
+            let (theta, d) = match link.joint {
+                JointKind::Revolute => (link.theta_rad + q, link.d_m),
+                JointKind::Prismatic => (link.theta_rad, link.d_m + q),
+            };
+            let expected = homogeneous_rz(theta)
+                * homogeneous_t(Vector3::new(0.0, 0.0, d))
+                * homogeneous_t(Vector3::new(link.a_m, 0.0, 0.0))
+                * homogeneous_rx(link.alpha_rad);
+            // Entries O(1); the quaternion round trip costs a few ulp.
+            let err = (link_transform(&link, q).to_homogeneous() - expected).norm();
+            assert!(err < 1e-13, "err = {err}");
+        }
+    }
+
+    #[test]
+    fn forward_kinematics_returns_every_frame() {
+        let links = [
+            DhLink {
+                d_m: 0.0,
+                a_m: 1.0,
+                theta_rad: 0.0,
+                alpha_rad: 0.0,
+                joint: JointKind::Revolute,
+            },
+            DhLink {
+                d_m: 0.0,
+                a_m: 1.0,
+                theta_rad: 0.0,
+                alpha_rad: 0.0,
+                joint: JointKind::Revolute,
+            },
+        ];
+        let Ok(table) = DhTable::new(&links) else {
+            panic!("invalid")
+        };
+        let Ok(f) = table
+            .forward_kinematics(&[core::f64::consts::FRAC_PI_2, -core::f64::consts::FRAC_PI_2])
+        else {
+            panic!("fk failed")
+        };
+        // A planar two-link arm: elbow at (0, 1), tip at (1, 1).
+        assert_eq!(f.frames().len(), 3);
+        assert!((f.frames()[1].translation.vector - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-15);
+        assert!(
+            (f.base_from_tool().translation.vector - Vector3::new(1.0, 1.0, 0.0)).norm() < 1e-15
+        );
+        assert_eq!(
+            table.forward_kinematics(&[0.0]).err(),
+            Some(DhError::JointCount {
+                expected: 2,
+                got: 1
+            })
+        );
+        assert_eq!(
+            table.forward_kinematics(&[0.0, f64::NAN]).err(),
+            Some(DhError::JointNotFinite { joint_idx: 1 })
+        );
+        assert_eq!(
+            DhTable::new(&[]).err(),
+            Some(DhError::LinkCount { n_links: 0 })
+        );
+    }
+
+    #[test]
+    fn table1_is_zyz_and_equals_corrected_eq15() {
+        let mut rng = Rng::new(11);
+        let table = DhTable::paper_table1();
+        for _ in 0..200 {
+            let q = random_q(&mut rng);
+            let Ok(f) = table.forward_kinematics(q.as_slice()) else {
+                panic!("fk failed")
+            };
+            let engine = f
+                .base_from_tool()
+                .rotation
+                .to_rotation_matrix()
+                .into_inner();
+            let zyz = Rotation3::from_axis_angle(&Vector3::z_axis(), q.x)
+                * Rotation3::from_axis_angle(&Vector3::y_axis(), q.y)
+                * Rotation3::from_axis_angle(&Vector3::z_axis(), q.z);
+            // Products of three rotations through quaternions: a few ulp.
+            assert!((engine - zyz.matrix()).norm() < 1e-13);
+            assert!((table1_rotation_eq15(&q) - engine).norm() < 1e-13);
+            // The printed entries, read as products, are the transpose.
+            assert!((table1_rotation_eq15_as_products(&q) - engine.transpose()).norm() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn table1_relation_to_zyx_on_random_angles() {
+        let mut rng = Rng::new(12);
+        let ry_minus_90 =
+            Rotation3::from_axis_angle(&Vector3::y_axis(), -core::f64::consts::FRAC_PI_2);
+        for _ in 0..200 {
+            let q = random_q(&mut rng);
+            let e = zyx_equivalent_of_table1(&q);
+            let zyx = Rotation3::from_euler_angles(e.x, e.y, e.z) * ry_minus_90;
+            assert!((table1_rotation_eq15(&q) - zyx.matrix()).norm() < 1e-13);
+            // Reading the labels literally (q1 = pitch θ, q2 = roll φ, q3 = yaw ψ) is wrong.
+            let literal = Rotation3::from_euler_angles(q.y, q.x, q.z);
+            assert!((table1_rotation_eq15(&q) - literal.matrix()).norm() > 1e-3);
+        }
+    }
+
+    #[test]
+    fn eq15_as_printed_is_not_a_rotation() {
+        let mut rng = Rng::new(13);
+        let mut worst = 0.0_f64;
+        for _ in 0..50 {
+            let r = table1_rotation_eq15_printed(&random_q(&mut rng));
+            worst = worst.max((r.transpose() * r - Matrix3::identity()).norm());
+        }
+        // Errors of order 1: the sums are not products.
+        assert!(worst > 1.0, "worst = {worst}");
+    }
+}

@@ -234,3 +234,124 @@ impl Dp45 {
         Ok((x, stats))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::newton_euler::NewtonEuler;
+    use crate::params::VehicleParams;
+    use crate::sim::{Model, Simulator, hover_state};
+    use crate::testutil::Rng;
+    use nalgebra::Vector3;
+
+    /// Random piecewise-constant rotor speeds, hover ±3 %, switching every 0.1 s.
+    fn random_inputs(seed: u64, hover: f64) -> [[f64; 4]; 20] {
+        let mut rng = Rng::new(seed);
+        [[0.0; 4]; 20].map(|_| [0; 4].map(|_| hover * rng.range(0.97, 1.03)))
+    }
+
+    #[test]
+    fn rk4_at_1ms_matches_dp45_reference_over_2_s() {
+        let p = VehicleParams::default();
+        let model = NewtonEuler::new(p);
+        let inputs = random_inputs(30, p.hover_rotor_speed_rad_s());
+        let mut s0 = hover_state(&p, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.2, -0.1, 0.3);
+        let Ok(mut sim) = Simulator::new(Model::NewtonEuler(model), Integrator::Rk4, 1e-3, &s0)
+        else {
+            panic!("start")
+        };
+        let Ok(mut x_ref) = model.vector_from_state(&s0) else {
+            panic!("vector")
+        };
+        let dp = Dp45 {
+            rtol: 1e-12,
+            ..Dp45::default()
+        };
+        let (mut worst_pos, mut worst_ang) = (0.0_f64, 0.0_f64);
+        for w in inputs {
+            assert!(sim.set_rotor_speeds(w).is_ok());
+            for _ in 0..100 {
+                assert!(sim.step().is_ok());
+            }
+            let Ok((x, _)) = dp.integrate(&model, &x_ref, &model.wrench(&w), 0.1) else {
+                panic!("dp45")
+            };
+            x_ref = x;
+            let d = sim.state_vector() - x_ref;
+            worst_pos = worst_pos.max(d.fixed_rows::<3>(0).amax());
+            worst_ang = worst_ang.max(d.fixed_rows::<3>(6).amax());
+        }
+        eprintln!(
+            "RK4 dt=1ms vs DP45 rtol=1e-12 over 2 s: position {worst_pos:e} m, angles {worst_ang:e} rad"
+        );
+        // Issue 3: ≤ 1e-8 m and ≤ 1e-9 rad.
+        assert!(worst_pos < 1e-8, "position error {worst_pos}");
+        assert!(worst_ang < 1e-9, "angle error {worst_ang}");
+        // The test is not vacuous: the vehicle really moved and turned.
+        assert!(sim.state().euler.amax() > 0.05 && sim.state().position.amax() > 0.01);
+    }
+
+    #[test]
+    fn euler_is_first_order_and_rk4_fourth_order() {
+        // Error at t = 0.5 s against DP45, for dt and dt/2: ratio 2 for Euler, 16 for RK4.
+        let p = VehicleParams::default();
+        let model = NewtonEuler::new(p);
+        let hover = p.hover_rotor_speed_rad_s();
+        let w = [hover * 1.02, hover * 0.99, hover, hover * 1.01];
+        let mut s0 = hover_state(&p, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.5, -0.3, 0.8);
+        let Ok(x0) = model.vector_from_state(&s0) else {
+            panic!("vector")
+        };
+        let Ok((x_ref, _)) = Dp45::default().integrate(&model, &x0, &model.wrench(&w), 0.5) else {
+            panic!("dp45")
+        };
+        let err = |integrator: Integrator, n: usize| {
+            let mut x = x0;
+            for _ in 0..n {
+                let Ok(next) = integrator.step(&model, &x, &model.wrench(&w), 0.5 / n as f64)
+                else {
+                    panic!("step")
+                };
+                x = next;
+            }
+            (x - x_ref).amax()
+        };
+        let euler_ratio = err(Integrator::Euler, 500) / err(Integrator::Euler, 1000);
+        let rk4_ratio = err(Integrator::Rk4, 50) / err(Integrator::Rk4, 100);
+        assert!((euler_ratio - 2.0).abs() < 0.1, "euler ratio {euler_ratio}");
+        assert!((rk4_ratio - 16.0).abs() < 1.5, "rk4 ratio {rk4_ratio}");
+    }
+
+    #[test]
+    fn hover_is_an_equilibrium_to_1e_12() {
+        for integrator in [Integrator::Rk4, Integrator::Euler] {
+            for preset in crate::params::VehiclePreset::ALL {
+                let Ok(p) = VehicleParams::new(preset.spec()) else {
+                    panic!("preset")
+                };
+                let s0 = hover_state(&p, Vector3::new(1.0, -2.0, 3.0));
+                let Ok(mut sim) = Simulator::new(
+                    Model::NewtonEuler(NewtonEuler::new(p)),
+                    integrator,
+                    1e-3,
+                    &s0,
+                ) else {
+                    panic!("start")
+                };
+                let x0 = *sim.state_vector();
+                for _ in 0..2000 {
+                    assert!(sim.step().is_ok());
+                }
+                let drift = (sim.state_vector() - x0).amax();
+                assert!(
+                    drift < 1e-12,
+                    "{} {}: drift {drift}",
+                    preset.name(),
+                    integrator.name()
+                );
+            }
+        }
+    }
+}

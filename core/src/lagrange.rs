@@ -256,3 +256,195 @@ impl Dynamics for LagrangePrinted {
         euler_vector_to_state(x, rotor_speeds)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::Integrator;
+    use crate::newton_euler::NewtonEuler;
+    use crate::sim::{Model, Simulator};
+    use crate::testutil::Rng;
+
+    fn inertia() -> Vector3<f64> {
+        VehicleParams::default().inertia_kg_m2()
+    }
+
+    fn random_eta(rng: &mut Rng) -> Vector3<f64> {
+        Vector3::new(
+            rng.range(-3.0, 3.0),
+            rng.range(-1.3, 1.3),
+            rng.range(-3.0, 3.0),
+        )
+    }
+
+    /// Ṁ along η̇, by a central difference of `m`.
+    fn m_dot(
+        m: impl Fn(&Vector3<f64>) -> Matrix3<f64>,
+        eta: &Vector3<f64>,
+        eta_dot: &Vector3<f64>,
+    ) -> Matrix3<f64> {
+        let h = 1e-6;
+        (m(&(eta + eta_dot * h)) - m(&(eta - eta_dot * h))) / (2.0 * h)
+    }
+
+    #[test]
+    fn corrected_m_is_symmetric_positive_definite_and_matches_omega_energy() {
+        let mut rng = Rng::new(20);
+        let i = inertia();
+        for _ in 0..100 {
+            let eta = random_eta(&mut rng);
+            let m = mass_matrix(&i, &eta);
+            // Entries ~1e-2 kg m²: the two products differ by rounding only.
+            assert!((m - m.transpose()).norm() < 1e-16);
+            assert!(m.cholesky().is_some());
+            let eta_dot = Vector3::new(
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+            );
+            let w = newton_euler::body_rates_from_euler_rates(&eta, &eta_dot);
+            let k_body = 0.5 * w.dot(&i.component_mul(&w));
+            // Same quadratic form, two groupings: rounding at 1e-16 relative.
+            assert!((kinetic_energy(&m, &eta_dot) - k_body).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn corrected_partials_match_finite_differences_and_c_is_skew_consistent() {
+        let mut rng = Rng::new(21);
+        let i = inertia();
+        for _ in 0..100 {
+            let eta = random_eta(&mut rng);
+            let eta_dot = Vector3::new(
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+            );
+            let md = m_dot(|e| mass_matrix(&i, e), &eta, &eta_dot);
+            let dm = mass_matrix_partials(&i, &eta);
+            let md_analytic = dm[0] * eta_dot.x + dm[1] * eta_dot.y + dm[2] * eta_dot.z;
+            // M ~ 1e-2, h = 1e-6: truncation ~1e-14, rounding ~1e-12 / h·1e-16 ≈ 1e-12.
+            assert!((md - md_analytic).norm() < 1e-9);
+            let n = md - coriolis_matrix(&i, &eta, &eta_dot) * 2.0;
+            assert!((n + n.transpose()).norm() < 1e-9, "Ṁ − 2C not skew: {n}");
+        }
+    }
+
+    #[test]
+    fn printed_m_is_not_symmetric_nor_always_positive_definite() {
+        let (m_motor, l) = (0.468 / 4.0, 0.225);
+        let m0 = mass_matrix_eq22_printed(m_motor, l, &Vector3::zeros());
+        // m13 = 4 m l² but m31 = 0 at η = 0.
+        assert!((m0[(0, 2)] - m0[(2, 0)]).abs() > 1e-3);
+        // At φ = ψ = 90° the symmetric part has the 1–3 minor 2·4 − 3² < 0.
+        let half_pi = core::f64::consts::FRAC_PI_2;
+        let m = mass_matrix_eq22_printed(m_motor, l, &Vector3::new(half_pi, 0.3, half_pi));
+        let sym = (m + m.transpose()) * 0.5;
+        assert!(sym.cholesky().is_none());
+        let ml2 = m_motor * l * l;
+        let minor = sym[(0, 0)] * sym[(2, 2)] - sym[(0, 2)] * sym[(2, 0)];
+        assert!((minor - (8.0 - 9.0) * ml2 * ml2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn printed_m_dot_minus_2c_is_not_skew() {
+        let mut rng = Rng::new(22);
+        let (m_motor, l) = (0.468 / 4.0, 0.225);
+        let mut worst = 0.0_f64;
+        for _ in 0..50 {
+            let eta = random_eta(&mut rng);
+            let eta_dot = Vector3::new(
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-2.0, 2.0),
+            );
+            let md = m_dot(|e| mass_matrix_eq22_printed(m_motor, l, e), &eta, &eta_dot);
+            let n = md - coriolis_matrix_eq23_printed(m_motor, l, &eta, &eta_dot) * 2.0;
+            worst = worst.max((n + n.transpose()).norm() / (m_motor * l * l));
+        }
+        // Order-1 violation relative to m l² (not finite-difference noise, ~1e-8).
+        assert!(worst > 0.1, "worst = {worst}");
+    }
+
+    fn free_spin_state() -> State {
+        let mut s = State::at_rest(Vector3::zeros(), 0.0);
+        s.euler = Vector3::new(0.1, -0.2, 0.3);
+        s.body_rates = Vector3::new(0.3, -0.2, 1.0);
+        s
+    }
+
+    fn run_energy(model: Model, seconds: f64, energy: impl Fn(&StateVector) -> f64) -> (f64, f64) {
+        let Ok(mut sim) = Simulator::new(model, Integrator::Rk4, 1e-3, &free_spin_state()) else {
+            panic!("start")
+        };
+        let e0 = energy(sim.state_vector());
+        let mut worst = 0.0_f64;
+        for _ in 0..(seconds * 1e3).round() as usize {
+            if sim.step().is_err() {
+                return (e0, f64::INFINITY);
+            }
+            worst = worst.max((energy(sim.state_vector()) - e0).abs() / e0);
+        }
+        (e0, worst)
+    }
+
+    #[test]
+    fn corrected_lagrange_conserves_kinetic_energy_over_10_s() {
+        let p = VehicleParams::default();
+        let i = p.inertia_kg_m2();
+        let energy = |x: &StateVector| {
+            let [_, _, eta, eta_dot] = split(x);
+            kinetic_energy(&mass_matrix(&i, &eta), &eta_dot)
+        };
+        let (_, drift) = run_energy(Model::Lagrange(Lagrange { params: p }), 10.0, energy);
+        eprintln!("corrected Lagrange energy drift over 10 s: {drift:e}");
+        // Issue 3: ≤ 1e-9 relative over 10 s at dt = 1 ms (zero torque).
+        assert!(drift < 1e-9, "drift = {drift}");
+    }
+
+    #[test]
+    fn printed_lagrange_does_not_conserve_its_energy() {
+        let p = VehicleParams::default();
+        let model = LagrangePrinted { params: p };
+        let (mm, l) = (model.motor_mass_kg(), p.arm_length_m());
+        let energy = |x: &StateVector| {
+            let [_, _, eta, eta_dot] = split(x);
+            kinetic_energy(&mass_matrix_eq22_printed(mm, l, &eta), &eta_dot)
+        };
+        let (_, drift) = run_energy(Model::LagrangePrinted(model), 2.0, energy);
+        eprintln!("printed Lagrange energy drift over 2 s: {drift:e}");
+        // Percent-level drift (or a blow-up), against ≤ 1e-9 for the corrected model.
+        assert!(drift > 1e-2, "drift = {drift}");
+    }
+
+    #[test]
+    fn lagrange_agrees_with_newton_euler_over_2_s_random_inputs() {
+        let p = VehicleParams::default();
+        let mut rng = Rng::new(23);
+        let s0 = crate::sim::hover_state(&p, Vector3::zeros());
+        let mk = |m| Simulator::new(m, Integrator::Rk4, 1e-3, &s0);
+        let (Ok(mut ne), Ok(mut el)) = (
+            mk(Model::NewtonEuler(NewtonEuler::new(p))),
+            mk(Model::Lagrange(Lagrange { params: p })),
+        ) else {
+            panic!("start")
+        };
+        let hover = p.hover_rotor_speed_rad_s();
+        let mut worst = 0.0_f64;
+        for step in 0..2000 {
+            if step % 100 == 0 {
+                let w = [0; 4].map(|_| hover * rng.range(0.98, 1.02));
+                assert!(ne.set_rotor_speeds(w).is_ok() && el.set_rotor_speeds(w).is_ok());
+            }
+            assert!(ne.step().is_ok() && el.step().is_ok());
+            worst = worst.max((ne.state().euler - el.state().euler).amax());
+        }
+        eprintln!("Lagrange vs Newton-Euler, max angle difference over 2 s: {worst:e} rad");
+        // Issue 3: ≤ 1e-8 rad over 2 s, same integrator and dt.
+        assert!(worst < 1e-8, "worst = {worst}");
+        assert!(
+            ne.state().euler.amax() > 0.05,
+            "inputs too weak to test anything"
+        );
+    }
+}

@@ -419,3 +419,102 @@ pub fn hover_state(params: &VehicleParams, position: Vector3<f64>) -> State {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pitching_run(kind: ModelKind) -> (Simulator, SimError) {
+        let p = VehicleParams::default();
+        let hover = p.hover_rotor_speed_rad_s();
+        let mut s0 = hover_state(&p, Vector3::zeros());
+        // paper-eq9 layout: motor 4 at (−L, 0) faster pitches nose-up (+τy).
+        s0.rotor_speeds = [hover, hover, hover, hover * 1.2];
+        let Ok(mut sim) = Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0) else {
+            panic!("start")
+        };
+        for _ in 0..100_000 {
+            if let Err(e) = sim.step() {
+                return (sim, e);
+            }
+        }
+        panic!("no singularity reached")
+    }
+
+    #[test]
+    fn singularity_stops_the_run_naming_time_and_state() {
+        for kind in [ModelKind::NewtonEuler, ModelKind::Lagrange] {
+            let (sim, err) = pitching_run(kind);
+            let SimError::EulerSingularity {
+                t_s,
+                theta_rad,
+                state,
+            } = err
+            else {
+                panic!("{kind:?}: {err}")
+            };
+            // The failing step is the one after the last good one.
+            assert!((t_s - sim.time_s() - sim.dt_s()).abs() < 1e-12);
+            assert!(
+                theta_rad.abs() >= MAX_ABS_PITCH_RAD
+                    || !theta_rad.is_finite()
+                    || theta_rad.abs() > 1.5
+            );
+            assert!(state.euler.y.abs() < MAX_ABS_PITCH_RAD);
+            let msg = err.to_string();
+            assert!(msg.starts_with("Euler-angle singularity at t = "), "{msg}");
+            assert!(msg.contains("theta") && msg.contains("body_rates"), "{msg}");
+            // Nothing non-finite got into the state.
+            assert!(sim.state_vector().iter().all(|v| v.is_finite()));
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_rejected() {
+        let p = VehicleParams::default();
+        let s0 = hover_state(&p, Vector3::zeros());
+        let m = ModelKind::NewtonEuler.build(p);
+        assert_eq!(
+            Simulator::new(m, Integrator::Rk4, 0.0, &s0).err(),
+            Some(SimError::InvalidTimeStep { dt_s: 0.0 })
+        );
+        let Ok(mut sim) = Simulator::new(m, Integrator::Rk4, 1e-3, &s0) else {
+            panic!("start")
+        };
+        assert_eq!(
+            sim.set_rotor_speeds([1.0, -1.0, 1.0, 1.0]).err(),
+            Some(SimError::InvalidRotorSpeed {
+                motor_idx: 1,
+                value: -1.0
+            })
+        );
+        let mut bad = s0;
+        bad.velocity.y = f64::NAN;
+        assert!(matches!(
+            Simulator::new(m, Integrator::Rk4, 1e-3, &bad).err(),
+            Some(SimError::InvalidInitialState { variable: "vy", .. })
+        ));
+    }
+
+    #[test]
+    fn divergence_names_the_variable() {
+        // Explicit Euler with a huge step on a spinning body blows up.
+        let p = VehicleParams::default();
+        let mut s0 = hover_state(&p, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.0, 0.0, 1e8);
+        let Ok(mut sim) = Simulator::new(
+            ModelKind::NewtonEuler.build(p),
+            Integrator::Euler,
+            10.0,
+            &s0,
+        ) else {
+            panic!("start")
+        };
+        let err = (0..1000).find_map(|_| sim.step().err());
+        let Some(SimError::Diverged { variable, .. }) = err else {
+            panic!("{err:?}")
+        };
+        assert!(NE_NAMES.contains(&variable));
+        assert!(sim.state_vector().iter().all(|v| v.is_finite()));
+    }
+}
