@@ -422,8 +422,8 @@ mod tests {
         let p = VehicleParams::default();
         let mut rng = Rng::new(23);
         let s0 = crate::sim::hover_state(&p, Vector3::zeros());
-        let mk = |m| Simulator::new(m, Integrator::Rk4, 1e-3, &s0);
-        let (Ok(mut ne), Ok(mut el)) = (
+        let mk = |m| Simulator::new(m, Integrator::Rk4, 1e-3, &s0).ok();
+        let (Some(mut ne), Some(mut el)) = (
             mk(Model::NewtonEuler(NewtonEuler::new(p))),
             mk(Model::Lagrange(Lagrange { params: p })),
         ) else {
