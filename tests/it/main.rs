@@ -1,1 +1,3 @@
 //! One integration-test binary for the whole workspace (see ARCHITECTURE.md).
+
+mod render;

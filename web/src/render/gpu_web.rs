@@ -1,0 +1,226 @@
+//! GPU set-up on a browser canvas: WebGPU when the browser has an adapter,
+//! otherwise WebGL2 (wasm only).
+
+use std::sync::{Arc, Mutex};
+
+use super::renderer::Renderer;
+use super::{GpuError, backend_label, required_limits};
+
+type LostHook = Box<dyn Fn(&str) + Send + 'static>;
+
+#[derive(Default)]
+struct LostState {
+    message: Option<String>,
+    hook: Option<LostHook>,
+}
+
+/// What happened to one frame in [`GpuContext::present`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameOutcome {
+    /// The frame was drawn and presented.
+    Presented,
+    /// No frame this time (timeout, occluded, outdated or a validation
+    /// error while acquiring); try again next animation frame.
+    Skipped,
+}
+
+/// A device, its queue and a configured surface on one canvas.
+pub struct GpuContext {
+    /// The wgpu instance (needed to recreate the surface).
+    pub instance: wgpu::Instance,
+    /// The adapter in use.
+    pub adapter: wgpu::Adapter,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The canvas surface.
+    pub surface: wgpu::Surface<'static>,
+    /// The surface configuration in use (format, size in device pixels).
+    pub config: wgpu::SurfaceConfiguration,
+    lost: Arc<Mutex<LostState>>,
+    last_error: Arc<Mutex<Option<String>>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    match m.lock() {
+        Ok(guard) => guard,
+        Err(poisoned) => poisoned.into_inner(),
+    }
+}
+
+/// Set up the GPU for `canvas`, whose `width`/`height` attributes (device
+/// pixels; 0 counts as 1) size the surface.
+///
+/// `backends` is normally `Backends::BROWSER_WEBGPU | Backends::GL`: WebGPU
+/// is used when the browser really has an adapter (detected with
+/// `new_instance_with_webgpu_detection`; Chrome on Linux exposes
+/// `navigator.gpu` without one), otherwise WebGL2. Pass `Backends::GL` to
+/// force WebGL2. The device gets `downlevel_webgl2_defaults()` limits with
+/// the adapter's texture sizes.
+pub async fn init_for_canvas(
+    canvas: web_sys::HtmlCanvasElement,
+    backends: wgpu::Backends,
+) -> Result<GpuContext, GpuError> {
+    let width = canvas.width().max(1);
+    let height = canvas.height().max(1);
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = backends;
+    let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
+    // The surface first: a WebGL2 adapter exists only for a surface.
+    let surface = instance
+        .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+        .map_err(|e| GpuError::Surface(e.to_string()))?;
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::default(),
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            apply_limit_buckets: false,
+        })
+        .await
+        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+    let (device, queue) = adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("quadlab"),
+            required_limits: required_limits(&adapter),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| GpuError::RequestDevice(e.to_string()))?;
+    let mut config = surface
+        .get_default_config(&adapter, width, height)
+        .ok_or(GpuError::SurfaceUnsupported)?;
+    config.alpha_mode = wgpu::CompositeAlphaMode::Auto;
+    surface.configure(&device, &config);
+
+    let lost = Arc::new(Mutex::new(LostState::default()));
+    let lost_in_callback = Arc::clone(&lost);
+    device.set_device_lost_callback(move |reason, message| {
+        let text = format!("the graphics device was lost ({reason:?}): {message}");
+        web_sys::console::error_1(&text.as_str().into());
+        let mut state = lock(&lost_in_callback);
+        if let Some(hook) = &state.hook {
+            hook(&text);
+        }
+        state.message = Some(text);
+    });
+    // The default handler panics; a browser app logs and carries on.
+    let last_error = Arc::new(Mutex::new(None));
+    let last_error_in_handler = Arc::clone(&last_error);
+    device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
+        let text = format!("wgpu error: {error}");
+        web_sys::console::error_1(&text.as_str().into());
+        *lock(&last_error_in_handler) = Some(text);
+    }));
+
+    Ok(GpuContext {
+        instance,
+        adapter,
+        device,
+        queue,
+        surface,
+        config,
+        lost,
+        last_error,
+    })
+}
+
+impl GpuContext {
+    /// The backend in use.
+    pub fn backend(&self) -> wgpu::Backend {
+        self.adapter.get_info().backend
+    }
+
+    /// "WebGPU" or "WebGL2", for the status line.
+    pub fn backend_name(&self) -> &'static str {
+        backend_label(self.backend())
+    }
+
+    /// The adapter's name as the browser reports it (may be empty).
+    pub fn adapter_name(&self) -> String {
+        self.adapter.get_info().name
+    }
+
+    /// The surface's colour format; give it to [`Renderer::init`].
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.config.format
+    }
+
+    /// Reconfigure the surface for a canvas of `width` × `height` device
+    /// pixels (0 counts as 1). Resize the renderer too.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        let (width, height) = (width.max(1), height.max(1));
+        if (width, height) != (self.config.width, self.config.height) {
+            self.config.width = width;
+            self.config.height = height;
+            self.surface.configure(&self.device, &self.config);
+        }
+    }
+
+    /// The device-lost message, once the device is lost. Check it every
+    /// frame: when it is `Some`, drop this context and call
+    /// [`init_for_canvas`] again on a fresh canvas, or show the message.
+    pub fn device_lost(&self) -> Option<String> {
+        lock(&self.lost).message.clone()
+    }
+
+    /// Also call `hook` with the message when the device is lost (it runs
+    /// inside wgpu's callback: keep it short, e.g. set a flag).
+    pub fn on_device_lost(&self, hook: impl Fn(&str) + Send + 'static) {
+        lock(&self.lost).hook = Some(Box::new(hook));
+    }
+
+    /// The last uncaptured wgpu error (also logged to the console), if any.
+    pub fn take_last_error(&self) -> Option<String> {
+        lock(&self.last_error).take()
+    }
+
+    /// Draw one frame with `renderer` (as last updated) and present it.
+    /// A lost surface is an error: recreate the context.
+    pub fn present(&mut self, renderer: &Renderer) -> Result<FrameOutcome, GpuError> {
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(frame) => frame,
+            wgpu::CurrentSurfaceTexture::Suboptimal(frame) => {
+                // Present this one; reconfigure before the next.
+                let outcome = self.draw_and_present(renderer, frame);
+                self.surface.configure(&self.device, &self.config);
+                return Ok(outcome);
+            }
+            wgpu::CurrentSurfaceTexture::Outdated => {
+                self.surface.configure(&self.device, &self.config);
+                return Ok(FrameOutcome::Skipped);
+            }
+            wgpu::CurrentSurfaceTexture::Timeout
+            | wgpu::CurrentSurfaceTexture::Occluded
+            | wgpu::CurrentSurfaceTexture::Validation => return Ok(FrameOutcome::Skipped),
+            wgpu::CurrentSurfaceTexture::Lost => return Err(GpuError::SurfaceLost),
+        };
+        Ok(self.draw_and_present(renderer, frame))
+    }
+
+    fn draw_and_present(&self, renderer: &Renderer, frame: wgpu::SurfaceTexture) -> FrameOutcome {
+        let view = frame
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        renderer.draw(&self.device, &self.queue, &view);
+        self.queue.present(frame);
+        FrameOutcome::Presented
+    }
+}
+
+/// Wait `ms` milliseconds on the browser's event loop (so GPU callbacks
+/// can run); returns at once outside a window.
+pub(crate) async fn sleep_ms(ms: i32) {
+    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
+        let scheduled = web_sys::window().is_some_and(|window| {
+            window
+                .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
+                .is_ok()
+        });
+        if !scheduled {
+            let _ = resolve.call0(&wasm_bindgen::JsValue::UNDEFINED);
+        }
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}

@@ -1,0 +1,227 @@
+//! Checks on rendered RGBA images, shared by the native and the browser
+//! tests so both assert exactly the same properties.
+
+use super::renderer::BACKGROUND_LINEAR;
+
+/// Is this sRGB-encoded pixel the (lit) body orange?
+///
+/// The body's base colour is linear (0.90, 0.30, 0.02); lit by 35 % ambient
+/// plus diffuse light, any face keeps red well above green and green well
+/// above blue. The red x axis (no green), the grey grid, the blue and cream
+/// rotors and the dark background all fail this test.
+pub fn is_body_colour(px: [u8; 4]) -> bool {
+    let [r, g, b, _] = px.map(i32::from);
+    r >= 110 && r >= g + 40 && g >= b + 35
+}
+
+/// The background colour as sRGB-encoded bytes.
+pub fn background_rgb() -> [u8; 3] {
+    BACKGROUND_LINEAR.map(|c| {
+        let e = if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (e * 255.0).round().clamp(0.0, 255.0) as u8
+    })
+}
+
+/// Is this pixel the background, within 4 levels per channel? (Rounding of
+/// the clear colour differs a little between sRGB targets and the shader's
+/// own encoding.)
+pub fn is_background(px: [u8; 4]) -> bool {
+    let bg = background_rgb();
+    (0..3).all(|i| (i32::from(px[i]) - i32::from(bg[i])).abs() <= 4)
+}
+
+fn pixel(rgba: &[u8], width: u32, x: u32, y: u32) -> [u8; 4] {
+    let i = ((y * width + x) * 4) as usize;
+    match rgba.get(i..i + 4) {
+        Some(&[r, g, b, a]) => [r, g, b, a],
+        _ => [0; 4],
+    }
+}
+
+/// Which pixels are body-coloured, row-major.
+pub fn body_mask(rgba: &[u8], width: u32, height: u32) -> Vec<bool> {
+    (0..height)
+        .flat_map(|y| (0..width).map(move |x| (x, y)))
+        .map(|(x, y)| is_body_colour(pixel(rgba, width, x, y)))
+        .collect()
+}
+
+/// Measurements of one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameStats {
+    /// Number of body-coloured pixels.
+    pub body_count: usize,
+    /// Mean position of the body pixels [px], (x, y) from the top left.
+    pub body_centroid: (f32, f32),
+    /// Body pixels inside the central third of the image (both axes).
+    pub body_in_centre: usize,
+    /// Fraction of background pixels in each 8×8 corner patch (top left,
+    /// top right, bottom left, bottom right).
+    pub corner_background: [f32; 4],
+}
+
+/// Measure one image.
+pub fn frame_stats(rgba: &[u8], width: u32, height: u32) -> FrameStats {
+    let mask = body_mask(rgba, width, height);
+    let (mut n, mut sx, mut sy, mut centre) = (0usize, 0.0f64, 0.0f64, 0usize);
+    for (i, _) in mask.iter().enumerate().filter(|(_, b)| **b) {
+        let (x, y) = ((i as u32 % width), (i as u32 / width));
+        n += 1;
+        sx += f64::from(x);
+        sy += f64::from(y);
+        if (width / 3..2 * width / 3).contains(&x) && (height / 3..2 * height / 3).contains(&y) {
+            centre += 1;
+        }
+    }
+    let centroid = if n > 0 {
+        ((sx / n as f64) as f32, (sy / n as f64) as f32)
+    } else {
+        (f32::NAN, f32::NAN)
+    };
+    let patch = 8.min(width).min(height);
+    let corner = |x0: u32, y0: u32| {
+        let bg = (y0..y0 + patch)
+            .flat_map(|y| (x0..x0 + patch).map(move |x| (x, y)))
+            .filter(|&(x, y)| is_background(pixel(rgba, width, x, y)))
+            .count();
+        bg as f32 / (patch * patch).max(1) as f32
+    };
+    FrameStats {
+        body_count: n,
+        body_centroid: centroid,
+        body_in_centre: centre,
+        corner_background: [
+            corner(0, 0),
+            corner(width - patch, 0),
+            corner(0, height - patch),
+            corner(width - patch, height - patch),
+        ],
+    }
+}
+
+/// What [`check_hover_and_tilt`] measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairReport {
+    /// The hover image.
+    pub hover: FrameStats,
+    /// The tilted image.
+    pub tilted: FrameStats,
+    /// Pixels that are body-coloured in one image and not the other.
+    pub body_mask_changed: usize,
+    /// Pixels that differ by more than 8 levels in any channel.
+    pub pixels_changed: usize,
+    /// Distance between the two body centroids [px].
+    pub centroid_shift_px: f32,
+}
+
+/// The acceptance checks of the 3D view, on two renders of the same size
+/// with the camera aimed at the vehicle: `hover` (level) and `tilted`
+/// (another attitude).
+///
+/// * hover: at least 0.4 % of the pixels are body orange, at least 80 % of
+///   them in the central third, and the centroid is within 10 % of the
+///   image size of the centre;
+/// * both: every 8×8 corner patch is at least 75 % background;
+/// * tilted: the body is still visible, and the body pixels moved: the
+///   body masks differ in at least 25 % of the hover body pixel count, and
+///   at least 1 % of all pixels changed.
+pub fn check_hover_and_tilt(
+    hover: &[u8],
+    tilted: &[u8],
+    width: u32,
+    height: u32,
+) -> Result<PairReport, String> {
+    let expected_len = (width * height * 4) as usize;
+    if hover.len() != expected_len || tilted.len() != expected_len {
+        return Err(format!(
+            "image sizes {} and {} bytes, expected {expected_len}",
+            hover.len(),
+            tilted.len()
+        ));
+    }
+    let n_pixels = (width * height) as usize;
+    let a = frame_stats(hover, width, height);
+    let b = frame_stats(tilted, width, height);
+    let mask_a = body_mask(hover, width, height);
+    let mask_b = body_mask(tilted, width, height);
+    let body_mask_changed = mask_a.iter().zip(&mask_b).filter(|(x, y)| x != y).count();
+    let pixels_changed = hover
+        .chunks_exact(4)
+        .zip(tilted.chunks_exact(4))
+        .filter(|(p, q)| (0..3).any(|i| p[i].abs_diff(q[i]) > 8))
+        .count();
+    let dx = a.body_centroid.0 - b.body_centroid.0;
+    let dy = a.body_centroid.1 - b.body_centroid.1;
+    let report = PairReport {
+        centroid_shift_px: (dx * dx + dy * dy).sqrt(),
+        hover: a,
+        tilted: b,
+        body_mask_changed,
+        pixels_changed,
+    };
+    let r = &report;
+    let fail = |what: &str| Err(format!("{what}; measured: {r:#?}"));
+
+    if r.hover.body_count * 250 < n_pixels {
+        return fail("hover: too few body-coloured pixels (< 0.4 %)");
+    }
+    if r.hover.body_in_centre * 5 < r.hover.body_count * 4 {
+        return fail("hover: body pixels are not near the centre (< 80 % in the central third)");
+    }
+    let (cx, cy) = r.hover.body_centroid;
+    if (cx - width as f32 / 2.0).abs() > 0.1 * width as f32
+        || (cy - height as f32 / 2.0).abs() > 0.1 * height as f32
+    {
+        return fail("hover: body centroid is off-centre by more than 10 %");
+    }
+    for (name, stats) in [("hover", &r.hover), ("tilted", &r.tilted)] {
+        if stats.corner_background.iter().any(|&f| f < 0.75) {
+            return fail(&format!("{name}: a corner is not background"));
+        }
+    }
+    if r.tilted.body_count * 1000 < n_pixels {
+        return fail("tilted: the body vanished (< 0.1 % body pixels)");
+    }
+    if r.body_mask_changed * 4 < r.hover.body_count {
+        return fail("tilted: body pixels barely moved (< 25 % of the body changed)");
+    }
+    if r.pixels_changed * 100 < n_pixels {
+        return fail("tilted: fewer than 1 % of the pixels changed");
+    }
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colour_classes() {
+        // Lit top face, dark side face (sRGB of the base colour × shade).
+        assert!(is_body_colour([240, 150, 40, 255]));
+        assert!(is_body_colour([160, 100, 25, 255]));
+        // Red axis, grid, rotors, background.
+        assert!(!is_body_colour([255, 60, 60, 255]));
+        assert!(!is_body_colour([97, 97, 100, 255]));
+        assert!(!is_body_colour([0, 110, 180, 255]));
+        assert!(!is_body_colour([240, 230, 190, 255]));
+        let [r, g, b] = background_rgb();
+        assert!(!is_body_colour([r, g, b, 255]));
+        assert!(is_background([r, g, b, 255]));
+    }
+
+    #[test]
+    fn check_rejects_blank_images() {
+        let blank: Vec<u8> = background_rgb()
+            .into_iter()
+            .chain([255])
+            .cycle()
+            .take(32 * 32 * 4)
+            .collect();
+        assert!(check_hover_and_tilt(&blank, &blank, 32, 32).is_err());
+    }
+}
