@@ -40,6 +40,7 @@ pub struct GpuContext {
     pub config: wgpu::SurfaceConfiguration,
     lost: Arc<Mutex<LostState>>,
     last_error: Arc<Mutex<Option<String>>>,
+    reconfigure: bool,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -123,6 +124,7 @@ pub async fn init_for_canvas(
         config,
         lost,
         last_error,
+        reconfigure: false,
     })
 }
 
@@ -176,34 +178,52 @@ impl GpuContext {
         lock(&self.last_error).take()
     }
 
-    /// Draw one frame with `renderer` (as last updated) and present it.
-    /// A lost surface is an error: recreate the context.
-    pub fn present(&mut self, renderer: &Renderer) -> Result<FrameOutcome, GpuError> {
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(frame) => frame,
+    /// The surface size in device pixels, (width, height).
+    pub fn size(&self) -> (u32, u32) {
+        (self.config.width, self.config.height)
+    }
+
+    /// The largest canvas side the device can draw [px]
+    /// (`max_texture_dimension_2d`).
+    pub fn max_texture_dimension(&self) -> u32 {
+        self.device.limits().max_texture_dimension_2d
+    }
+
+    /// The next surface texture to draw into, or `None` when this frame
+    /// should be skipped (timeout, occluded, outdated, lost surface or a
+    /// validation error); an outdated or suboptimal surface is
+    /// reconfigured. Draw into it, then `queue.present(frame)`.
+    pub fn acquire(&mut self) -> Option<wgpu::SurfaceTexture> {
+        if self.reconfigure {
+            self.surface.configure(&self.device, &self.config);
+            self.reconfigure = false;
+        }
+        match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(frame) => Some(frame),
             wgpu::CurrentSurfaceTexture::Suboptimal(frame) => {
-                // Present this one; reconfigure before the next.
-                let outcome = self.draw_and_present(renderer, frame);
-                self.surface.configure(&self.device, &self.config);
-                return Ok(outcome);
+                // Reconfiguring while `frame` lives would panic: do it next time.
+                self.reconfigure = true;
+                Some(frame)
             }
-            wgpu::CurrentSurfaceTexture::Outdated => {
-                self.surface.configure(&self.device, &self.config);
-                return Ok(FrameOutcome::Skipped);
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.reconfigure = true;
+                None
             }
             wgpu::CurrentSurfaceTexture::Timeout
             | wgpu::CurrentSurfaceTexture::Occluded
-            | wgpu::CurrentSurfaceTexture::Validation => return Ok(FrameOutcome::Skipped),
-            wgpu::CurrentSurfaceTexture::Lost => return Err(GpuError::SurfaceLost),
-        };
-        Ok(self.draw_and_present(renderer, frame))
+            | wgpu::CurrentSurfaceTexture::Validation => None,
+        }
     }
 
-    fn draw_and_present(&self, renderer: &Renderer, frame: wgpu::SurfaceTexture) -> FrameOutcome {
+    /// Draw one frame with `renderer` (as last updated) and present it.
+    pub fn present(&mut self, renderer: &Renderer) -> FrameOutcome {
+        let Some(frame) = self.acquire() else {
+            return FrameOutcome::Skipped;
+        };
         let view = frame
             .texture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        renderer.draw(&self.device, &self.queue, &view);
+        renderer.render(&self.device, &self.queue, &view);
         self.queue.present(frame);
         FrameOutcome::Presented
     }

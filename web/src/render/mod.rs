@@ -53,8 +53,6 @@ pub enum GpuError {
     RequestDevice(String),
     /// The surface cannot be presented to by the adapter that was found.
     SurfaceUnsupported,
-    /// The canvas surface was lost; create the context again.
-    SurfaceLost,
 }
 
 impl fmt::Display for GpuError {
@@ -72,7 +70,6 @@ impl fmt::Display for GpuError {
             Self::SurfaceUnsupported => {
                 write!(f, "the graphics adapter cannot present to this canvas")
             }
-            Self::SurfaceLost => write!(f, "the canvas surface was lost"),
         }
     }
 }

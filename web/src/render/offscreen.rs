@@ -115,7 +115,7 @@ pub async fn render_to_rgba(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("quadlab offscreen"),
     });
-    renderer.render(&mut encoder, &view);
+    renderer.render_into(&mut encoder, &view);
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture: &texture,

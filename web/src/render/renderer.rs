@@ -434,7 +434,7 @@ impl Renderer {
 
     /// Record the frame into `encoder`, drawing into `target`, a view of a
     /// texture of [`Renderer::color_format`] and [`Renderer::size`].
-    pub fn render(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+    pub fn render_into(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("quadlab scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -483,12 +483,13 @@ impl Renderer {
         }
     }
 
-    /// Convenience: record and submit one frame into `target`.
-    pub fn draw(&self, device: &wgpu::Device, queue: &wgpu::Queue, target: &wgpu::TextureView) {
+    /// Record and submit one frame into `target` (see
+    /// [`Renderer::render_into`] to record into your own encoder).
+    pub fn render(&self, device: &wgpu::Device, queue: &wgpu::Queue, target: &wgpu::TextureView) {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("quadlab frame"),
         });
-        self.render(&mut encoder, target);
+        self.render_into(&mut encoder, target);
         queue.submit([encoder.finish()]);
     }
 }

@@ -1,0 +1,129 @@
+//! The 3D view in a real headless Chromium: set up the GPU on a canvas
+//! (WebGPU or WebGL2), render the hover and a tilted attitude offscreen,
+//! read the pixels back and make the same checks as the native test
+//! (`tests/it/render.rs`), then present a frame to the canvas.
+//!
+//! `QUADLAB_EXPECT_BACKEND` (compile time: "webgpu" or "webgl2") names the
+//! backend the run must get; unset, either is accepted. `cargo xtask test`
+//! runs this twice, once with WebGPU enabled in Chrome and once without.
+
+#![cfg(target_arch = "wasm32")]
+// Test code: a failed set-up or check should stop the test loudly.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
+use quadlab_core::State;
+use quadlab_web::render::{
+    FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput, glam, init_for_canvas, probe,
+    render_to_rgba, wgpu,
+};
+use wasm_bindgen::JsCast;
+use wasm_bindgen_test::{console_log, wasm_bindgen_test, wasm_bindgen_test_configure};
+
+wasm_bindgen_test_configure!(run_in_browser);
+
+const WIDTH: u32 = 256;
+const HEIGHT: u32 = 192;
+
+fn expected_backend() -> Option<&'static str> {
+    match option_env!("QUADLAB_EXPECT_BACKEND") {
+        None | Some("") => None,
+        Some("webgpu") => Some("WebGPU"),
+        Some("webgl2") => Some("WebGL2"),
+        Some(other) => panic!("QUADLAB_EXPECT_BACKEND must be webgpu or webgl2, not {other:?}"),
+    }
+}
+
+async fn gpu_on_new_canvas() -> GpuContext {
+    let document = web_sys::window().unwrap().document().unwrap();
+    let canvas: web_sys::HtmlCanvasElement = document
+        .create_element("canvas")
+        .unwrap()
+        .dyn_into()
+        .unwrap();
+    canvas.set_width(WIDTH);
+    canvas.set_height(HEIGHT);
+    document.body().unwrap().append_child(&canvas).unwrap();
+    let gpu = init_for_canvas(canvas, wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL)
+        .await
+        .unwrap_or_else(|e| panic!("GPU set-up failed: {e}"));
+    console_log!(
+        "render_web: backend {}, surface format {:?}, adapter {:?}",
+        gpu.backend_name(),
+        gpu.format(),
+        gpu.adapter.get_info()
+    );
+    gpu
+}
+
+fn hover_state() -> State {
+    let mut state = State::at_rest(Default::default(), 600.0);
+    state.position.x = 0.3;
+    state.position.y = -0.2;
+    state.position.z = 1.0;
+    state
+}
+
+/// The same camera as the native test: aimed at the vehicle.
+fn camera_on(state: &State) -> OrbitCamera {
+    let p = state.position;
+    OrbitCamera::new(
+        glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32),
+        (-60f32).to_radians(),
+        35f32.to_radians(),
+        1.0,
+    )
+}
+
+async fn render(gpu: &GpuContext, renderer: &mut Renderer, state: &State) -> Vec<u8> {
+    renderer.update(
+        &gpu.queue,
+        &SceneInput::new(*state),
+        &camera_on(state),
+        1.0 / 60.0,
+    );
+    render_to_rgba(&gpu.device, &gpu.queue, renderer, WIDTH, HEIGHT)
+        .await
+        .unwrap_or_else(|e| panic!("offscreen render failed: {e}"))
+}
+
+#[wasm_bindgen_test]
+async fn quadcopter_renders_reads_back_and_presents() {
+    let mut gpu = gpu_on_new_canvas().await;
+    match expected_backend() {
+        Some(expected) => assert_eq!(gpu.backend_name(), expected, "wrong graphics backend"),
+        None => assert!(
+            ["WebGPU", "WebGL2"].contains(&gpu.backend_name()),
+            "unexpected backend {}",
+            gpu.backend_name()
+        ),
+    }
+
+    let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
+    let hover = hover_state();
+    let mut tilted = hover;
+    tilted.euler.x = 30f64.to_radians(); // roll
+    tilted.euler.y = 20f64.to_radians(); // pitch
+    let hover_rgba = render(&gpu, &mut renderer, &hover).await;
+    let tilted_rgba = render(&gpu, &mut renderer, &tilted).await;
+    match probe::check_hover_and_tilt(&hover_rgba, &tilted_rgba, WIDTH, HEIGHT) {
+        Ok(report) => console_log!("render_web: {report:?}"),
+        Err(e) => panic!("{}: {e}", gpu.backend_name()),
+    }
+
+    // Present to the canvas (a few tries: a surface may skip a frame).
+    renderer.update(
+        &gpu.queue,
+        &SceneInput::new(hover),
+        &camera_on(&hover),
+        1.0 / 60.0,
+    );
+    let mut presented = 0;
+    for _ in 0..5 {
+        if gpu.present(&renderer) == FrameOutcome::Presented {
+            presented += 1;
+        }
+    }
+    assert!(presented >= 1, "no frame was presented to the canvas");
+    assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
+    assert_eq!(gpu.device_lost(), None);
+}
