@@ -190,3 +190,64 @@ fn wrong_size_is_an_error_not_a_panic() {
         Err(quadlab_web::render::RenderError::SizeMismatch { .. })
     ));
 }
+
+/// The camera maths and the renderer agree: with the camera aimed away
+/// from the vehicle, the body's pixels sit where `OrbitCamera::view_proj`
+/// projects the vehicle position.
+#[test]
+fn body_is_drawn_where_the_camera_projects_it() {
+    let gpu = gpu();
+    let mut renderer = Renderer::init(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8UnormSrgb,
+        WIDTH,
+        HEIGHT,
+    );
+    let state = hover_state();
+    let p = glam::Vec3::new(
+        state.position.x as f32,
+        state.position.y as f32,
+        state.position.z as f32,
+    );
+    let mut camera = OrbitCamera::new(
+        p + glam::Vec3::new(0.1, 0.3, 0.1),
+        20f32.to_radians(),
+        30f32.to_radians(),
+        1.2,
+    );
+    camera.orbit(40.0, 0.0);
+    renderer.update(&gpu.queue, &SceneInput::new(state), &camera, 0.0);
+    let rgba = pollster::block_on(render_to_rgba(
+        &gpu.device,
+        &gpu.queue,
+        &renderer,
+        WIDTH,
+        HEIGHT,
+    ))
+    .expect("render");
+    dump("projection", &rgba);
+
+    let clip = camera.view_proj(WIDTH as f32 / HEIGHT as f32) * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let expected = (
+        (ndc.x + 1.0) / 2.0 * WIDTH as f32,
+        (1.0 - ndc.y) / 2.0 * HEIGHT as f32,
+    );
+    let stats = probe::frame_stats(&rgba, WIDTH, HEIGHT);
+    let (cx, cy) = stats.body_centroid;
+    let off_centre = (expected.0 - WIDTH as f32 / 2.0).hypot(expected.1 - HEIGHT as f32 / 2.0);
+    let error = (cx - expected.0).hypot(cy - expected.1);
+    println!(
+        "projected {expected:?}, drawn {:?}, error {error} px",
+        stats.body_centroid
+    );
+    // The aim is off by tens of pixels, so the check is not trivially met
+    // at the centre.
+    assert!(off_centre > 20.0, "camera aim too close to the vehicle");
+    assert!(stats.body_count > 200, "body not visible: {stats:?}");
+    // The centroid of the visible faces is not the body origin: the nose
+    // and the lit side faces shift it by a few pixels at this scale
+    // (≈ 250 px/m, body 0.15 m long).
+    assert!(error < 6.0, "body drawn {error} px from its projection");
+}

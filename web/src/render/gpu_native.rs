@@ -26,22 +26,41 @@ impl HeadlessGpu {
     }
 }
 
-/// Request an adapter from `Backends::VULKAN | Backends::GL` (honouring
-/// `WGPU_BACKEND` etc. from the environment) with no surface, and a device
-/// with [`required_limits`]. Software adapters such as lavapipe qualify.
+/// Request an adapter with no surface, trying `Backends::VULKAN` first
+/// (lavapipe on CI machines) and `Backends::GL` only if that finds none, and
+/// a device with [`required_limits`]. Software adapters qualify. `WGPU_BACKEND`
+/// and the other wgpu environment variables are honoured.
+///
+/// On a machine without a session, the Vulkan loader's Wayland probe prints
+/// "error: XDG_RUNTIME_DIR is invalid or not set in the environment." to
+/// stderr; it is harmless (set `XDG_RUNTIME_DIR` to a private directory to
+/// silence it).
 pub async fn init_headless() -> Result<HeadlessGpu, GpuError> {
-    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-    desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
-    let instance = wgpu::Instance::new(desc.with_env());
-    let adapter = instance
-        .request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::LowPower,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        })
-        .await
-        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+    let mut errors = Vec::new();
+    let mut found = None;
+    for backends in [wgpu::Backends::VULKAN, wgpu::Backends::GL] {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc.with_env());
+        match instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::LowPower,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            })
+            .await
+        {
+            Ok(adapter) => {
+                found = Some(adapter);
+                break;
+            }
+            Err(e) => errors.push(format!("{backends:?}: {e}")),
+        }
+    }
+    let Some(adapter) = found else {
+        return Err(GpuError::NoAdapter(errors.join("; ")));
+    };
     let (device, queue) = adapter
         .request_device(&wgpu::DeviceDescriptor {
             label: Some("quadlab headless"),
