@@ -1,19 +1,23 @@
-//! `quadlab`: QuadLab's models, run headless.
+//! `quadlab`: QuadLab's models, run headless. See `quadlab --help`.
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("--version") | Some("-V") => {
-            println!("quadlab {}", quadlab_core::VERSION);
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match quadlab_cli::run(std::env::args_os().skip(1), &mut out) {
+        Ok(()) => ExitCode::SUCCESS,
+        // `quadlab … | head`: the reader left; that is not an error.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
             ExitCode::SUCCESS
         }
-        None | Some("--help") | Some("-h") => {
-            println!("quadlab {}\nUsage: quadlab <COMMAND>\n\nOptions:\n  -V, --version  print the version\n  -h, --help     print this help", quadlab_core::VERSION);
-            ExitCode::SUCCESS
-        }
-        Some(other) => {
-            eprintln!("quadlab: unknown command '{other}' (try 'quadlab --help')");
+        Err(e) => {
+            // One line: the chain of causes joined by ": ".
+            eprintln!("quadlab: {e:#}");
             ExitCode::from(2)
         }
     }

@@ -13,7 +13,7 @@
 //! The paper's labels "pitch, roll, yaw" do not hold, and the chain's home
 //! position q = 0 is the ZYZ gimbal lock.
 
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
 
 use crate::math;
 
@@ -144,7 +144,7 @@ impl DhTable {
             });
         }
         let mut frames = DhFrames {
-            frames: [Isometry3::identity(); MAX_DH_LINKS + 1],
+            frames: [IsometryMatrix3::identity(); MAX_DH_LINKS + 1],
             n_frames: self.n_links + 1,
         };
         for (joint_idx, (link, qi)) in self.links().iter().zip(q).enumerate() {
@@ -160,24 +160,24 @@ impl DhTable {
 /// Every link frame of a chain, from [`DhTable::forward_kinematics`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhFrames {
-    frames: [Isometry3<f64>; MAX_DH_LINKS + 1],
+    frames: [IsometryMatrix3<f64>; MAX_DH_LINKS + 1],
     n_frames: usize,
 }
 
 impl DhFrames {
     /// `base_from_link_i` for i = 0 (base) … n.
-    pub fn frames(&self) -> &[Isometry3<f64>] {
+    pub fn frames(&self) -> &[IsometryMatrix3<f64>] {
         &self.frames[..self.n_frames]
     }
 
     /// `base_from_tool`, the last frame.
-    pub fn base_from_tool(&self) -> Isometry3<f64> {
+    pub fn base_from_tool(&self) -> IsometryMatrix3<f64> {
         self.frames[self.n_frames - 1]
     }
 }
 
 /// `link_{i-1}_from_link_i = Rz(θ) Tz(d) Tx(a) Rx(α)` for the joint value `q`.
-pub fn link_transform(link: &DhLink, q: f64) -> Isometry3<f64> {
+pub fn link_transform(link: &DhLink, q: f64) -> IsometryMatrix3<f64> {
     let (theta, d) = match link.joint {
         JointKind::Revolute => (link.theta_rad + q, link.d_m),
         JointKind::Prismatic => (link.theta_rad, link.d_m + q),
@@ -190,8 +190,8 @@ pub fn link_transform(link: &DhLink, q: f64) -> Isometry3<f64> {
         st, ct * ca,  -ct * sa,
         0.0, sa,      ca,
     );
-    let rotation = UnitQuaternion::from_matrix(&r);
-    Isometry3::from_parts(Translation3::new(link.a_m * ct, link.a_m * st, d), rotation)
+    let rotation = Rotation3::from_matrix_unchecked(r);
+    IsometryMatrix3::from_parts(Translation3::new(link.a_m * ct, link.a_m * st, d), rotation)
 }
 
 /// Eq. (15) **as printed**, read literally: products printed as sums
@@ -250,7 +250,7 @@ pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
 mod tests {
     use super::*;
     use crate::testutil::Rng;
-    use nalgebra::{Matrix4, Rotation3};
+    use nalgebra::Matrix4;
 
     fn random_q(rng: &mut Rng) -> Vector3<f64> {
         Vector3::new(
@@ -294,7 +294,7 @@ mod tests {
                 * homogeneous_t(Vector3::new(0.0, 0.0, d))
                 * homogeneous_t(Vector3::new(link.a_m, 0.0, 0.0))
                 * homogeneous_rx(link.alpha_rad);
-            // Entries O(1); the quaternion round trip costs a few ulp.
+            // Entries O(1); a few products: a few ulp.
             let err = (link_transform(&link, q).to_homogeneous() - expected).norm();
             assert!(err < 1e-13, "err = {err}");
         }
@@ -358,15 +358,11 @@ mod tests {
             let Ok(f) = table.forward_kinematics(q.as_slice()) else {
                 panic!("fk failed")
             };
-            let engine = f
-                .base_from_tool()
-                .rotation
-                .to_rotation_matrix()
-                .into_inner();
+            let engine = f.base_from_tool().rotation.into_inner();
             let zyz = Rotation3::from_axis_angle(&Vector3::z_axis(), q.x)
                 * Rotation3::from_axis_angle(&Vector3::y_axis(), q.y)
                 * Rotation3::from_axis_angle(&Vector3::z_axis(), q.z);
-            // Products of three rotations through quaternions: a few ulp.
+            // Products of three rotations: a few ulp.
             assert!((engine - zyz.matrix()).norm() < 1e-13);
             assert!((table1_rotation_eq15(&q) - engine).norm() < 1e-13);
             // The printed entries, read as products, are the transpose.

@@ -258,6 +258,15 @@ impl VehiclePreset {
         Self::ALL.into_iter().find(|p| p.name() == name)
     }
 
+    /// The layout preset this vehicle preset uses (`paper-rig`: plus, as the text states).
+    pub fn layout(self) -> LayoutPreset {
+        match self {
+            VehiclePreset::PaperEq9 => LayoutPreset::PaperEq9,
+            VehiclePreset::Plus | VehiclePreset::PaperRig => LayoutPreset::Plus,
+            VehiclePreset::X => LayoutPreset::X,
+        }
+    }
+
     /// The preset's specification.
     pub fn spec(self) -> VehicleSpec {
         match self {

@@ -1,0 +1,700 @@
+//! The `quadlab` command: QuadLab's models, run headless.
+//!
+//! [`run`] is the whole program minus the process: it takes the arguments
+//! and writes to `out`, so tests drive it without spawning anything.
+
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Parser, Subcommand};
+use nalgebra::{IsometryMatrix3, Matrix3, Vector3};
+use quadlab_core::dh::{DhLink, DhTable, JointKind};
+use quadlab_core::integrate::Integrator;
+use quadlab_core::lagrange;
+use quadlab_core::params::VehicleParams;
+use quadlab_core::sim::{ModelKind, Simulator, hover_state};
+use serde::Deserialize;
+use serde_json::json;
+use toml::Spanned;
+
+pub mod scenario;
+
+use scenario::{Scenario, Source, VehicleFile};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "quadlab",
+    version = quadlab_core::VERSION,
+    about = "QuadLab's models, run headless",
+    disable_help_subcommand = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scenario file and write CSV (see docs/scenarios.md).
+    Simulate {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Write the CSV here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Forward kinematics of a Denavit–Hartenberg chain (default: the paper's Table 1), as JSON.
+    #[command(allow_negative_numbers = true)]
+    Dh {
+        /// Joint values, one per link [rad for revolute, m for prismatic].
+        #[arg(required = true, num_args = 1..)]
+        q: Vec<f64>,
+        /// A DH table file (TOML, `[[links]]` tables).
+        #[arg(long)]
+        table: Option<PathBuf>,
+    },
+    /// Mass matrix M and Coriolis matrix C of the Euler–Lagrange model, as JSON.
+    Lagrange {
+        /// A file with a `[vehicle]` table (default: the default vehicle).
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Euler angles φ,θ,ψ [rad], comma-separated.
+        #[arg(long, allow_hyphen_values = true)]
+        eta: String,
+        /// Euler-angle rates φ̇,θ̇,ψ̇ [rad/s], comma-separated.
+        #[arg(long, allow_hyphen_values = true)]
+        eta_dot: String,
+        /// Use the paper's printed M (22) and C (23).
+        #[arg(long)]
+        printed: bool,
+    },
+    /// Measure steps per second of each model and integrator (JSON lines).
+    Bench {
+        /// Wall time per benchmark [s].
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+    },
+}
+
+/// Runs `quadlab` with `args` (without the program name), writing results to
+/// `out`. Help and version go to `out` too. Errors are one line each.
+pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Result<()> {
+    let argv = std::iter::once(OsString::from("quadlab")).chain(args);
+    let cli = match Cli::try_parse_from(argv) {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                write!(out, "{}", e.render())?;
+                return Ok(());
+            }
+            let rendered = e.render().to_string();
+            let first = rendered
+                .lines()
+                .next()
+                .unwrap_or("invalid arguments")
+                .trim_start_matches("error: ");
+            bail!("{first} (try 'quadlab --help')");
+        }
+    };
+    match cli.command {
+        None => {
+            use clap::CommandFactory;
+            write!(out, "{}", Cli::command().render_help())?;
+            Ok(())
+        }
+        Some(Command::Simulate {
+            scenario,
+            out: out_path,
+        }) => simulate(&scenario, out_path.as_deref(), out),
+        Some(Command::Dh { q, table }) => dh(&q, table.as_deref(), out),
+        Some(Command::Lagrange {
+            vehicle,
+            eta,
+            eta_dot,
+            printed,
+        }) => lagrange_matrices(vehicle.as_deref(), &eta, &eta_dot, printed, out),
+        Some(Command::Bench { seconds }) => bench(seconds, out),
+    }
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn simulate(path: &Path, out_path: Option<&Path>, out: &mut dyn Write) -> Result<()> {
+    let text = read(path)?;
+    let name = path.display().to_string();
+    let scenario = Scenario::parse(&Source {
+        name: &name,
+        text: &text,
+    })?;
+    match out_path {
+        None => scenario.run(&mut std::io::BufWriter::new(out)),
+        Some(p) => {
+            let file = std::fs::File::create(p)
+                .with_context(|| format!("cannot create {}", p.display()))?;
+            scenario.run(&mut std::io::BufWriter::new(file))
+        }
+    }
+}
+
+fn rows(m: &Matrix3<f64>) -> serde_json::Value {
+    json!([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
+    ])
+}
+
+/// `{"rotation": [[..]], "translation": [x, y, z]}`, keys in that order.
+fn frame_json(f: &IsometryMatrix3<f64>) -> String {
+    let t = f.translation.vector;
+    format!(
+        "{{\"rotation\":{},\"translation\":{}}}",
+        rows(f.rotation.matrix()),
+        json!([t.x, t.y, t.z])
+    )
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DhFile {
+    links: Vec<DhLinkTable>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DhLinkTable {
+    #[serde(default)]
+    d: f64,
+    #[serde(default)]
+    a: f64,
+    theta: Option<f64>,
+    theta_deg: Option<f64>,
+    alpha: Option<f64>,
+    alpha_deg: Option<f64>,
+    joint: Option<Spanned<String>>,
+    /// Free label, e.g. "pitch".
+    #[serde(default)]
+    #[allow(dead_code)]
+    name: Option<String>,
+}
+
+fn angle(name: &str, rad: Option<f64>, deg: Option<f64>, link_idx: usize) -> Result<f64> {
+    match (rad, deg) {
+        (Some(_), Some(_)) => bail!("links[{link_idx}]: give {name} or {name}_deg, not both"),
+        (Some(r), None) => Ok(r),
+        (None, Some(d)) => Ok(d.to_radians()),
+        (None, None) => Ok(0.0),
+    }
+}
+
+/// Parses a DH table file (`docs/scenarios.md`).
+pub fn parse_dh_table(src: &Source) -> Result<DhTable> {
+    let file: DhFile = src.parse()?;
+    let mut links = Vec::with_capacity(file.links.len());
+    for (i, l) in file.links.iter().enumerate() {
+        let joint = match l.joint.as_ref().map(|j| (j.get_ref().as_str(), j.span())) {
+            None | Some(("revolute", _)) => JointKind::Revolute,
+            Some(("prismatic", _)) => JointKind::Prismatic,
+            Some((other, span)) => bail!(
+                "{}: links[{i}].joint: must be \"revolute\" or \"prismatic\", got '{other}' (line {})",
+                src.name,
+                src.line_of(span.start)
+            ),
+        };
+        let theta =
+            angle("theta", l.theta, l.theta_deg, i).map_err(|e| anyhow!("{}: {e}", src.name))?;
+        let alpha =
+            angle("alpha", l.alpha, l.alpha_deg, i).map_err(|e| anyhow!("{}: {e}", src.name))?;
+        links.push(DhLink {
+            d_m: l.d,
+            a_m: l.a,
+            theta_rad: theta,
+            alpha_rad: alpha,
+            joint,
+        });
+    }
+    DhTable::new(&links).map_err(|e| anyhow!("{}: {e}", src.name))
+}
+
+fn dh(q: &[f64], table: Option<&Path>, out: &mut dyn Write) -> Result<()> {
+    let table = match table {
+        None => DhTable::paper_table1(),
+        Some(p) => {
+            let text = read(p)?;
+            let name = p.display().to_string();
+            parse_dh_table(&Source {
+                name: &name,
+                text: &text,
+            })?
+        }
+    };
+    let frames = table.forward_kinematics(q).map_err(|e| anyhow!("{e}"))?;
+    let tool = frame_json(&frames.base_from_tool());
+    let list: Vec<String> = frames.frames().iter().map(frame_json).collect();
+    // `{"rotation": .., "translation": .., "frames": [..]}`, keys in the documented order.
+    writeln!(
+        out,
+        "{},\"frames\":[{}]}}",
+        &tool[..tool.len() - 1],
+        list.join(",")
+    )?;
+    Ok(())
+}
+
+fn parse_triple(flag: &str, s: &str) -> Result<Vector3<f64>> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!("{flag}: expected three comma-separated numbers, got '{s}'");
+    }
+    let mut v = [0.0; 3];
+    for (slot, p) in v.iter_mut().zip(&parts) {
+        *slot = p
+            .parse::<f64>()
+            .map_err(|_| anyhow!("{flag}: '{p}' is not a number"))?;
+        if !slot.is_finite() {
+            bail!("{flag}: '{p}' is not finite");
+        }
+    }
+    Ok(Vector3::from(v))
+}
+
+fn lagrange_matrices(
+    vehicle: Option<&Path>,
+    eta: &str,
+    eta_dot: &str,
+    printed: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let params = match vehicle {
+        None => VehicleParams::default(),
+        Some(p) => {
+            let text = read(p)?;
+            let name = p.display().to_string();
+            let src = Source {
+                name: &name,
+                text: &text,
+            };
+            src.parse::<VehicleFile>()?.params(&src)?
+        }
+    };
+    let eta = parse_triple("--eta", eta)?;
+    let eta_dot = parse_triple("--eta-dot", eta_dot)?;
+    let (m, c) = if printed {
+        let mm = params.mass_kg() / 4.0;
+        let l = params.arm_length_m();
+        (
+            lagrange::mass_matrix_eq22_printed(mm, l, &eta),
+            lagrange::coriolis_matrix_eq23_printed(mm, l, &eta, &eta_dot),
+        )
+    } else {
+        let i = params.inertia_kg_m2();
+        (
+            lagrange::mass_matrix(&i, &eta),
+            lagrange::coriolis_matrix(&i, &eta, &eta_dot),
+        )
+    };
+    writeln!(out, "{{\"M\":{},\"C\":{}}}", rows(&m), rows(&c))?;
+    Ok(())
+}
+
+fn bench(seconds: f64, out: &mut dyn Write) -> Result<()> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--seconds: must be > 0, got {seconds}");
+    }
+    let params = VehicleParams::default();
+    let cases = [
+        ("newton-euler-rk4", ModelKind::NewtonEuler, Integrator::Rk4),
+        (
+            "newton-euler-euler",
+            ModelKind::NewtonEuler,
+            Integrator::Euler,
+        ),
+        ("lagrange-rk4", ModelKind::Lagrange, Integrator::Rk4),
+        ("lagrange-euler", ModelKind::Lagrange, Integrator::Euler),
+        (
+            "lagrange-printed-rk4",
+            ModelKind::LagrangePrinted,
+            Integrator::Rk4,
+        ),
+    ];
+    let budget = Duration::from_secs_f64(seconds);
+    for (name, kind, integrator) in cases {
+        let mut s0 = hover_state(&params, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.01, -0.02, 0.03);
+        let hover = params.hover_rotor_speed_rad_s();
+        let inputs = [
+            [hover * 1.001, hover, hover * 0.999, hover],
+            [hover * 0.999, hover, hover * 1.001, hover],
+        ];
+        let fresh = Simulator::new(kind.build(params), integrator, 1e-3, &s0)
+            .map_err(|e| anyhow!("{e}"))?;
+        let start = Instant::now();
+        let mut steps: u64 = 0;
+        // Batches of 10 000 steps (10 s simulated) from the same start, with
+        // alternating small inputs, so every batch does the same work.
+        while start.elapsed() < budget {
+            let mut sim = fresh;
+            for i in 0..10_000 {
+                if i % 500 == 0 {
+                    sim.set_rotor_speeds(inputs[i / 500 % 2])
+                        .map_err(|e| anyhow!("{e}"))?;
+                }
+                sim.step().map_err(|e| anyhow!("{name}: {e}"))?;
+            }
+            steps += 10_000;
+            std::hint::black_box(sim.state_vector());
+        }
+        let sps = steps as f64 / start.elapsed().as_secs_f64();
+        writeln!(
+            out,
+            "{{\"name\":{},\"steps_per_second\":{}}}",
+            json!(name),
+            sps.round() as u64
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn repo_root() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn run_args(args: &[&str]) -> Result<String> {
+        let mut out = Vec::new();
+        run(args.iter().map(OsString::from), &mut out)?;
+        Ok(String::from_utf8(out)?)
+    }
+
+    #[track_caller]
+    fn check_ok(args: &[&str]) -> String {
+        match run_args(args) {
+            Ok(s) => s,
+            Err(e) => panic!("{args:?} failed: {e:#}"),
+        }
+    }
+
+    #[track_caller]
+    fn check_err(args: &[&str]) -> String {
+        match run_args(args) {
+            Ok(s) => panic!("{args:?} succeeded: {s}"),
+            Err(e) => {
+                let msg = format!("{e:#}");
+                assert!(!msg.contains('\n'), "not one line: {msg}");
+                msg
+            }
+        }
+    }
+
+    fn temp_file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("quadlab-cli-test-{}", std::process::id()));
+        assert!(std::fs::create_dir_all(&dir).is_ok());
+        let p = dir.join(name);
+        assert!(std::fs::write(&p, text).is_ok());
+        p
+    }
+
+    #[test]
+    fn version_and_help() {
+        assert_eq!(
+            check_ok(&["--version"]),
+            format!("quadlab {}\n", quadlab_core::VERSION)
+        );
+        assert!(check_ok(&["--help"]).contains("Usage: quadlab"));
+        assert!(check_ok(&[]).contains("Usage: quadlab"));
+        assert_eq!(
+            check_err(&["frob"]),
+            "unrecognized subcommand 'frob' (try 'quadlab --help')"
+        );
+    }
+
+    #[test]
+    fn simulate_writes_the_documented_csv() {
+        let p = repo_root().join("examples/scenarios/roll-step.toml");
+        let csv = check_ok(&["simulate", &p.to_string_lossy()]);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], "t,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,w1,w2,w3,w4");
+        // duration 1.5 s at dt 1 ms: rows for n = 0..=1500.
+        assert_eq!(lines.len(), 1 + 1501);
+        let row = |n: usize| -> Vec<f64> {
+            lines[1 + n]
+                .split(',')
+                .filter_map(|v| v.parse().ok())
+                .collect()
+        };
+        assert_eq!(
+            row(0),
+            vec![
+                0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 620.6, 620.6,
+                620.6, 620.6
+            ]
+        );
+        // The switch at t = 0.5 s is exactly at step 500, and t = 0.6 s at step 600.
+        assert_eq!(row(499)[13..], [620.6, 620.6, 620.6, 620.6]);
+        assert_eq!(row(500)[13..], [610.0, 620.6, 631.0, 620.6]);
+        assert_eq!(row(599)[13..], [610.0, 620.6, 631.0, 620.6]);
+        assert_eq!(row(600)[13..], [620.6, 620.6, 620.6, 620.6]);
+        for n in [0, 1, 600, 1500] {
+            assert_eq!(row(n)[0], n as f64 * 0.001);
+        }
+        // The roll torque made a positive roll rate p (eq. 9 row 1, paper-eq9 layout).
+        assert!(row(1500)[10] > 0.1 && row(1500)[7] > 0.1);
+        // --out writes the same bytes.
+        let out = std::env::temp_dir().join(format!("quadlab-cli-out-{}.csv", std::process::id()));
+        check_ok(&[
+            "simulate",
+            &p.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        assert_eq!(
+            std::fs::read_to_string(&out).ok().as_deref(),
+            Some(csv.as_str())
+        );
+    }
+
+    #[test]
+    fn every_example_scenario_runs() {
+        let Ok(dir) = std::fs::read_dir(repo_root().join("examples/scenarios")) else {
+            panic!("no examples")
+        };
+        let mut n = 0;
+        for entry in dir.flatten() {
+            let p = entry.path();
+            let name = p.to_string_lossy().to_string();
+            if name.ends_with("pitch-to-singularity.toml") {
+                let msg = check_err(&["simulate", &name, "--out", "/dev/null"]);
+                assert!(msg.contains("Euler-angle singularity at t = 0.5"), "{msg}");
+            } else {
+                check_ok(&["simulate", &name, "--out", "/dev/null"]);
+            }
+            n += 1;
+        }
+        assert!(n >= 4);
+    }
+
+    const BASE: &str = "model = \"newton-euler\"\ndt = 0.001\nduration = 0.01\n";
+    const INPUT: &str = "\n[[inputs]]\nt = 0.0\nrotor_speeds = [620.6, 620.6, 620.6, 620.6]\n";
+
+    #[track_caller]
+    fn check_scenario_error(body: &str, expected: &str) {
+        let p = temp_file("bad.toml", body);
+        let msg = check_err(&["simulate", &p.to_string_lossy()]);
+        let msg = msg
+            .split_once("bad.toml: ")
+            .map(|(_, m)| m.to_string())
+            .unwrap_or(msg);
+        assert_eq!(msg, expected);
+    }
+
+    #[test]
+    fn scenario_errors_name_key_and_line() {
+        check_scenario_error(
+            &format!("{BASE}\n[vehicle]\nmass = -1\n{INPUT}"),
+            "vehicle.mass: must be > 0, got -1 (line 6)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[vehicle]\npreset = \"x\"\ninertia = [1.0, 1.0, 3.0]\n{INPUT}"),
+            "vehicle.inertia: principal moments must satisfy the triangle inequality, got [1, 1, 3] (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[vehicle]\nmas = 1\n{INPUT}"),
+            "unknown field `mas`, expected one of `preset`, `mass`, `gravity`, `arm_length`, `thrust_coefficient`, `torque_coefficient`, `linear_drag`, `inertia`, `motors` (line 6)",
+        );
+        check_scenario_error(
+            &format!("model = \"nope\"\ndt = 0.001\nduration = 1.0\n{INPUT}"),
+            "model: unknown model 'nope', expected one of newton-euler, newton-euler-printed, lagrange, lagrange-printed (line 1)",
+        );
+        check_scenario_error(
+            &format!("dt = -0.001\nduration = 1.0\n{INPUT}"),
+            "dt: must be > 0, got -0.001 (line 1)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[[inputs]]\nt = 0.0\nrotor_speeds = [1.0, -5.0, 1.0, 1.0]\n"),
+            "inputs[0].rotor_speeds[1]: must be finite and >= 0, got -5 (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[[inputs]]\nt = 0.0\nrotor_speeds = [1.0, 1.0, 1.0]\n"),
+            "invalid length 3, expected an array of length 4 (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[[inputs]]\nt = 0.5\nrotor_speeds = [1.0, 1.0, 1.0, 1.0]\n"),
+            "inputs[0].t: the first input must start at t = 0, got 0.5 (line 6)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[[vehicle.motors]]\nposition = [0.0, 0.0]\nspin = \"ccw\"\n{INPUT}"),
+            "vehicle.motors: need exactly 4 [[vehicle.motors]] tables, got 1 (line 5)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[initial]\neuler = [0.0, 1.5707963, 0.0]\n{INPUT}"),
+            "initial.euler[1]: |theta| must be < 89.5 deg (ZYX singularity), got 1.5707963 (line 6)",
+        );
+        check_scenario_error("dt = 0.001\n", "missing field `duration` (line 1)");
+    }
+
+    #[test]
+    fn motor_errors_point_at_the_motor() {
+        let mut body = format!("{BASE}\n");
+        let positions = ["[0.0, -0.2]", "[0.2, 0.0]", "[0.0, 0.0]", "[-0.2, 0.0]"];
+        let spins = ["ccw", "cw", "ccw", "cw"];
+        for (p, s) in positions.iter().zip(spins) {
+            body.push_str(&format!(
+                "[[vehicle.motors]]\nposition = {p}\nspin = \"{s}\"\n"
+            ));
+        }
+        body.push_str(INPUT);
+        // Motor index 2 is the third table (lines 11–13): its position is on line 12.
+        check_scenario_error(
+            &body,
+            "vehicle.motors[2].position: must be finite and away from the centre of mass (line 12)",
+        );
+        let body =
+            body.replace("[0.0, 0.0]", "[0.0, 0.2]")
+                .replacen("spin = \"cw\"", "spin = \"up\"", 1);
+        check_scenario_error(
+            &body,
+            "vehicle.motors.spin: must be \"ccw\" or \"cw\", got 'up' (line 10)",
+        );
+    }
+
+    #[test]
+    fn dh_prints_table1_and_takes_negative_numbers() {
+        let out = check_ok(&["dh", "-0.3", "0.2", "-0.1"]);
+        assert_eq!(out, check_ok(&["dh", "--", "-0.3", "0.2", "-0.1"]));
+        assert!(out.starts_with("{\"rotation\":[["), "{out}");
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&out) else {
+            panic!("not JSON: {out}")
+        };
+        assert_eq!(v["frames"].as_array().map(Vec::len), Some(4));
+        let q = Vector3::new(-0.3, 0.2, -0.1);
+        let r = quadlab_core::dh::table1_rotation_eq15(&q);
+        for i in 0..3 {
+            for j in 0..3 {
+                let got = v["rotation"][i][j].as_f64().unwrap_or(f64::NAN);
+                // JSON keeps every digit of an f64; the engine and closed form differ by rounding.
+                assert!((got - r[(i, j)]).abs() < 1e-14);
+            }
+        }
+        assert_eq!(
+            check_err(&["dh", "1", "2"]),
+            "expected 3 joint values, got 2"
+        );
+    }
+
+    #[test]
+    fn dh_reads_a_table_file() {
+        let p = temp_file(
+            "arm.toml",
+            "[[links]]\na = 1.0\nname = \"shoulder\"\n[[links]]\na = 1.0\nalpha_deg = 90\n[[links]]\nd = 0.5\njoint = \"prismatic\"\n",
+        );
+        let out = check_ok(&[
+            "dh",
+            "1.5707963267948966",
+            "-1.5707963267948966",
+            "0.25",
+            "--table",
+            &p.to_string_lossy(),
+        ]);
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&out) else {
+            panic!("not JSON: {out}")
+        };
+        let t: Vec<f64> = (0..3)
+            .map(|i| v["translation"][i].as_f64().unwrap_or(f64::NAN))
+            .collect();
+        // Elbow at (0, 1, 0), tip at (1, 1, 0); then α = 90° turns the last z to −y: d = 0.75 along −y.
+        assert!(
+            (t[0] - 1.0).abs() < 1e-12 && (t[1] - 0.25).abs() < 1e-12 && t[2].abs() < 1e-12,
+            "{t:?}"
+        );
+        let bad = temp_file("bad-dh.toml", "[[links]]\njoint = \"ball\"\n");
+        let msg = check_err(&["dh", "0", "--table", &bad.to_string_lossy()]);
+        assert!(
+            msg.ends_with(
+                "links[0].joint: must be \"revolute\" or \"prismatic\", got 'ball' (line 2)"
+            ),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn lagrange_prints_m_and_c() {
+        let out = check_ok(&[
+            "lagrange",
+            "--eta",
+            "-0.1,0.2,0.3",
+            "--eta-dot",
+            "0.1,-0.2,0.3",
+        ]);
+        assert!(out.starts_with("{\"M\":[["), "{out}");
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&out) else {
+            panic!("not JSON")
+        };
+        let m = |i: usize, j: usize| v["M"][i][j].as_f64().unwrap_or(f64::NAN);
+        assert_eq!(m(0, 2), m(2, 0));
+        assert_eq!(m(0, 0), 4.856e-3); // M11 = Ixx.
+        let printed = check_ok(&[
+            "lagrange",
+            "--eta",
+            "-0.1,0.2,0.3",
+            "--eta-dot",
+            "0.1,-0.2,0.3",
+            "--printed",
+        ]);
+        let Ok(p) = serde_json::from_str::<serde_json::Value>(&printed) else {
+            panic!("not JSON")
+        };
+        assert_ne!(p["M"][0][2], p["M"][2][0]);
+        let vehicle = temp_file(
+            "vehicle.toml",
+            "[vehicle]\npreset = \"x\"\ninertia = [0.01, 0.01, 0.02]\n",
+        );
+        let out = check_ok(&[
+            "lagrange",
+            "--vehicle",
+            &vehicle.to_string_lossy(),
+            "--eta",
+            "0,0,0",
+            "--eta-dot",
+            "0,0,0",
+        ]);
+        assert_eq!(
+            out,
+            "{\"M\":[[0.01,0.0,0.0],[0.0,0.01,0.0],[0.0,0.0,0.02]],\"C\":[[0.0,0.0,0.0],[0.0,0.0,0.0],[0.0,0.0,0.0]]}\n"
+        );
+        assert_eq!(
+            check_err(&["lagrange", "--eta", "1,2", "--eta-dot", "0,0,0"]),
+            "--eta: expected three comma-separated numbers, got '1,2'"
+        );
+    }
+
+    #[test]
+    fn bench_prints_one_json_line_per_case() {
+        let out = check_ok(&["bench", "--seconds", "0.001"]);
+        let names: Vec<String> = out
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter(|v| v["steps_per_second"].as_u64().is_some_and(|n| n > 0))
+            .filter_map(|v| v["name"].as_str().map(String::from))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "newton-euler-rk4",
+                "newton-euler-euler",
+                "lagrange-rk4",
+                "lagrange-euler",
+                "lagrange-printed-rk4"
+            ]
+        );
+    }
+}
