@@ -677,6 +677,32 @@ mod tests {
         );
     }
 
+    /// The TOML blocks of `docs/scenarios.md`, in order.
+    fn doc_toml_blocks() -> Vec<String> {
+        let Ok(doc) = std::fs::read_to_string(repo_root().join("docs/scenarios.md")) else {
+            panic!("no docs")
+        };
+        doc.split("```toml\n")
+            .skip(1)
+            .filter_map(|b| b.split_once("```").map(|(t, _)| t.to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn docs_examples_are_valid() {
+        let blocks = doc_toml_blocks();
+        assert_eq!(
+            blocks.len(),
+            2,
+            "expected the scenario and DH table examples"
+        );
+        let scenario = temp_file("doc-scenario.toml", &blocks[0]);
+        let csv = check_ok(&["simulate", &scenario.to_string_lossy()]);
+        assert_eq!(csv.lines().count(), 1 + 2001);
+        let table = temp_file("doc-table.toml", &blocks[1]);
+        check_ok(&["dh", "0.1", "--table", &table.to_string_lossy()]);
+    }
+
     #[test]
     fn bench_prints_one_json_line_per_case() {
         let out = check_ok(&["bench", "--seconds", "0.001"]);
