@@ -2,19 +2,15 @@
 
 use std::process::{Command, Output};
 
-fn quadlab(args: &[&str]) -> Output {
-    match Command::new(env!("CARGO_BIN_EXE_quadlab"))
+fn quadlab(args: &[&str]) -> std::io::Result<Output> {
+    Command::new(env!("CARGO_BIN_EXE_quadlab"))
         .args(args)
         .output()
-    {
-        Ok(o) => o,
-        Err(e) => panic!("cannot run quadlab: {e}"),
-    }
 }
 
 #[test]
 fn version_exits_zero() {
-    let o = quadlab(&["--version"]);
+    let o = quadlab(&["--version"]).expect("run quadlab");
     assert!(o.status.success());
     assert_eq!(
         String::from_utf8_lossy(&o.stdout),
@@ -49,7 +45,7 @@ fn bad_input_is_one_line_and_exit_2_never_a_panic() {
         (&["frob"], "unrecognized subcommand"),
     ];
     for (args, expected) in cases {
-        let o = quadlab(args);
+        let o = quadlab(args).expect("run quadlab");
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
@@ -63,7 +59,7 @@ fn bad_input_is_one_line_and_exit_2_never_a_panic() {
 
 #[test]
 fn negative_joint_values_are_plain_arguments() {
-    let o = quadlab(&["dh", "-0.3", "-0.2", "-0.1"]);
+    let o = quadlab(&["dh", "-0.3", "-0.2", "-0.1"]).expect("run quadlab");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("{\"rotation\":"));
 }
