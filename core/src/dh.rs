@@ -246,6 +246,14 @@ pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-q.z, q.y + core::f64::consts::FRAC_PI_2, q.x)
 }
 
+/// Joint values that make Table 1 reproduce the ZYX attitude `euler` =
+/// (φ, θ, ψ) [rad] of eq. (1): q = (ψ, θ − 90°, −φ), with
+/// `table1_rotation_eq15(q) · Ry(+90°) = R_zyx(φ, θ, ψ)`. The inverse of
+/// [`zyx_equivalent_of_table1`].
+pub fn table1_joints_for_zyx(euler: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(euler.z, euler.y - core::f64::consts::FRAC_PI_2, -euler.x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,6 +388,16 @@ mod tests {
             let e = zyx_equivalent_of_table1(&q);
             let zyx = Rotation3::from_euler_angles(e.x, e.y, e.z) * ry_minus_90;
             assert!((table1_rotation_eq15(&q) - zyx.matrix()).norm() < 1e-13);
+            // And back: Table 1 driven by q(φ, θ, ψ), times Ry(+90°), is eq. (1).
+            let q_back = table1_joints_for_zyx(&e);
+            assert!((q_back - q).norm() < 1e-15);
+            let ry_plus_90 = ry_minus_90.inverse();
+            assert!(
+                (table1_rotation_eq15(&q_back) * ry_plus_90.matrix()
+                    - Rotation3::from_euler_angles(e.x, e.y, e.z).matrix())
+                .norm()
+                    < 1e-13
+            );
             // Reading the labels literally (q1 = pitch θ, q2 = roll φ, q3 = yaw ψ) is wrong.
             let literal = Rotation3::from_euler_angles(q.y, q.x, q.z);
             assert!((table1_rotation_eq15(&q) - literal.matrix()).norm() > 1e-3);

@@ -635,6 +635,41 @@ mod tests {
         assert!((a.z + 2.0 * p.gravity_m_s2()).abs() < 1e-13, "a = {a}");
     }
 
+    /// A level vehicle hovering while it yaws must stay in place. With eq.
+    /// (24) as printed (printed R, η̇ = W ω) it slides sideways.
+    #[test]
+    fn yawing_hover_stays_put_only_with_corrected_equations() {
+        use crate::integrate::Integrator;
+        let p = VehicleParams::default();
+        let mut s0 = crate::sim::hover_state(&p, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.0, 0.0, 1.0);
+        let drift = |equations| {
+            let model = NewtonEuler {
+                params: p,
+                equations,
+            };
+            let Ok(mut x) = model.vector_from_state(&s0) else {
+                panic!("vector")
+            };
+            let w = model.wrench(&s0.rotor_speeds);
+            for _ in 0..2000 {
+                let Ok(next) = Integrator::Rk4.step(&model, &x, &w, 1e-3) else {
+                    panic!("step")
+                };
+                x = next;
+            }
+            x[0].abs().max(x[1].abs())
+        };
+        // Corrected: R's third column stays (0, 0, 1) while ψ turns; rounding only.
+        assert!(drift(Equations::Corrected) < 1e-12);
+        // Printed: r13 = CψSθCφ − SψCφ = −sin ψ at φ = θ = 0, a sideways thrust.
+        assert!(
+            drift(Equations::Printed) > 0.1,
+            "{}",
+            drift(Equations::Printed)
+        );
+    }
+
     #[test]
     fn eq13_matches_eulers_equations() {
         // ω × Iω term: for ω along a principal axis it vanishes.
