@@ -33,7 +33,7 @@ fn expected_backend() -> Option<&'static str> {
     }
 }
 
-async fn gpu_on_new_canvas() -> GpuContext {
+async fn gpu_on_new_canvas() -> (GpuContext, web_sys::HtmlCanvasElement) {
     let document = web_sys::window().unwrap().document().unwrap();
     let canvas: web_sys::HtmlCanvasElement = document
         .create_element("canvas")
@@ -43,16 +43,19 @@ async fn gpu_on_new_canvas() -> GpuContext {
     canvas.set_width(WIDTH);
     canvas.set_height(HEIGHT);
     document.body().unwrap().append_child(&canvas).unwrap();
-    let gpu = init_for_canvas(canvas, wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL)
-        .await
-        .unwrap_or_else(|e| panic!("GPU set-up failed: {e}"));
+    let gpu = init_for_canvas(
+        canvas.clone(),
+        wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL,
+    )
+    .await
+    .unwrap_or_else(|e| panic!("GPU set-up failed: {e}"));
     console_log!(
         "render_web: backend {}, surface format {:?}, adapter {:?}",
         gpu.backend_name(),
         gpu.format(),
         gpu.adapter.get_info()
     );
-    gpu
+    (gpu, canvas)
 }
 
 fn hover_state() -> State {
@@ -88,7 +91,7 @@ async fn render(gpu: &GpuContext, renderer: &mut Renderer, state: &State) -> Vec
 
 #[wasm_bindgen_test]
 async fn quadcopter_renders_reads_back_and_presents() {
-    let mut gpu = gpu_on_new_canvas().await;
+    let (mut gpu, _canvas) = gpu_on_new_canvas().await;
     match expected_backend() {
         Some(expected) => assert_eq!(gpu.backend_name(), expected, "wrong graphics backend"),
         None => assert!(
@@ -126,4 +129,72 @@ async fn quadcopter_renders_reads_back_and_presents() {
     assert!(presented >= 1, "no frame was presented to the canvas");
     assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
     assert_eq!(gpu.device_lost(), None);
+}
+
+/// Wait on the browser's event loop.
+async fn sleep_ms(ms: i32) {
+    let promise = js_sys::Promise::new(&mut |resolve, _| {
+        web_sys::window()
+            .unwrap()
+            .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
+            .unwrap();
+    });
+    wasm_bindgen_futures::JsFuture::from(promise).await.unwrap();
+}
+
+/// Lose the canvas's WebGL2 context the way a browser does (the
+/// `WEBGL_lose_context` extension fires `webglcontextlost`).
+fn lose_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
+    use js_sys::{Function, Reflect};
+    // The context wgpu created: the same type returns the same object.
+    let context = canvas.get_context("webgl2").unwrap().unwrap();
+    let get_extension: Function = Reflect::get(&context, &"getExtension".into())
+        .unwrap()
+        .dyn_into()
+        .unwrap();
+    let extension = get_extension
+        .call1(&context, &"WEBGL_lose_context".into())
+        .unwrap();
+    let lose: Function = Reflect::get(&extension, &"loseContext".into())
+        .unwrap()
+        .dyn_into()
+        .unwrap();
+    lose.call0(&extension).unwrap();
+}
+
+/// "A lost GPU device is recreated, or explained": a lost device (WebGPU:
+/// destroyed; WebGL2: context lost) is reported through
+/// `GpuContext::device_lost` with a message, and a fresh context on a new
+/// canvas renders again. Runs after the test above (declaration order),
+/// and accepts either backend for the fresh context: Chrome may refuse a
+/// WebGPU adapter right after a lost device.
+#[wasm_bindgen_test]
+async fn a_lost_device_is_reported_and_a_new_context_renders() {
+    let (gpu, canvas) = gpu_on_new_canvas().await;
+    assert_eq!(gpu.device_lost(), None);
+    match gpu.backend_name() {
+        "WebGL2" => lose_webgl_context(&canvas),
+        _ => gpu.device.destroy(),
+    }
+    let mut message = None;
+    for _ in 0..300 {
+        message = gpu.device_lost();
+        if message.is_some() {
+            break;
+        }
+        sleep_ms(10).await;
+    }
+    let message = message.expect("the loss was not reported within 3 s");
+    console_log!("render_web: {message}");
+    assert!(message.contains("lost"), "{message}");
+    drop(gpu);
+
+    let (gpu, _canvas) = gpu_on_new_canvas().await;
+    let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
+    let rgba = render(&gpu, &mut renderer, &hover_state()).await;
+    let stats = probe::frame_stats(&rgba, WIDTH, HEIGHT);
+    assert!(
+        stats.body_count > 200,
+        "no body after re-creation: {stats:?}"
+    );
 }

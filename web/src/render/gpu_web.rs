@@ -3,6 +3,9 @@
 
 use std::sync::{Arc, Mutex};
 
+use wasm_bindgen::JsCast;
+use wasm_bindgen::closure::Closure;
+
 use super::renderer::Renderer;
 use super::{GpuError, backend_label, required_limits};
 
@@ -12,6 +15,37 @@ type LostHook = Box<dyn Fn(&str) + Send + 'static>;
 struct LostState {
     message: Option<String>,
     hook: Option<LostHook>,
+}
+
+/// Record the first loss message (later ones add nothing), log it, and
+/// call the hook.
+fn record_lost(lost: &Mutex<LostState>, text: String) {
+    let mut state = lock(lost);
+    if state.message.is_some() {
+        return;
+    }
+    web_sys::console::error_1(&text.as_str().into());
+    if let Some(hook) = &state.hook {
+        hook(&text);
+    }
+    state.message = Some(text);
+}
+
+/// The canvas's `webglcontextlost` listener, removed on drop. wgpu's WebGL2
+/// backend does not report a lost context as a lost device, so the view
+/// listens for it itself.
+struct ContextLostListener {
+    canvas: web_sys::HtmlCanvasElement,
+    closure: Closure<dyn FnMut(web_sys::Event)>,
+}
+
+impl Drop for ContextLostListener {
+    fn drop(&mut self) {
+        let _ = self.canvas.remove_event_listener_with_callback(
+            "webglcontextlost",
+            self.closure.as_ref().unchecked_ref(),
+        );
+    }
 }
 
 /// What happened to one frame in [`GpuContext::present`].
@@ -25,22 +59,27 @@ pub enum FrameOutcome {
 }
 
 /// A device, its queue and a configured surface on one canvas.
+///
+/// Fields drop in order: surface, device and queue before the adapter and
+/// the instance (dropping the instance first makes Dawn report the device
+/// as lost).
 pub struct GpuContext {
-    /// The wgpu instance (needed to recreate the surface).
-    pub instance: wgpu::Instance,
-    /// The adapter in use.
-    pub adapter: wgpu::Adapter,
-    /// The device.
-    pub device: wgpu::Device,
-    /// Its queue.
-    pub queue: wgpu::Queue,
     /// The canvas surface.
     pub surface: wgpu::Surface<'static>,
     /// The surface configuration in use (format, size in device pixels).
     pub config: wgpu::SurfaceConfiguration,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter in use.
+    pub adapter: wgpu::Adapter,
+    /// The wgpu instance (needed to recreate the surface).
+    pub instance: wgpu::Instance,
     lost: Arc<Mutex<LostState>>,
     last_error: Arc<Mutex<Option<String>>>,
     reconfigure: bool,
+    _context_lost_listener: Option<ContextLostListener>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -70,7 +109,7 @@ pub async fn init_for_canvas(
     let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
     // The surface first: a WebGL2 adapter exists only for a surface.
     let surface = instance
-        .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+        .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
         .map_err(|e| GpuError::Surface(e.to_string()))?;
     let adapter = instance
         .request_adapter(&wgpu::RequestAdapterOptions {
@@ -98,14 +137,26 @@ pub async fn init_for_canvas(
     let lost = Arc::new(Mutex::new(LostState::default()));
     let lost_in_callback = Arc::clone(&lost);
     device.set_device_lost_callback(move |reason, message| {
-        let text = format!("the graphics device was lost ({reason:?}): {message}");
-        web_sys::console::error_1(&text.as_str().into());
-        let mut state = lock(&lost_in_callback);
-        if let Some(hook) = &state.hook {
-            hook(&text);
-        }
-        state.message = Some(text);
+        record_lost(
+            &lost_in_callback,
+            format!("the graphics device was lost ({reason:?}): {message}"),
+        );
     });
+    let context_lost_listener = if adapter.get_info().backend == wgpu::Backend::Gl {
+        let lost_in_listener = Arc::clone(&lost);
+        let closure = Closure::<dyn FnMut(web_sys::Event)>::new(move |_event: web_sys::Event| {
+            record_lost(
+                &lost_in_listener,
+                "the graphics device was lost: the WebGL2 context was lost".to_owned(),
+            );
+        });
+        canvas
+            .add_event_listener_with_callback("webglcontextlost", closure.as_ref().unchecked_ref())
+            .ok()
+            .map(|()| ContextLostListener { canvas, closure })
+    } else {
+        None
+    };
     // The default handler panics; a browser app logs and carries on.
     let last_error = Arc::new(Mutex::new(None));
     let last_error_in_handler = Arc::clone(&last_error);
@@ -116,15 +167,16 @@ pub async fn init_for_canvas(
     }));
 
     Ok(GpuContext {
-        instance,
-        adapter,
-        device,
-        queue,
         surface,
         config,
+        device,
+        queue,
+        adapter,
+        instance,
         lost,
         last_error,
         reconfigure: false,
+        _context_lost_listener: context_lost_listener,
     })
 }
 
@@ -160,7 +212,8 @@ impl GpuContext {
         }
     }
 
-    /// The device-lost message, once the device is lost. Check it every
+    /// The device-lost message, once the device is lost (a WebGPU device
+    /// lost or destroyed, or the WebGL2 context lost). Check it every
     /// frame: when it is `Some`, drop this context and call
     /// [`init_for_canvas`] again on a fresh canvas, or show the message.
     pub fn device_lost(&self) -> Option<String> {
