@@ -29,6 +29,8 @@ pub mod state;
 #[cfg(test)]
 mod testutil;
 
+/// The nalgebra this crate's types use, so that shells need not pin their own.
+pub use nalgebra;
 pub use params::{
     LayoutPreset, Motor, MotorLayout, ParamError, Spin, VehicleParams, VehiclePreset, VehicleSpec,
 };
