@@ -251,3 +251,53 @@ fn body_is_drawn_where_the_camera_projects_it() {
     // (≈ 250 px/m, body 0.15 m long).
     assert!(error < 6.0, "body drawn {error} px from its projection");
 }
+
+/// Another rotor layout re-shapes the arms (same buffer size), and a
+/// non-finite state keeps the last pose instead of failing.
+#[test]
+fn layout_changes_and_bad_states_are_drawn_safely() {
+    let gpu = gpu();
+    let mut renderer = Renderer::init(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8UnormSrgb,
+        WIDTH,
+        HEIGHT,
+    );
+    let state = hover_state();
+    let camera = camera_on(&state);
+    let frame = |renderer: &Renderer| {
+        pollster::block_on(render_to_rgba(
+            &gpu.device,
+            &gpu.queue,
+            renderer,
+            WIDTH,
+            HEIGHT,
+        ))
+        .expect("render")
+    };
+    let default_scene = SceneInput::new(state);
+    renderer.update(&gpu.queue, &default_scene, &camera, 0.0);
+    let default_rgba = frame(&renderer);
+
+    let mut wide = default_scene;
+    wide.layout = quadlab_web::render::RotorLayout::x_layout(0.32);
+    renderer.update(&gpu.queue, &wide, &camera, 0.0);
+    let wide_rgba = frame(&renderer);
+    let changed = default_rgba
+        .chunks_exact(4)
+        .zip(wide_rgba.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    assert!(changed > 200, "longer arms changed only {changed} pixels");
+
+    let mut broken = wide;
+    broken.state.euler.x = f64::NAN;
+    broken.state.position.z = f64::INFINITY;
+    renderer.update(&gpu.queue, &broken, &camera, 0.0);
+    assert_eq!(
+        frame(&renderer),
+        wide_rgba,
+        "a NaN state must keep the last pose"
+    );
+}

@@ -43,8 +43,9 @@ impl RotorLayout {
     pub const DEFAULT_ARM_LENGTH_M: f32 = 0.225;
 
     /// An X layout with arms at ±45° and ±135° from body +x, each `arm_length_m`
-    /// long, numbered like PX4's "Quadrotor X": motor 1 front-right (CCW),
-    /// motor 2 rear-left (CCW), motor 3 front-left (CW), motor 4 rear-right (CW).
+    /// long, numbered like `quadlab_core::LayoutPreset::X`: motor 1
+    /// front-right, 2 front-left, 3 rear-left, 4 rear-right; motors 1 and 3
+    /// CCW, 2 and 4 CW.
     pub fn x_layout(arm_length_m: f32) -> Self {
         let at = |deg: f32, spin| {
             let a = deg.to_radians();
@@ -56,10 +57,25 @@ impl RotorLayout {
         Self {
             rotors: [
                 at(-45.0, Spin::Ccw),
-                at(135.0, Spin::Ccw),
                 at(45.0, Spin::Cw),
+                at(135.0, Spin::Ccw),
                 at(-135.0, Spin::Cw),
             ],
+        }
+    }
+}
+
+impl From<&quadlab_core::MotorLayout> for RotorLayout {
+    /// The renderer's copy of a core motor layout (f64 → f32).
+    fn from(layout: &quadlab_core::MotorLayout) -> Self {
+        Self {
+            rotors: layout.motors.map(|motor| RotorGeom {
+                position_in_body_m: motor.position_m.map(|v| v as f32),
+                spin: match motor.spin {
+                    quadlab_core::Spin::Cw => Spin::Cw,
+                    quadlab_core::Spin::Ccw => Spin::Ccw,
+                },
+            }),
         }
     }
 }
@@ -86,6 +102,29 @@ impl SceneInput {
         Self {
             state,
             layout: RotorLayout::default(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadlab_core::{LayoutPreset, MotorLayout};
+
+    #[test]
+    fn default_layout_is_cores_x_preset() {
+        let core_x = MotorLayout::preset(
+            LayoutPreset::X,
+            f64::from(RotorLayout::DEFAULT_ARM_LENGTH_M),
+        );
+        let from_core = RotorLayout::from(&core_x);
+        let default = RotorLayout::default();
+        for (a, b) in from_core.rotors.iter().zip(&default.rotors) {
+            assert_eq!(a.spin, b.spin);
+            for (p, q) in a.position_in_body_m.iter().zip(&b.position_in_body_m) {
+                // L·cos 45° in f32 from two routes: a few ulp.
+                assert!((p - q).abs() < 1e-6, "{a:?} vs {b:?}");
+            }
         }
     }
 }
