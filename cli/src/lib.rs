@@ -444,9 +444,14 @@ mod tests {
         assert_eq!(row(500)[13..], [610.0, 620.6, 631.0, 620.6]);
         assert_eq!(row(599)[13..], [610.0, 620.6, 631.0, 620.6]);
         assert_eq!(row(600)[13..], [620.6, 620.6, 620.6, 620.6]);
-        for n in [0, 1, 600, 1500] {
-            assert_eq!(row(n)[0], n as f64 * 0.001);
+        for n in 0..=1500 {
+            // t = n / 1000 exactly as written: shortest decimal, no 0.009000000000000001.
+            assert_eq!(
+                lines[1 + n].split(',').next(),
+                Some(format!("{}", n as f64 / 1000.0).as_str())
+            );
         }
+        assert!(lines[10].starts_with("0.009,"));
         // The roll torque made a positive roll rate p (eq. 9 row 1, paper-eq9 layout).
         assert!(row(1500)[10] > 0.1 && row(1500)[7] > 0.1);
         // --out writes the same bytes.

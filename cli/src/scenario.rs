@@ -379,6 +379,17 @@ impl Scenario {
         .map_err(|e| anyhow!("{e}"))
     }
 
+    /// t = n·dt [s], computed as n / (1/dt) when 1/dt is a whole number (as
+    /// for dt = 0.001), so that the CSV shows 0.009 rather than 0.009000000000000001.
+    pub fn time_of_step(&self, n: u64) -> f64 {
+        let rate = 1.0 / self.dt_s;
+        if (rate - rate.round()).abs() < 1e-9 * rate {
+            n as f64 / rate.round()
+        } else {
+            n as f64 * self.dt_s
+        }
+    }
+
     /// Runs the scenario, writing CSV to `out`. Rows already written stay
     /// written if the run stops early; the error names time and variable.
     pub fn run(&self, out: &mut dyn Write) -> Result<()> {
@@ -393,7 +404,7 @@ impl Scenario {
                 sim.set_rotor_speeds(*w).map_err(|e| anyhow!("{e}"))?;
                 next_input += 1;
             }
-            write_row(out, n as f64 * self.dt_s, &sim.state()).context("writing output")?;
+            write_row(out, self.time_of_step(n), &sim.state()).context("writing output")?;
             if n < self.n_steps {
                 sim.step().map_err(|e| anyhow!("{e}"))?;
             }

@@ -76,3 +76,51 @@ fn every_model_hovers_every_preset() {
         }
     }
 }
+
+/// `step()` cannot allocate: quadlab-core never names the `alloc` crate or
+/// its types, and builds for thumbv7em-none-eabihf with no allocator at all
+/// (CI stage `core-thumbv7em`), where a hidden `alloc` use would not link.
+#[test]
+fn core_sources_do_not_use_alloc() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+    let entries = std::fs::read_dir(&dir);
+    assert!(entries.is_ok(), "cannot read {}", dir.display());
+    let mut sources = Vec::new();
+    for entry in entries.into_iter().flatten().flatten() {
+        let path = entry.path();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        sources.push((
+            path.file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default(),
+            text,
+        ));
+    }
+    assert!(
+        sources.len() >= 9,
+        "only {} files in core/src",
+        sources.len()
+    );
+    for (name, text) in sources {
+        for (line_idx, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for forbidden in [
+                "extern crate alloc",
+                "alloc::",
+                "Vec<",
+                "vec!",
+                "Box<",
+                "String",
+                "format!",
+                "DMatrix",
+                "DVector",
+            ] {
+                assert!(
+                    !code.contains(forbidden),
+                    "core/src/{name}:{}: uses {forbidden}",
+                    line_idx + 1
+                );
+            }
+        }
+    }
+}
