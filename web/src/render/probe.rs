@@ -14,6 +14,19 @@ pub fn is_body_colour(px: [u8; 4]) -> bool {
     r >= 110 && r >= g + 40 && g >= b + 35
 }
 
+/// Is this sRGB-encoded pixel a lit clockwise rotor (dark blue)? The blue
+/// z axes have much more red, the grid is grey.
+pub fn is_cw_rotor_colour(px: [u8; 4]) -> bool {
+    let [r, g, b, _] = px.map(i32::from);
+    r < 40 && b > 80 && b >= g + 30
+}
+
+/// Is this sRGB-encoded pixel a lit counter-clockwise rotor (pale cream)?
+pub fn is_ccw_rotor_colour(px: [u8; 4]) -> bool {
+    let [r, g, b, _] = px.map(i32::from);
+    r > 150 && g > 140 && b > 90 && r >= b + 20 && (r - g).abs() < 30
+}
+
 /// The background colour as sRGB-encoded bytes.
 pub fn background_rgb() -> [u8; 3] {
     BACKGROUND_LINEAR.map(|c| {
@@ -62,6 +75,10 @@ pub struct FrameStats {
     /// Fraction of background pixels in each 8×8 corner patch (top left,
     /// top right, bottom left, bottom right).
     pub corner_background: [f32; 4],
+    /// Pixels of the clockwise rotor colour.
+    pub cw_rotor_count: usize,
+    /// Pixels of the counter-clockwise rotor colour.
+    pub ccw_rotor_count: usize,
 }
 
 /// Measure one image.
@@ -90,7 +107,14 @@ pub fn frame_stats(rgba: &[u8], width: u32, height: u32) -> FrameStats {
             .count();
         bg as f32 / (patch * patch).max(1) as f32
     };
+    let count = |class: fn([u8; 4]) -> bool| {
+        rgba.chunks_exact(4)
+            .filter(|px| class([px[0], px[1], px[2], px[3]]))
+            .count()
+    };
     FrameStats {
+        cw_rotor_count: count(is_cw_rotor_colour),
+        ccw_rotor_count: count(is_ccw_rotor_colour),
         body_count: n,
         body_centroid: centroid,
         body_in_centre: centre,
@@ -124,7 +148,8 @@ pub struct PairReport {
 ///
 /// * hover: at least 0.4 % of the pixels are body orange, at least 80 % of
 ///   them in the central third, and the centroid is within 10 % of the
-///   image size of the centre;
+///   image size of the centre; both rotor colours (CW blue, CCW cream) show
+///   on at least 0.05 % of the pixels each;
 /// * both: every 8×8 corner patch is at least 75 % background;
 /// * tilted: the body is still visible, and the body pixels moved: the
 ///   body masks differ in at least 25 % of the hover body pixel count, and
@@ -172,6 +197,9 @@ pub fn check_hover_and_tilt(
     if r.hover.body_in_centre * 5 < r.hover.body_count * 4 {
         return fail("hover: body pixels are not near the centre (< 80 % in the central third)");
     }
+    if r.hover.cw_rotor_count * 2000 < n_pixels || r.hover.ccw_rotor_count * 2000 < n_pixels {
+        return fail("hover: a rotor colour (CW blue or CCW cream) is missing");
+    }
     let (cx, cy) = r.hover.body_centroid;
     if (cx - width as f32 / 2.0).abs() > 0.1 * width as f32
         || (cy - height as f32 / 2.0).abs() > 0.1 * height as f32
@@ -209,6 +237,12 @@ mod tests {
         assert!(!is_body_colour([97, 97, 100, 255]));
         assert!(!is_body_colour([0, 110, 180, 255]));
         assert!(!is_body_colour([240, 230, 190, 255]));
+        // Rotors: CW blue and CCW cream, lit; neither is the z axis or body.
+        assert!(is_cw_rotor_colour([0, 115, 180, 255]));
+        assert!(!is_cw_rotor_colour([89, 124, 255, 255]));
+        assert!(is_ccw_rotor_colour([239, 231, 195, 255]));
+        assert!(!is_ccw_rotor_colour([240, 150, 40, 255]));
+        assert!(!is_cw_rotor_colour([240, 150, 40, 255]));
         let [r, g, b] = background_rgb();
         assert!(!is_body_colour([r, g, b, 255]));
         assert!(is_background([r, g, b, 255]));
