@@ -8,7 +8,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::Vector3;
 use quadlab_core::integrate::Integrator;
 use quadlab_core::params::{
-    LayoutPreset, Motor, MotorLayout, Spin, VehicleParams, VehiclePreset, VehicleSpec,
+    LayoutPreset, Motor, MotorLayout, ParamError, Spin, VehicleParams, VehiclePreset, VehicleSpec,
 };
 use quadlab_core::sim::{MAX_ABS_PITCH_RAD, ModelKind, Simulator};
 use quadlab_core::state::{N_MOTORS, State};
@@ -172,26 +172,22 @@ pub fn vehicle_params(src: &Source, v: &VehicleTable) -> Result<VehicleParams> {
         }
     }
     VehicleParams::new(spec).map_err(|e| {
-        let field = e.field();
-        let span = match field {
-            "mass" => v.mass.as_ref().map(Spanned::span),
-            "gravity" => v.gravity.as_ref().map(Spanned::span),
-            "arm_length" => v.arm_length.as_ref().map(Spanned::span),
-            "thrust_coefficient" => v.thrust_coefficient.as_ref().map(Spanned::span),
-            "torque_coefficient" => v.torque_coefficient.as_ref().map(Spanned::span),
-            "linear_drag" => v.linear_drag.as_ref().map(Spanned::span),
-            f if f.starts_with("inertia") => v.inertia.as_ref().map(Spanned::span),
-            f if f.starts_with("motors[") => {
-                let idx = f
-                    .as_bytes()
-                    .get(7)
-                    .map(|b| usize::from(b.saturating_sub(b'0')));
-                v.motors.as_ref().and_then(|m| {
-                    idx.and_then(|i| m.get_ref().get(i))
-                        .map(|m| m.position.span())
-                })
-            }
-            _ => v.motors.as_ref().map(Spanned::span),
+        let span = match e {
+            ParamError::MotorPosition { motor_idx } => v
+                .motors
+                .as_ref()
+                .and_then(|m| m.get_ref().get(motor_idx))
+                .map(|m| m.position.span()),
+            ParamError::SingularLayout => v.motors.as_ref().map(Spanned::span),
+            _ => match e.field() {
+                "mass" => v.mass.as_ref().map(Spanned::span),
+                "gravity" => v.gravity.as_ref().map(Spanned::span),
+                "arm_length" => v.arm_length.as_ref().map(Spanned::span),
+                "thrust_coefficient" => v.thrust_coefficient.as_ref().map(Spanned::span),
+                "torque_coefficient" => v.torque_coefficient.as_ref().map(Spanned::span),
+                "linear_drag" => v.linear_drag.as_ref().map(Spanned::span),
+                _ => v.inertia.as_ref().map(Spanned::span),
+            },
         };
         match span {
             Some(span) => anyhow!("{}: vehicle.{e} {}", src.name, src.at(&span)),

@@ -23,22 +23,22 @@ pub const MAX_DH_LINKS: usize = 8;
 /// Kind of joint of a DH link.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JointKind {
-    /// The joint variable adds to θ [rad].
+    /// The joint variable adds to θ \[rad\].
     Revolute,
-    /// The joint variable adds to d [m].
+    /// The joint variable adds to d \[m\].
     Prismatic,
 }
 
 /// One row of a DH table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhLink {
-    /// Offset d along the previous z [m] (plus the joint variable if prismatic).
+    /// Offset d along the previous z \[m\] (plus the joint variable if prismatic).
     pub d_m: f64,
-    /// Length a along the new x [m].
+    /// Length a along the new x \[m\].
     pub a_m: f64,
-    /// Angle θ about the previous z [rad] (plus the joint variable if revolute).
+    /// Angle θ about the previous z \[rad\] (plus the joint variable if revolute).
     pub theta_rad: f64,
-    /// Twist α about the new x [rad].
+    /// Twist α about the new x \[rad\].
     pub alpha_rad: f64,
     /// Joint kind.
     pub joint: JointKind,
@@ -239,7 +239,7 @@ pub fn table1_rotation_eq15(q: &Vector3<f64>) -> Matrix3<f64> {
     r
 }
 
-/// The ZYX angles (φ, θ, ψ) [rad] and the constant tool rotation that
+/// The ZYX angles (φ, θ, ψ) \[rad\] and the constant tool rotation that
 /// reproduce Table 1: `table1_rotation_eq15(q) = R_zyx(φ, θ, ψ) · Ry(−90°)`
 /// with φ = −q3, θ = q2 + 90°, ψ = q1. Returns (φ, θ, ψ).
 pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
@@ -247,7 +247,7 @@ pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
 }
 
 /// Joint values that make Table 1 reproduce the ZYX attitude `euler` =
-/// (φ, θ, ψ) [rad] of eq. (1): q = (ψ, θ − 90°, −φ), with
+/// (φ, θ, ψ) \[rad\] of eq. (1): q = (ψ, θ − 90°, −φ), with
 /// `table1_rotation_eq15(q) · Ry(+90°) = R_zyx(φ, θ, ψ)`. The inverse of
 /// [`zyx_equivalent_of_table1`].
 pub fn table1_joints_for_zyx(euler: &Vector3<f64>) -> Vector3<f64> {

@@ -35,7 +35,7 @@ impl Integrator {
         }
     }
 
-    /// One step of `dt_s` [s] from `x` under the constant `wrench`.
+    /// One step of `dt_s` \[s\] from `x` under the constant `wrench`.
     #[inline]
     pub fn step<D: Dynamics>(
         self,
@@ -51,7 +51,7 @@ impl Integrator {
     }
 }
 
-/// One classical RK4 step of `dt_s` [s].
+/// One classical RK4 step of `dt_s` \[s\].
 #[inline]
 pub fn rk4_step<D: Dynamics>(
     model: &D,
@@ -67,7 +67,7 @@ pub fn rk4_step<D: Dynamics>(
     Ok(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
 }
 
-/// One explicit Euler step of `dt_s` [s].
+/// One explicit Euler step of `dt_s` \[s\].
 #[inline]
 pub fn euler_step<D: Dynamics>(
     model: &D,
@@ -87,7 +87,7 @@ pub enum SolverError {
     /// The step size fell below `h_min_s` at time `t_s` (stiff or diverging).
     #[error("step size underflow at t = {t_s} s")]
     StepSizeUnderflow {
-        /// Time since the start of the interval [s].
+        /// Time since the start of the interval \[s\].
         t_s: f64,
     },
     /// More than `max_steps` steps were needed.
@@ -106,9 +106,9 @@ pub struct Dp45 {
     pub rtol: f64,
     /// Absolute tolerance (default: `1e-14`).
     pub atol: f64,
-    /// First trial step [s] (default: `1e-4`).
+    /// First trial step \[s\] (default: `1e-4`).
     pub h_initial_s: f64,
-    /// Smallest allowed step [s] (default: `1e-12`).
+    /// Smallest allowed step \[s\] (default: `1e-12`).
     pub h_min_s: f64,
     /// Most steps per call (default: `10_000_000`).
     pub max_steps: u32,
@@ -165,7 +165,7 @@ const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
 impl Dp45 {
-    /// Integrates from `x` over `duration_s` [s] under the constant `wrench`,
+    /// Integrates from `x` over `duration_s` \[s\] under the constant `wrench`,
     /// landing exactly on the end time.
     pub fn integrate<D: Dynamics>(
         &self,

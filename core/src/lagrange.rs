@@ -22,7 +22,7 @@ use crate::params::VehicleParams;
 use crate::state::{N_MOTORS, State};
 
 /// Mass matrix, eq. (22) **as printed**, for point motors of mass
-/// `motor_mass_kg` [kg] at arm length `arm_length_m` [m], q = (φ, θ, ψ) [rad].
+/// `motor_mass_kg` \[kg\] at arm length `arm_length_m` \[m\], q = (φ, θ, ψ) \[rad\].
 /// It is not symmetric (m13 = 4ml² but m31 = 2ml² Sφ Sψ) and not always
 /// positive definite (see tests).
 pub fn mass_matrix_eq22_printed(
@@ -121,7 +121,7 @@ pub fn generalized_torque(eta: &Vector3<f64>, torque_in_body: &Vector3<f64>) -> 
     body_rates_from_euler_rates_matrix(&EulerTrig::new(eta)).transpose() * torque_in_body
 }
 
-/// Rotational kinetic energy ½ η̇ᵀ M η̇ [J] for any mass matrix `m`.
+/// Rotational kinetic energy ½ η̇ᵀ M η̇ \[J\] for any mass matrix `m`.
 pub fn kinetic_energy(m: &Matrix3<f64>, eta_dot: &Vector3<f64>) -> f64 {
     0.5 * eta_dot.dot(&(m * eta_dot))
 }
@@ -225,7 +225,7 @@ impl Dynamics for Lagrange {
 }
 
 impl LagrangePrinted {
-    /// Motor mass used in eqs. (22)–(23): m/4 [kg] (estimated).
+    /// Motor mass used in eqs. (22)–(23): m/4 \[kg\] (estimated).
     pub fn motor_mass_kg(&self) -> f64 {
         self.params.mass_kg() / 4.0
     }

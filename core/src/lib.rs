@@ -15,6 +15,17 @@
 //! - [`dh`]: Denavit–Hartenberg engine, Table 1, eq. (15);
 //! - [`integrate`]: RK4, explicit Euler, Dormand–Prince 5(4);
 //! - [`sim`]: the fixed-step simulator with singularity and divergence checks.
+//!
+//! For a renderer or a shell, the entry points are:
+//! - [`VehicleParams::default`] (documented default set, `paper-eq9` layout)
+//!   or [`VehicleParams::new`] with a [`VehicleSpec`] / [`VehiclePreset::spec`];
+//! - [`VehicleParams::layout`] → [`MotorLayout`]: per motor its body x–y
+//!   position \[m\] and [`Spin`] seen from above; presets via
+//!   [`MotorLayout::preset`] and [`LayoutPreset`] (`paper-eq9`, `plus`, `x`);
+//! - [`VehicleParams::hover_rotor_speed_rad_s`] / [`VehicleParams::hover_rotor_speeds`];
+//! - [`Simulator`] (`new`, `set_rotor_speeds`, `step`, `state`) built from
+//!   [`ModelKind::build`], and [`State::world_from_body`] for drawing;
+//! - [`dh::DhTable::forward_kinematics`] for the kinematic-chain view.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

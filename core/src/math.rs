@@ -5,7 +5,7 @@
 //! bit-identical trajectories, and on x86-64 `libm::sincos` measured slightly
 //! faster than std's `sin_cos` (15.7 vs 17.6 ns per call). Nothing here allocates.
 
-/// `(sin x, cos x)` of `x` [rad].
+/// `(sin x, cos x)` of `x` \[rad\].
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)

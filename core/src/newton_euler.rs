@@ -28,13 +28,13 @@ pub enum ModelError {
     /// |θ| is at 90°, where ZYX Euler angles are singular.
     #[error("Euler-angle singularity: theta = {theta_rad} rad")]
     EulerSingularity {
-        /// The pitch angle θ [rad].
+        /// The pitch angle θ \[rad\].
         theta_rad: f64,
     },
     /// The mass matrix of a Lagrange model cannot be inverted.
     #[error("singular mass matrix at phi = {}, theta = {}, psi = {} rad", eta[0], eta[1], eta[2])]
     SingularMassMatrix {
-        /// Euler angles (φ, θ, ψ) [rad].
+        /// Euler angles (φ, θ, ψ) \[rad\].
         eta: [f64; 3],
     },
 }
@@ -57,7 +57,7 @@ pub struct EulerTrig {
 }
 
 impl EulerTrig {
-    /// Trig of ZYX Euler angles `euler = (φ, θ, ψ)` [rad].
+    /// Trig of ZYX Euler angles `euler = (φ, θ, ψ)` \[rad\].
     #[inline]
     pub fn new(euler: &Vector3<f64>) -> EulerTrig {
         let (s_phi, c_phi) = math::sin_cos(euler.x);
@@ -115,13 +115,13 @@ pub fn world_from_body_eq1(t: &EulerTrig) -> Matrix3<f64> {
     r
 }
 
-/// Thrust of one rotor, eq. (2): T = k ω² [N], `k` [N s²], `rotor_speed` [rad/s].
+/// Thrust of one rotor, eq. (2): T = k ω² \[N\], `k` [N s²], `rotor_speed` [rad/s].
 #[inline]
 pub fn rotor_thrust_eq2(k: f64, rotor_speed_rad_s: f64) -> f64 {
     k * rotor_speed_rad_s * rotor_speed_rad_s
 }
 
-/// Total thrust in the body frame, eq. (3): `[0, 0, k Σ ωᵢ²]` [N], along body **+z**.
+/// Total thrust in the body frame, eq. (3): `[0, 0, k Σ ωᵢ²]` \[N\], along body **+z**.
 #[inline]
 pub fn thrust_in_body_eq3(k: f64, rotor_speeds: &[f64; N_MOTORS]) -> Vector3<f64> {
     let total: f64 = rotor_speeds.iter().map(|w| rotor_thrust_eq2(k, *w)).sum();
@@ -135,7 +135,7 @@ pub fn thrust_in_body_dh_text_printed(k: f64, rotor_speeds: &[f64; N_MOTORS]) ->
     -thrust_in_body_eq3(k, rotor_speeds)
 }
 
-/// Linear drag in the earth frame, eq. (4): F_D = −k_d v [N], `k_d` [kg/s], `velocity` [m/s].
+/// Linear drag in the earth frame, eq. (4): F_D = −k_d v \[N\], `k_d` [kg/s], `velocity` [m/s].
 #[inline]
 pub fn linear_drag_in_world_eq4(k_d: f64, velocity: &Vector3<f64>) -> Vector3<f64> {
     -k_d * velocity
@@ -292,7 +292,7 @@ pub fn euler_rates_from_body_rates(
 /// step (the rotor speeds are held).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wrench {
-    /// Total thrust in the body frame [N].
+    /// Total thrust in the body frame \[N\].
     pub thrust_in_body: Vector3<f64>,
     /// Total torque in the body frame [N m].
     pub torque_in_body: Vector3<f64>,

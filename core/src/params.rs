@@ -51,7 +51,7 @@ impl Spin {
 /// One motor: where it sits and which way it spins.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motor {
-    /// Rotor hub position in the body x–y plane `[x, y]` [m] (x forward, y left).
+    /// Rotor hub position in the body x–y plane `[x, y]` \[m\] (x forward, y left).
     pub position_m: [f64; 2],
     /// Spin direction seen from above.
     pub spin: Spin,
@@ -102,7 +102,7 @@ impl LayoutPreset {
 }
 
 impl MotorLayout {
-    /// The layout of `preset` with arm length `arm_length_m` [m] (hub distance
+    /// The layout of `preset` with arm length `arm_length_m` \[m\] (hub distance
     /// from the centre of mass).
     pub fn preset(preset: LayoutPreset, arm_length_m: f64) -> MotorLayout {
         let l = arm_length_m;
@@ -203,11 +203,11 @@ impl ParamError {
 /// Every field is SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VehicleSpec {
-    /// Total mass m [kg] (eq. 10).
+    /// Total mass m \[kg\] (eq. 10).
     pub mass_kg: f64,
     /// Gravitational acceleration g [m/s²] (eq. 10).
     pub gravity_m_s2: f64,
-    /// Arm length L [m]: centre of mass to rotor hub (eqs. 7–9).
+    /// Arm length L \[m\]: centre of mass to rotor hub (eqs. 7–9).
     pub arm_length_m: f64,
     /// Thrust coefficient k [N s²/rad²] in T = k ω² (eq. 2).
     pub thrust_coefficient: f64,
@@ -280,11 +280,11 @@ impl VehiclePreset {
 
 /// Roxxy 2827-34 velocity constant [rpm/V] (manufacturer data sheet; estimated, not measured on the rig).
 pub const ROXXY_2827_34_KV_RPM_PER_V: f64 = 760.0;
-/// Nominal voltage of a 3S LiPo [V] (estimated: the paper does not state the battery).
+/// Nominal voltage of a 3S LiPo \[V\] (estimated: the paper does not state the battery).
 pub const PAPER_RIG_BATTERY_V: f64 = 11.1;
-/// Propeller diameter of a 12×4.5 prop [m] (12 in).
+/// Propeller diameter of a 12×4.5 prop \[m\] (12 in).
 pub const PAPER_RIG_PROP_DIAMETER_M: f64 = 12.0 * 0.0254;
-/// Thrust per motor the paper claims at full speed [N] ("almost 70 Newtons", §III.A).
+/// Thrust per motor the paper claims at full speed \[N\] ("almost 70 Newtons", §III.A).
 pub const PAPER_RIG_CLAIMED_THRUST_N: f64 = 70.0;
 /// Sea-level air density [kg/m³] (ISA).
 pub const AIR_DENSITY_KG_M3: f64 = 1.225;
@@ -351,15 +351,15 @@ pub fn paper_rig_max_rotor_speed_rad_s() -> f64 {
     ROXXY_2827_34_KV_RPM_PER_V * PAPER_RIG_BATTERY_V * 2.0 * core::f64::consts::PI / 60.0
 }
 
-/// Upper bound of the paper rig's thrust per motor [N]: k ω_max² at the
+/// Upper bound of the paper rig's thrust per motor \[N\]: k ω_max² at the
 /// no-load speed (estimated, ≈ 21 N; the paper claims 70 N).
 pub fn paper_rig_max_thrust_n() -> f64 {
     let w = paper_rig_max_rotor_speed_rad_s();
     VehicleSpec::paper_rig().thrust_coefficient * w * w
 }
 
-/// Ideal (momentum-theory) induced power [W] a rotor of diameter
-/// `diameter_m` [m] needs to make `thrust_n` [N] in still air of density
+/// Ideal (momentum-theory) induced power \[W\] a rotor of diameter
+/// `diameter_m` \[m\] needs to make `thrust_n` \[N\] in still air of density
 /// `air_density_kg_m3`: P = T^{3/2} / √(2 ρ A). Real rotors need about
 /// 1.5× more (figure of merit ≈ 0.6–0.7).
 pub fn ideal_hover_power_w(thrust_n: f64, diameter_m: f64, air_density_kg_m3: f64) -> f64 {
@@ -372,7 +372,7 @@ pub fn ideal_hover_power_w(thrust_n: f64, diameter_m: f64, air_density_kg_m3: f6
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VehicleParams {
     spec: VehicleSpec,
-    /// Rows: total thrust [N], τx, τy, τz [N m]; columns: ω₁² … ω₄².
+    /// Rows: total thrust \[N\], τx, τy, τz [N m]; columns: ω₁² … ω₄².
     mixer: Matrix4<f64>,
     mixer_inverse: Matrix4<f64>,
 }
@@ -442,7 +442,7 @@ impl VehicleParams {
     pub fn spec(&self) -> &VehicleSpec {
         &self.spec
     }
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub fn mass_kg(&self) -> f64 {
         self.spec.mass_kg
     }
@@ -450,7 +450,7 @@ impl VehicleParams {
     pub fn gravity_m_s2(&self) -> f64 {
         self.spec.gravity_m_s2
     }
-    /// Arm length L [m].
+    /// Arm length L \[m\].
     pub fn arm_length_m(&self) -> f64 {
         self.spec.arm_length_m
     }
@@ -482,7 +482,7 @@ impl VehicleParams {
         &self.mixer
     }
 
-    /// Rotor speeds [rad/s] that produce `thrust_n` [N] and `torque_in_body`
+    /// Rotor speeds [rad/s] that produce `thrust_n` \[N\] and `torque_in_body`
     /// [N m]; `None` if that needs a negative ω² on some rotor.
     pub fn rotor_speeds_for(
         &self,

@@ -15,7 +15,7 @@ use crate::newton_euler::{Dynamics, Equations, ModelError, NewtonEuler, StateVec
 use crate::params::VehicleParams;
 use crate::state::{N_MOTORS, State};
 
-/// Largest |θ| [rad] a run may reach: 89.5°. Beyond, ZYX Euler angles are
+/// Largest |θ| \[rad\] a run may reach: 89.5°. Beyond, ZYX Euler angles are
 /// too close to gimbal lock (θ = ±90°) to be trusted, and the run stops.
 pub const MAX_ABS_PITCH_RAD: f64 = 89.5 * core::f64::consts::PI / 180.0;
 
@@ -90,7 +90,7 @@ pub enum SimError {
     /// `dt` is not finite and > 0.
     #[error("dt: must be finite and > 0, got {dt_s}")]
     InvalidTimeStep {
-        /// The step [s].
+        /// The step \[s\].
         dt_s: f64,
     },
     /// A rotor speed is negative or not finite.
@@ -115,9 +115,9 @@ pub enum SimError {
         theta_rad.abs().to_degrees(), MAX_ABS_PITCH_RAD.to_degrees(), StateDisplay(state)
     )]
     EulerSingularity {
-        /// Time of the step that reached it [s].
+        /// Time of the step that reached it \[s\].
         t_s: f64,
-        /// θ of the rejected step [rad].
+        /// θ of the rejected step \[rad\].
         theta_rad: f64,
         /// The last state before it.
         state: State,
@@ -128,7 +128,7 @@ pub enum SimError {
         StateDisplay(state)
     )]
     Diverged {
-        /// Time of the step that diverged [s].
+        /// Time of the step that diverged \[s\].
         t_s: f64,
         /// Variable name (`"x"`, …, `"r"`, or `"phi_dot"` … for Lagrange models).
         variable: &'static str,
@@ -143,7 +143,7 @@ pub enum SimError {
         StateDisplay(state)
     )]
     Model {
-        /// Time of the step [s].
+        /// Time of the step \[s\].
         t_s: f64,
         /// The model's error.
         source: ModelError,
@@ -265,7 +265,7 @@ pub struct Simulator {
 }
 
 impl Simulator {
-    /// A run of `model` with `integrator` and step `dt_s` [s] from `initial`
+    /// A run of `model` with `integrator` and step `dt_s` \[s\] from `initial`
     /// (its `rotor_speeds` are the first inputs).
     pub fn new(
         model: Model,
@@ -390,7 +390,7 @@ impl Simulator {
         &self.x
     }
 
-    /// Time t = n·dt [s] of the current state.
+    /// Time t = n·dt \[s\] of the current state.
     pub fn time_s(&self) -> f64 {
         self.n_steps as f64 * self.dt_s
     }
@@ -400,7 +400,7 @@ impl Simulator {
         self.n_steps
     }
 
-    /// The step [s].
+    /// The step \[s\].
     pub fn dt_s(&self) -> f64 {
         self.dt_s
     }
@@ -411,7 +411,7 @@ impl Simulator {
     }
 }
 
-/// Level, still vehicle at `position` [m] with the rotor speeds that hover it.
+/// Level, still vehicle at `position` \[m\] with the rotor speeds that hover it.
 pub fn hover_state(params: &VehicleParams, position: Vector3<f64>) -> State {
     let mut s = State::at_rest(position, params.hover_rotor_speed_rad_s());
     if let Some(w) = params.hover_rotor_speeds() {

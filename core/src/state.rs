@@ -8,11 +8,11 @@ pub const N_MOTORS: usize = 4;
 /// Full rigid-body state of the quadcopter plus its rotor speeds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
-    /// Position of the centre of mass in the earth frame, z up [m].
+    /// Position of the centre of mass in the earth frame, z up \[m\].
     pub position: Vector3<f64>,
     /// Velocity of the centre of mass in the earth frame [m/s].
     pub velocity: Vector3<f64>,
-    /// ZYX Euler angles (φ, θ, ψ) = (roll, pitch, yaw) [rad].
+    /// ZYX Euler angles (φ, θ, ψ) = (roll, pitch, yaw) \[rad\].
     pub euler: Vector3<f64>,
     /// Body rates (p, q, r) about the body x, y, z axes [rad/s].
     pub body_rates: Vector3<f64>,
@@ -21,7 +21,7 @@ pub struct State {
 }
 
 impl State {
-    /// A vehicle at rest at `position` [m], level, with every rotor at
+    /// A vehicle at rest at `position` \[m\], level, with every rotor at
     /// `rotor_speed` [rad/s].
     pub fn at_rest(position: Vector3<f64>, rotor_speed: f64) -> Self {
         Self {
