@@ -514,7 +514,7 @@ mod tests {
         );
         check_scenario_error(
             &format!("{BASE}\n[vehicle]\nmas = 1\n{INPUT}"),
-            "unknown field `mas`, expected one of `preset`, `mass`, `gravity`, `arm_length`, `thrust_coefficient`, `torque_coefficient`, `linear_drag`, `inertia`, `motors` (line 6)",
+            "vehicle.mas: unknown field `mas`, expected one of `preset`, `mass`, `gravity`, `arm_length`, `thrust_coefficient`, `torque_coefficient`, `linear_drag`, `inertia`, `motors` (line 6)",
         );
         check_scenario_error(
             &format!("model = \"nope\"\ndt = 0.001\nduration = 1.0\n{INPUT}"),
@@ -530,7 +530,7 @@ mod tests {
         );
         check_scenario_error(
             &format!("{BASE}\n[[inputs]]\nt = 0.0\nrotor_speeds = [1.0, 1.0, 1.0]\n"),
-            "invalid length 3, expected an array of length 4 (line 7)",
+            "inputs.rotor_speeds: invalid length 3, expected an array of length 4 (line 7)",
         );
         check_scenario_error(
             &format!("{BASE}\n[[inputs]]\nt = 0.5\nrotor_speeds = [1.0, 1.0, 1.0, 1.0]\n"),
@@ -545,6 +545,10 @@ mod tests {
             "initial.euler[1]: |theta| must be < 89.5 deg (ZYX singularity), got 1.5707963 (line 6)",
         );
         check_scenario_error("dt = 0.001\n", "missing field `duration` (line 1)");
+        check_scenario_error(
+            &format!("dt = \"fast\"\nduration = 1.0\n{INPUT}"),
+            "dt: invalid type: string \"fast\", expected f64 (line 1)",
+        );
     }
 
     #[test]

@@ -37,13 +37,48 @@ impl Source<'_> {
         format!("(line {})", self.line_of(span.start))
     }
 
-    /// Parses `T`, turning a TOML error into one line naming the line.
+    /// The dotted key (`vehicle.mass`, `inputs.t`) whose `key = value` line
+    /// holds byte `offset`, from the table header above it; `None` if that
+    /// line has no key.
+    pub fn key_at(&self, offset: usize) -> Option<String> {
+        let line_idx = self.line_of(offset) - 1;
+        let mut table = String::new();
+        for line in self.text.lines().take(line_idx) {
+            let t = line.trim();
+            if t.starts_with('[') {
+                table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            }
+        }
+        let line = self.text.lines().nth(line_idx)?;
+        let (key, _) = line.split_once('=')?;
+        let key = key.trim();
+        if key.is_empty()
+            || !key
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        {
+            return None;
+        }
+        Some(if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        })
+    }
+
+    /// Parses `T`, turning a TOML error into one line naming the key and line.
     pub fn parse<T: for<'de> Deserialize<'de>>(&self) -> Result<T> {
         toml::from_str(self.text).map_err(|e| {
             let msg = e.message().trim().replace('\n', " ");
-            match e.span() {
-                Some(span) => anyhow!("{}: {msg} {}", self.name, self.at(&span)),
-                None => anyhow!("{}: {msg}", self.name),
+            let Some(span) = e.span() else {
+                return anyhow!("{}: {msg}", self.name);
+            };
+            match self
+                .key_at(span.start)
+                .filter(|_| !msg.starts_with("missing field"))
+            {
+                Some(key) => anyhow!("{}: {key}: {msg} {}", self.name, self.at(&span)),
+                None => anyhow!("{}: {msg} {}", self.name, self.at(&span)),
             }
         })
     }
