@@ -337,7 +337,7 @@ pub trait Dynamics {
     /// Packs a [`State`] into this model's state vector.
     fn vector_from_state(&self, state: &State) -> Result<StateVector, ModelError>;
 
-    /// Unpacks this model's state vector (rotor speeds are filled in by the caller).
+    /// Unpacks this model's state vector into a [`State`] with these `rotor_speeds`.
     fn state_from_vector(&self, x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State;
 }
 
