@@ -670,6 +670,51 @@ mod tests {
         );
     }
 
+    /// Torque-free: kinetic energy ½ωᵀIω and the angular momentum in the
+    /// earth frame, R·I·ω, are conserved: an independent check of (1), (13)
+    /// and (24) together.
+    #[test]
+    fn torque_free_rotation_conserves_energy_and_world_angular_momentum() {
+        use crate::integrate::Integrator;
+        let p = VehicleParams::default();
+        let model = NewtonEuler::new(p);
+        let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
+        s0.euler = Vector3::new(0.1, -0.2, 0.3);
+        s0.body_rates = Vector3::new(0.3, -0.2, 1.0);
+        let Ok(mut x) = model.vector_from_state(&s0) else {
+            panic!("vector")
+        };
+        let i = p.inertia_kg_m2();
+        let invariants = |x: &StateVector| {
+            let [_, _, e, w] = split(x);
+            let l_world = world_from_body_eq1(&EulerTrig::new(&e)) * i.component_mul(&w);
+            (0.5 * w.dot(&i.component_mul(&w)), l_world)
+        };
+        let (k0, l0) = invariants(&x);
+        let no_torque = Wrench {
+            thrust_in_body: Vector3::zeros(),
+            torque_in_body: Vector3::zeros(),
+        };
+        for _ in 0..10_000 {
+            let Ok(next) = Integrator::Rk4.step(&model, &x, &no_torque, 1e-3) else {
+                panic!("step")
+            };
+            x = next;
+        }
+        let (k, l) = invariants(&x);
+        // RK4 at 1 ms on rates ~1 rad/s: local error ~1e-15 per step; 1e-10 relative over 10 s is generous.
+        assert!(
+            (k - k0).abs() / k0 < 1e-10,
+            "energy drift {}",
+            (k - k0).abs() / k0
+        );
+        assert!(
+            (l - l0).norm() / l0.norm() < 1e-10,
+            "momentum drift {}",
+            (l - l0).norm() / l0.norm()
+        );
+    }
+
     #[test]
     fn eq13_matches_eulers_equations() {
         // ω × Iω term: for ω along a principal axis it vanishes.
