@@ -89,7 +89,20 @@ async fn render(gpu: &GpuContext, renderer: &mut Renderer, state: &State) -> Vec
         .unwrap_or_else(|e| panic!("offscreen render failed: {e}"))
 }
 
+/// The browser checks run in one test, in this order: in a fresh page
+/// first (the backend assertion must not follow another test's WebGPU
+/// device; Chrome may refuse a WebGPU adapter for a moment after one went
+/// away, and wasm-bindgen-test does not promise an order between tests).
 #[wasm_bindgen_test]
+async fn view_in_the_browser() {
+    console_log!("render_web: section 1, render, read back, present");
+    quadcopter_renders_reads_back_and_presents().await;
+    console_log!("render_web: section 2, forced WebGL2");
+    forcing_gl_gives_webgl2().await;
+    console_log!("render_web: section 3, lost device");
+    a_lost_device_is_reported_and_a_new_context_renders().await;
+}
+
 async fn quadcopter_renders_reads_back_and_presents() {
     let (mut gpu, _canvas) = gpu_on_new_canvas().await;
     match expected_backend() {
@@ -165,10 +178,8 @@ fn lose_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
 /// "A lost GPU device is recreated, or explained": a lost device (WebGPU:
 /// destroyed; WebGL2: context lost) is reported through
 /// `GpuContext::device_lost` with a message, and a fresh context on a new
-/// canvas renders again. Runs after the test above (declaration order),
-/// and accepts either backend for the fresh context: Chrome may refuse a
-/// WebGPU adapter right after a lost device.
-#[wasm_bindgen_test]
+/// canvas renders again. The fresh context may be either backend: Chrome
+/// may refuse a WebGPU adapter right after a lost device.
 async fn a_lost_device_is_reported_and_a_new_context_renders() {
     let (gpu, canvas) = gpu_on_new_canvas().await;
     assert_eq!(gpu.device_lost(), None);
@@ -196,5 +207,31 @@ async fn a_lost_device_is_reported_and_a_new_context_renders() {
     assert!(
         stats.body_count > 200,
         "no body after re-creation: {stats:?}"
+    );
+}
+
+/// `Backends::GL` forces WebGL2 even where WebGPU is available (a way for
+/// the app to offer "use WebGL2"), and it renders the same scene, also
+/// right after a WebGPU device went away.
+async fn forcing_gl_gives_webgl2() {
+    let document = web_sys::window().unwrap().document().unwrap();
+    let canvas: web_sys::HtmlCanvasElement = document
+        .create_element("canvas")
+        .unwrap()
+        .dyn_into()
+        .unwrap();
+    canvas.set_width(WIDTH);
+    canvas.set_height(HEIGHT);
+    document.body().unwrap().append_child(&canvas).unwrap();
+    let gpu = init_for_canvas(canvas, wgpu::Backends::GL)
+        .await
+        .unwrap_or_else(|e| panic!("WebGL2 set-up failed: {e}"));
+    assert_eq!(gpu.backend_name(), "WebGL2");
+    let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
+    let rgba = render(&gpu, &mut renderer, &hover_state()).await;
+    let stats = probe::frame_stats(&rgba, WIDTH, HEIGHT);
+    assert!(
+        stats.body_count > 200,
+        "no body on forced WebGL2: {stats:?}"
     );
 }

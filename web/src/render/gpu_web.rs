@@ -9,6 +9,10 @@ use wasm_bindgen::closure::Closure;
 use super::renderer::Renderer;
 use super::{GpuError, backend_label, required_limits};
 
+/// Tries at creating the canvas surface, and the pause between them [ms].
+const SURFACE_ATTEMPTS: u32 = 3;
+const SURFACE_RETRY_MS: i32 = 100;
+
 type LostHook = Box<dyn Fn(&str) + Send + 'static>;
 
 #[derive(Default)]
@@ -108,9 +112,18 @@ pub async fn init_for_canvas(
     desc.backends = backends;
     let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
     // The surface first: a WebGL2 adapter exists only for a surface.
-    let surface = instance
-        .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
-        .map_err(|e| GpuError::Surface(e.to_string()))?;
+    // Chrome sometimes refuses a WebGL2 context for a moment right after a
+    // WebGPU device went away (seen in headless Chromium 156: null on the
+    // first try, fine 100 ms later), so a failure is retried twice.
+    let mut attempt = 0;
+    let surface = loop {
+        attempt += 1;
+        match instance.create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone())) {
+            Ok(surface) => break surface,
+            Err(_) if attempt < SURFACE_ATTEMPTS => sleep_ms(SURFACE_RETRY_MS).await,
+            Err(e) => return Err(GpuError::Surface(e.to_string())),
+        }
+    };
     let adapter = instance
         .request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::default(),

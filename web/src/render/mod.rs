@@ -60,7 +60,8 @@ impl fmt::Display for GpuError {
         match self {
             Self::NoAdapter(e) => write!(
                 f,
-                "no graphics adapter: this browser offers neither WebGPU nor WebGL2 ({e})"
+                "no graphics adapter: neither WebGPU nor WebGL2 is available \
+                 (natively: neither Vulkan nor GL) ({e})"
             ),
             Self::Surface(e) => write!(
                 f,
