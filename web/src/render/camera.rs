@@ -45,18 +45,18 @@ pub struct OrbitCamera {
 }
 
 impl OrbitCamera {
-    /// Largest |pitch| [rad] (default: 89°), short of the pole where the
+    /// Largest |pitch| \[rad\] (default: 89°), short of the pole where the
     /// z-up look-at would flip.
     pub const MAX_PITCH_RAD: f32 = 89.0 * PI / 180.0;
-    /// Closest distance to the target [m] (default: 0.2).
+    /// Closest distance to the target \[m\] (default: 0.2).
     pub const MIN_DISTANCE_M: f32 = 0.2;
-    /// Farthest distance from the target [m] (default: 50).
+    /// Farthest distance from the target \[m\] (default: 50).
     pub const MAX_DISTANCE_M: f32 = 50.0;
-    /// Vertical field of view [rad] (default: 45°).
+    /// Vertical field of view \[rad\] (default: 45°).
     pub const FOV_Y_RAD: f32 = PI / 4.0;
     /// Orbit per pixel of drag [rad/px] (default: 0.005).
     pub const ORBIT_RAD_PER_PX: f32 = 0.005;
-    /// Orbit per keyboard step [rad] (default: 5°).
+    /// Orbit per keyboard step \[rad\] (default: 5°).
     pub const ORBIT_STEP_RAD: f32 = 5.0 * PI / 180.0;
     /// Zoom factor per keyboard step (default: 1.1).
     pub const ZOOM_STEP: f32 = 1.1;
@@ -66,7 +66,7 @@ impl OrbitCamera {
     /// mapping pixels to metres (default: 600).
     pub const PAN_REFERENCE_HEIGHT_PX: f32 = 600.0;
 
-    /// A camera looking at `target` [m] from `distance_m` [m], `yaw_rad`
+    /// A camera looking at `target` \[m\] from `distance_m` \[m\], `yaw_rad`
     /// about world +z (0 looks along −x, from the +x side) and `pitch_rad`
     /// above the horizon. Out-of-range or non-finite values are clamped or
     /// replaced by the defaults.
@@ -104,27 +104,27 @@ impl OrbitCamera {
             .clamp(Self::MIN_DISTANCE_M, Self::MAX_DISTANCE_M);
     }
 
-    /// The point looked at, world frame [m].
+    /// The point looked at, world frame \[m\].
     pub fn target(&self) -> Vec3 {
         self.target
     }
 
-    /// Yaw about world +z, in 0…2π [rad].
+    /// Yaw about world +z, in 0…2π \[rad\].
     pub fn yaw_rad(&self) -> f32 {
         self.yaw_rad
     }
 
-    /// Pitch above the horizon [rad].
+    /// Pitch above the horizon \[rad\].
     pub fn pitch_rad(&self) -> f32 {
         self.pitch_rad
     }
 
-    /// Distance from the target [m].
+    /// Distance from the target \[m\].
     pub fn distance_m(&self) -> f32 {
         self.distance_m
     }
 
-    /// Move the target to `target` [m] (e.g. to follow the vehicle); a
+    /// Move the target to `target` \[m\] (e.g. to follow the vehicle); a
     /// non-finite target is ignored.
     pub fn set_target(&mut self, target: Vec3) {
         if target.is_finite() {
@@ -132,7 +132,7 @@ impl OrbitCamera {
         }
     }
 
-    /// The camera position, world frame [m].
+    /// The camera position, world frame \[m\].
     pub fn eye(&self) -> Vec3 {
         let (sy, cy) = self.yaw_rad.sin_cos();
         let (sp, cp) = self.pitch_rad.sin_cos();

@@ -9,7 +9,7 @@ use wasm_bindgen::closure::Closure;
 use super::renderer::Renderer;
 use super::{GpuError, backend_label, required_limits};
 
-/// Tries at creating the canvas surface, and the pause between them [ms].
+/// Tries at creating the canvas surface, and the pause between them \[ms\].
 const SURFACE_ATTEMPTS: u32 = 3;
 const SURFACE_RETRY_MS: i32 = 100;
 
@@ -249,7 +249,7 @@ impl GpuContext {
         (self.config.width, self.config.height)
     }
 
-    /// The largest canvas side the device can draw [px]
+    /// The largest canvas side the device can draw \[px\]
     /// (`max_texture_dimension_2d`).
     pub fn max_texture_dimension(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d

@@ -13,7 +13,7 @@ use super::scene::{RotorLayout, Spin};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Vertex {
-    /// Position in the mesh's frame [m].
+    /// Position in the mesh's frame \[m\].
     pub position: [f32; 3],
     /// Unit normal in the mesh's frame (unused for lines).
     pub normal: [f32; 3],
@@ -61,10 +61,10 @@ pub(crate) mod colour {
     pub const Z: [f32; 3] = [0.1, 0.2, 1.0];
 }
 
-/// Rotor blade radius [m] (default: 0.11), less than half the distance
+/// Rotor blade radius \[m\] (default: 0.11), less than half the distance
 /// between neighbouring hubs of the default layout (0.318 m).
 pub(crate) const ROTOR_RADIUS_M: f32 = 0.11;
-/// Height of the rotor plane above the body origin [m].
+/// Height of the rotor plane above the body origin \[m\].
 pub(crate) const ROTOR_HEIGHT_M: f32 = 0.035;
 
 /// A growing list of vertices.

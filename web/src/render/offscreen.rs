@@ -12,9 +12,9 @@ pub enum RenderError {
     /// The renderer was set up for another size; call
     /// [`Renderer::resize`] and [`Renderer::update`] first.
     SizeMismatch {
-        /// The renderer's size, (width, height) [px].
+        /// The renderer's size, (width, height) \[px\].
         renderer: (u32, u32),
-        /// The requested size, (width, height) [px].
+        /// The requested size, (width, height) \[px\].
         requested: (u32, u32),
     },
     /// Read-back supports 8-bit RGBA and BGRA formats only.

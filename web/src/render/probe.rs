@@ -68,7 +68,7 @@ pub fn body_mask(rgba: &[u8], width: u32, height: u32) -> Vec<bool> {
 pub struct FrameStats {
     /// Number of body-coloured pixels.
     pub body_count: usize,
-    /// Mean position of the body pixels [px], (x, y) from the top left.
+    /// Mean position of the body pixels \[px\], (x, y) from the top left.
     pub body_centroid: (f32, f32),
     /// Body pixels inside the central third of the image (both axes).
     pub body_in_centre: usize,
@@ -138,7 +138,7 @@ pub struct PairReport {
     pub body_mask_changed: usize,
     /// Pixels that differ by more than 8 levels in any channel.
     pub pixels_changed: usize,
-    /// Distance between the two body centroids [px].
+    /// Distance between the two body centroids \[px\].
     pub centroid_shift_px: f32,
 }
 

@@ -16,7 +16,7 @@ pub const BACKGROUND_LINEAR: [f32; 3] = [0.010, 0.012, 0.018];
 /// Base colour of the vehicle body, linear RGB: orange.
 pub const BODY_COLOUR_LINEAR: [f32; 3] = mesh::colour::BODY;
 
-/// Largest drawn rotor rate [rad/s] (default: 25).
+/// Largest drawn rotor rate \[rad/s\] (default: 25).
 ///
 /// A real rotor at 600 rad/s turns ≈ 5.7 rad per 60 Hz frame; the two-bladed
 /// rotor looks the same every π rad, so drawn at its true rate it would
@@ -26,13 +26,13 @@ pub const BODY_COLOUR_LINEAR: [f32; 3] = mesh::colour::BODY;
 /// well below π/2, the aliasing limit for a pattern of period π.
 pub const MAX_VISUAL_ROTOR_RATE: f32 = 25.0;
 /// Rotor speed at which the drawn rate reaches tanh(1) ≈ 76 % of the cap
-/// [rad/s].
+/// \[rad/s\].
 const ROTOR_RATE_REFERENCE: f32 = 800.0;
-/// Longest time step the rotor animation accepts [s]: a stalled tab that
+/// Longest time step the rotor animation accepts \[s\]: a stalled tab that
 /// resumes after seconds must not jump.
 const MAX_DT_SECS: f32 = 0.1;
 
-/// The drawn rotor rate [rad/s] for a real rotor speed `omega` [rad/s]:
+/// The drawn rotor rate \[rad/s\] for a real rotor speed `omega` \[rad/s\]:
 /// `MAX_VISUAL_ROTOR_RATE · tanh(omega / 800)`. Monotonic, so a faster
 /// rotor still turns visibly faster (400 → 11.6, 600 → 16.0,
 /// 1000 → 21.2 rad/s), but never above [`MAX_VISUAL_ROTOR_RATE`].
@@ -303,7 +303,7 @@ impl Renderer {
         (self.width, self.height)
     }
 
-    /// The drawn angle of each rotor about its body +z axis [rad], 0…2π.
+    /// The drawn angle of each rotor about its body +z axis \[rad\], 0…2π.
     pub fn rotor_angles_rad(&self) -> [f32; N_MOTORS] {
         self.rotor_angles_rad
     }
@@ -320,7 +320,7 @@ impl Renderer {
     }
 
     /// Take in the scene and the camera for the next frame, and advance the
-    /// rotor animation by `dt_secs` [s] (clamped to 0…0.1 s) at
+    /// rotor animation by `dt_secs` \[s\] (clamped to 0…0.1 s) at
     /// [`visual_rotor_rate`] of each rotor speed.
     ///
     /// This is the one place where nalgebra (f64, `quadlab-core`) becomes

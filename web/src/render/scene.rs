@@ -25,7 +25,7 @@ impl Spin {
 /// Where one rotor sits and which way it turns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RotorGeom {
-    /// Rotor hub in the body x-y plane (x forward, y left) [m].
+    /// Rotor hub in the body x-y plane (x forward, y left) \[m\].
     pub position_in_body_m: [f32; 2],
     /// Spin direction seen from above.
     pub spin: Spin,
@@ -39,7 +39,7 @@ pub struct RotorLayout {
 }
 
 impl RotorLayout {
-    /// Arm length of the default layout, hub to centre [m] (default: 0.225).
+    /// Arm length of the default layout, hub to centre \[m\] (default: 0.225).
     pub const DEFAULT_ARM_LENGTH_M: f32 = 0.225;
 
     /// An X layout with arms at ±45° and ±135° from body +x, each `arm_length_m`
