@@ -36,7 +36,10 @@ pub fn main() -> Result<()> {
 }
 
 fn figure(name: &str, value: impl Into<Value>, unit: &str) {
-    println!("{}", json!({"name": name, "value": value.into(), "unit": unit}));
+    println!(
+        "{}",
+        json!({"name": name, "value": value.into(), "unit": unit})
+    );
 }
 
 /// The bytes a first visit transfers for code and style, gzip-compressed as
@@ -70,7 +73,15 @@ fn transfer_size(dist: &Path) -> Result<()> {
 fn core_benches() -> Result<()> {
     let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .current_dir(crate::root())
-        .args(["run", "--quiet", "--release", "-p", "quadlab-cli", "--", "bench"])
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "-p",
+            "quadlab-cli",
+            "--",
+            "bench",
+        ])
         .output()
         .context("could not run `quadlab bench`")?;
     if !out.status.success() {

@@ -45,8 +45,15 @@ pub fn ensure(needs: Needs) -> Result<()> {
         &["install", "wasm-bindgen-cli", "--version", &wb],
         "about 4 minutes",
     )?;
+    ensure_npm_packages(
+        "tools",
+        "the release-build optimiser (wasm-opt from npm binaryen)",
+    )?;
     if needs == Needs::Test {
-        ensure_e2e_driver()?;
+        ensure_npm_packages(
+            "tests/e2e",
+            "the end-to-end test driver (Playwright, driving Debian's Chromium)",
+        )?;
     }
     let secs = started.elapsed().as_secs_f64();
     if secs > 5.0 {
@@ -55,17 +62,21 @@ pub fn ensure(needs: Needs) -> Result<()> {
     Ok(())
 }
 
-/// Make `~/.cargo/bin` reachable for the tools cargo installs, even when the
-/// caller's PATH lacks it.
+/// Make `~/.cargo/bin` (the tools cargo installs) and `tools/node_modules/.bin`
+/// (wasm-opt) reachable, even when the caller's PATH lacks them.
 fn add_cargo_bin_to_path() {
-    let bin = cargo_home().join("bin");
     let path = std::env::var_os("PATH").unwrap_or_default();
     let mut parts: Vec<PathBuf> = std::env::split_paths(&path).collect();
-    if !parts.iter().any(|p| p == &bin) {
-        parts.insert(0, bin);
-        if let Ok(joined) = std::env::join_paths(parts) {
-            set_path(joined);
+    for bin in [
+        cargo_home().join("bin"),
+        crate::root().join("tools/node_modules/.bin"),
+    ] {
+        if !parts.iter().any(|p| p == &bin) {
+            parts.insert(0, bin);
         }
+    }
+    if let Ok(joined) = std::env::join_paths(parts) {
+        set_path(joined);
     }
 }
 
@@ -109,18 +120,20 @@ fn ensure_rust_targets() -> Result<()> {
 
 /// Debian packages the stage needs, with the file whose presence proves each.
 fn debian_packages(needs: Needs) -> Vec<(&'static str, &'static str)> {
-    let mut pkgs = vec![("binaryen", "/usr/bin/wasm-opt")];
+    let mut pkgs = vec![("nodejs", "/usr/bin/node"), ("npm", "/usr/bin/npm")];
     if needs == Needs::Test {
         pkgs.extend([
             ("chromium", "/usr/bin/chromium"),
             ("chromium-driver", "/usr/bin/chromedriver"),
-            ("mesa-vulkan-drivers", "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"),
+            (
+                "mesa-vulkan-drivers",
+                "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json",
+            ),
             ("libvulkan1", "/usr/lib/x86_64-linux-gnu/libvulkan.so.1"),
             (
                 "fonts-lmodern",
                 "/usr/share/texmf/fonts/opentype/public/lm-math/latinmodern-math.otf",
             ),
-            ("nodejs", "/usr/bin/node"),
         ]);
     }
     pkgs
@@ -149,7 +162,10 @@ fn ensure_debian_packages(needs: Needs) -> Result<()> {
     run("updating the Debian package lists", &["update", "-q"])?;
     let mut args = vec!["install", "-y", "-q", "--no-install-recommends"];
     args.extend(missing.iter().copied());
-    run(&format!("installing Debian packages {}", missing.join(" ")), &args)
+    run(
+        &format!("installing Debian packages {}", missing.join(" ")),
+        &args,
+    )
 }
 
 fn dpkg_installed(name: &str) -> bool {
@@ -214,7 +230,10 @@ pub fn wasm_bindgen_version() -> Result<String> {
     let mut lines = lock.lines();
     while let Some(line) = lines.next() {
         if line.trim() == "name = \"wasm-bindgen\"" {
-            if let Some(v) = lines.next().and_then(|l| l.trim().strip_prefix("version = ")) {
+            if let Some(v) = lines
+                .next()
+                .and_then(|l| l.trim().strip_prefix("version = "))
+            {
                 return Ok(v.trim_matches('"').to_owned());
             }
         }
@@ -222,26 +241,19 @@ pub fn wasm_bindgen_version() -> Result<String> {
     bail!("Cargo.lock has no wasm-bindgen entry")
 }
 
-/// The Playwright driver for the end-to-end tests (npm `playwright-core`,
-/// driving Debian's Chromium; its own browser download is never used).
-fn ensure_e2e_driver() -> Result<()> {
-    let dir = crate::root().join("tests/e2e");
-    let lock = dir.join("package-lock.json");
-    let marker = dir.join("node_modules/.package-lock.json");
-    let fresh = match (std::fs::read(&lock), std::fs::read(&marker)) {
-        (Ok(_), Ok(_)) => std::fs::metadata(&marker)
-            .and_then(|m| m.modified())
-            .ok()
-            .zip(std::fs::metadata(&lock).and_then(|m| m.modified()).ok())
-            .is_some_and(|(installed, locked)| installed >= locked),
-        _ => false,
-    };
-    if fresh {
+/// `npm ci` in `dir` (relative to the root) unless its `node_modules` is
+/// at least as new as its `package-lock.json`.
+fn ensure_npm_packages(dir: &str, what: &str) -> Result<()> {
+    let dir = crate::root().join(dir);
+    let modified = |p: PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let installed = modified(dir.join("node_modules/.package-lock.json"));
+    let locked = modified(dir.join("package-lock.json"));
+    if matches!((installed, locked), (Some(i), Some(l)) if i >= l) {
         return Ok(());
     }
     let dir_s = dir.to_string_lossy().into_owned();
     step(
-        "installing the end-to-end test driver (npm ci in tests/e2e)",
+        &format!("installing {what} (npm ci in {dir_s})"),
         "npm",
         &["ci", "--no-audit", "--no-fund", "--prefix", &dir_s],
         "about 10 seconds",
@@ -256,13 +268,16 @@ fn step(what: &str, program: &str, args: &[&str], duration: &str) -> Result<()> 
     let by_hand = format!("{program} {}", args.join(" "));
     match status {
         Ok(s) if s.success() => {
-            println!("xtask: {what}: done in {}", human(started.elapsed().as_secs_f64()));
+            println!(
+                "xtask: {what}: done in {}",
+                human(started.elapsed().as_secs_f64())
+            );
             Ok(())
         }
-        Ok(s) => bail!(
-            "{what} failed ({s}). Run it by hand to see why:\n    {by_hand}"
+        Ok(s) => bail!("{what} failed ({s}). Run it by hand to see why:\n    {by_hand}"),
+        Err(e) => bail!(
+            "{what} failed: could not start `{program}` ({e}). Run it by hand:\n    {by_hand}"
         ),
-        Err(e) => bail!("{what} failed: could not start `{program}` ({e}). Run it by hand:\n    {by_hand}"),
     }
 }
 

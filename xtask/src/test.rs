@@ -117,7 +117,10 @@ pub fn main(args: &[String]) -> ExitCode {
         };
         println!("  {name:<16} {:>10}  {verdict}", human(*secs));
     }
-    println!("  total            {:>10}", human(started.elapsed().as_secs_f64()));
+    println!(
+        "  total            {:>10}",
+        human(started.elapsed().as_secs_f64())
+    );
     let failed = results.iter().filter(|r| r.1.is_err()).count();
     let passed = results.len() - failed;
     println!("{passed} passed, {failed} failed");
@@ -185,7 +188,16 @@ fn clippy() -> Result<()> {
 }
 
 fn native() -> Result<()> {
-    run(&mut cargo(&["test", "--workspace"]))
+    // The Vulkan loader probes Wayland and complains without a runtime dir;
+    // give the lavapipe tests a private one.
+    let xdg = std::env::temp_dir().join("quadlab-xdg-runtime");
+    std::fs::create_dir_all(&xdg)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700))?;
+    }
+    run(cargo(&["test", "--workspace"]).env("XDG_RUNTIME_DIR", &xdg))
 }
 
 fn core_thumb() -> Result<()> {

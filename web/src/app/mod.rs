@@ -1,0 +1,43 @@
+//! The browser app: a thin shell that wires the DOM of `index.html` to the
+//! router, the status line and the 3D view. Nothing here may panic on input:
+//! missing elements and failed APIs degrade to a message.
+
+mod dom;
+mod router;
+mod view3d;
+
+use wasm_bindgen::prelude::*;
+
+/// Entry point, run when the wasm module is instantiated.
+///
+/// It also runs inside the wasm test harness, where the page has none of the
+/// app's elements: every step then finds nothing to do and returns.
+#[wasm_bindgen(start)]
+pub fn start() {
+    install_panic_hook();
+    let Some(document) = dom::document() else {
+        return;
+    };
+    if document.get_element_by_id("main").is_none() {
+        return; // not the app page (e.g. the wasm test harness)
+    }
+    dom::set_text(
+        &document,
+        "status-version",
+        &format!("QuadLab v{}", quadlab_core::VERSION),
+    );
+    router::install(&document);
+    view3d::start(&document);
+}
+
+/// Report a panic in the console and in the status line instead of dying
+/// silently. (A panic is a bug: the app is written not to panic on input.)
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let message = format!("QuadLab internal error: {info}");
+        web_sys::console::error_1(&message.clone().into());
+        if let Some(document) = dom::document() {
+            dom::set_text(&document, "status-backend", &message);
+        }
+    }));
+}
