@@ -29,14 +29,23 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
+pub mod actuator;
+pub mod commander;
+pub mod controller;
 pub mod dh;
+pub mod estimator;
 pub mod integrate;
 pub mod lagrange;
+pub mod lsq;
 mod math;
+pub mod mixer;
 pub mod newton_euler;
 pub mod params;
+pub mod rng;
 pub mod sim;
+pub mod stabilizer;
 pub mod state;
+pub mod supervisor;
 #[cfg(test)]
 mod testutil;
 

@@ -1,0 +1,129 @@
+//! The complementary filter of the paper's Task 2 (§III.B, ref. [12]):
+//! attitude from gyro integration, blended with the accelerometer's tilt.
+//!
+//! Per 10 ms sample, with η = (φ, θ, ψ):
+//! `η ← α (η + W⁻¹(η) ω_gyro Δt) + (1 − α) η_acc` for roll and pitch, where
+//! `φ_acc = atan2(f_y, f_z)`, `θ_acc = atan2(−f_x, √(f_y² + f_z²))` from the
+//! specific force f in the body frame, and W⁻¹ is eq. (24)'s corrected map.
+//! Yaw is gyro-only (no magnetometer is used), so it drifts with the bias.
+//!
+//! **α or a time constant.** For sample period Δt the filter is a low-pass of
+//! time constant `τ = α Δt / (1 − α)` on the accelerometer and the matching
+//! high-pass on the gyro; equivalently `α = τ / (τ + Δt)`. The default
+//! α = 0.98 at Δt = 10 ms is τ = 0.49 s. A larger α trusts the gyro longer:
+//! less accelerometer noise and less error while the vehicle accelerates,
+//! but a larger steady error from an uncorrected gyro bias b, which is
+//! `b τ` (a bias of 0.01 rad/s gives 0.0049 rad at the default).
+//!
+//! Altitude: the HC-SR04 range times cos φ cos θ, blended with the vertical
+//! acceleration (a second-order complementary filter with the same idea).
+
+use nalgebra::Vector3;
+
+use crate::math;
+use crate::newton_euler::{EulerTrig, euler_rates_from_body_rates};
+use crate::stabilizer::{SensorData, StateEstimate};
+
+/// Default blend factor α at 100 Hz.
+pub const DEFAULT_ALPHA: f64 = 0.98;
+
+/// The blend factor α for time constant `tau_s` \[s\] at sample period `dt_s` \[s\].
+pub fn alpha_from_time_constant(tau_s: f64, dt_s: f64) -> f64 {
+    tau_s / (tau_s + dt_s)
+}
+
+/// The time constant τ \[s\] of blend factor `alpha` at sample period `dt_s` \[s\].
+pub fn time_constant_from_alpha(alpha: f64, dt_s: f64) -> f64 {
+    alpha * dt_s / (1.0 - alpha)
+}
+
+/// Complementary filter state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComplementaryFilter {
+    /// Blend factor α in [0, 1): the weight of the gyro path per sample.
+    pub alpha: f64,
+    /// Gain of the range correction on altitude per sonar sample (default 0.3).
+    pub altitude_gain: f64,
+    /// Gain of the range correction on vertical velocity \[1/s\], applied per
+    /// sonar sample (default 1.0).
+    pub vertical_velocity_gain: f64,
+    gravity_m_s2: f64,
+    euler: Vector3<f64>,
+    altitude_m: f64,
+    vertical_velocity_m_s: f64,
+    initialized: bool,
+}
+
+impl ComplementaryFilter {
+    /// A filter with blend factor `alpha` (clamped to [0, 0.9999]) for gravity
+    /// `gravity_m_s2` [m/s²].
+    pub fn new(alpha: f64, gravity_m_s2: f64) -> ComplementaryFilter {
+        ComplementaryFilter {
+            alpha: if alpha.is_finite() {
+                alpha.clamp(0.0, 0.9999)
+            } else {
+                DEFAULT_ALPHA
+            },
+            altitude_gain: 0.3,
+            vertical_velocity_gain: 1.0,
+            gravity_m_s2,
+            euler: Vector3::zeros(),
+            altitude_m: 0.0,
+            vertical_velocity_m_s: 0.0,
+            initialized: false,
+        }
+    }
+
+    /// Starts the estimate at `euler` \[rad\] and `altitude_m` \[m\].
+    pub fn initialize(&mut self, euler: Vector3<f64>, altitude_m: f64) {
+        self.euler = euler;
+        self.altitude_m = altitude_m;
+        self.vertical_velocity_m_s = 0.0;
+        self.initialized = true;
+    }
+
+    /// Roll and pitch \[rad\] from the specific force `accel` [m/s²] in the body frame.
+    pub fn tilt_from_accel(accel: &Vector3<f64>) -> (f64, f64) {
+        let phi = libm::atan2(accel.y, accel.z);
+        let theta = libm::atan2(-accel.x, math::sqrt(accel.y * accel.y + accel.z * accel.z));
+        (phi, theta)
+    }
+
+    /// One sample of `dt_s` \[s\].
+    pub fn update(&mut self, sensors: &SensorData, dt_s: f64) -> StateEstimate {
+        let (phi_acc, theta_acc) = Self::tilt_from_accel(&sensors.accel_m_s2);
+        if !self.initialized {
+            let z = sensors.range_m.unwrap_or(0.0);
+            self.initialize(Vector3::new(phi_acc, theta_acc, 0.0), z);
+        }
+        let trig = EulerTrig::new(&self.euler);
+        // Near the singularity keep the last rates rather than fail.
+        let rates =
+            euler_rates_from_body_rates(&trig, &sensors.gyro_rad_s).unwrap_or(sensors.gyro_rad_s);
+        let predicted = self.euler + rates * dt_s;
+        let a = self.alpha;
+        self.euler = Vector3::new(
+            a * predicted.x + (1.0 - a) * phi_acc,
+            a * predicted.y + (1.0 - a) * theta_acc,
+            predicted.z,
+        );
+        // Vertical: world-frame acceleration from the specific force.
+        let trig = EulerTrig::new(&self.euler);
+        let world_from_body = crate::newton_euler::world_from_body_eq1(&trig);
+        let accel_up = (world_from_body * sensors.accel_m_s2).z - self.gravity_m_s2;
+        self.altitude_m += self.vertical_velocity_m_s * dt_s + 0.5 * accel_up * dt_s * dt_s;
+        self.vertical_velocity_m_s += accel_up * dt_s;
+        if let Some(range) = sensors.range_m {
+            let measured = range * trig.c_phi * trig.c_theta;
+            let innovation = measured - self.altitude_m;
+            self.altitude_m += self.altitude_gain * innovation;
+            self.vertical_velocity_m_s += self.vertical_velocity_gain * innovation;
+        }
+        StateEstimate {
+            euler_rad: self.euler,
+            body_rates_rad_s: sensors.gyro_rad_s,
+            altitude_m: self.altitude_m,
+            vertical_velocity_m_s: self.vertical_velocity_m_s,
+        }
+    }
+}
