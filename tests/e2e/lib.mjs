@@ -17,7 +17,15 @@ export const COMMON_ARGS = [
 /** The browser configurations every page test runs in. */
 export const BACKENDS = [
   { name: 'webgl2', args: [], expect: 'WebGL2' },
-  { name: 'webgpu', args: ['--enable-unsafe-webgpu'], expect: 'WebGPU' },
+  // Headless Chromium 156 on SwiftShader destroys a WebGPU device at its
+  // first canvas present ("Could not find SharedImageBackingFactory",
+  // reproduced from plain JavaScript) unless ANGLE and the compositor run
+  // on Vulkan too.
+  {
+    name: 'webgpu',
+    args: ['--enable-unsafe-webgpu', '--enable-features=Vulkan,DefaultANGLEVulkan,VulkanFromANGLE', '--use-angle=vulkan'],
+    expect: 'WebGPU',
+  },
 ];
 
 export async function launch(extraArgs) {
@@ -69,4 +77,47 @@ export function pixelStats(img) {
 export function fail(message) {
   console.error(`FAIL: ${message}`);
   process.exitCode = 1;
+}
+
+/**
+ * Render the live 3D view once more offscreen on its own device and read it
+ * back in the page (`view3d_read_back`, exported by the app), returning
+ * pixel statistics plus a 16×16 luminance signature to compare views.
+ * Headless Chromium does not composite WebGPU canvases into screenshots,
+ * so this is how WebGPU frames are checked.
+ */
+export async function readBackStats(page) {
+  return page.evaluate(async () => {
+    const r = await window.wasmBindings.view3d_read_back();
+    const { width, height, rgba } = r;
+    const bg = [rgba[0], rgba[1], rgba[2]];
+    let background = 0, body = 0, other = 0;
+    const sig = new Array(256).fill(0), cnt = new Array(256).fill(0);
+    for (let y = 0; y < height; y++) {
+      for (let x = 0; x < width; x++) {
+        const i = (y * width + x) * 4;
+        const red = rgba[i], g = rgba[i + 1], b = rgba[i + 2];
+        const d = Math.abs(red - bg[0]) + Math.abs(g - bg[1]) + Math.abs(b - bg[2]);
+        if (d < 12) background++;
+        else if (red > 120 && red > g + 30 && g > b + 20) body++;
+        else other++;
+        const cell = Math.floor((y * 16) / height) * 16 + Math.floor((x * 16) / width);
+        sig[cell] += (red + g + b) / 3;
+        cnt[cell]++;
+      }
+    }
+    const n = width * height;
+    return {
+      backend: r.backend, frames: r.frames, width, height,
+      background: background / n, body: body / n, other: other / n,
+      signature: sig.map((v, k) => v / Math.max(1, cnt[k])),
+    };
+  });
+}
+
+/** Mean absolute difference of two 16×16 luminance signatures [0–255]. */
+export function signatureDistance(a, b) {
+  let d = 0;
+  for (let k = 0; k < a.length; k++) d += Math.abs(a[k] - b[k]);
+  return d / a.length;
 }

@@ -1,7 +1,7 @@
 // End-to-end test of the release build: loads #/sim, #/lessons and #/device
 // in headless Chromium on WebGL2 and on WebGPU, and once with every 3D API
 // disabled. Usage: node smoke.mjs BASE_URL (cargo xtask test --only e2e).
-import { BACKENDS, launch, newPage, decode, pixelStats, fail } from './lib.mjs';
+import { BACKENDS, launch, newPage, decode, pixelStats, readBackStats, signatureDistance, fail } from './lib.mjs';
 
 const base = process.argv[2];
 if (!base) {
@@ -32,10 +32,20 @@ async function waitForBackend(page) {
   return page.locator('#status-backend').textContent();
 }
 
-async function canvasStats(page) {
-  // Two frames later, so the continuous render loop has presented.
-  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+const nextFrames = (page) =>
+  page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+
+/** What the page shows: a screenshot on WebGL2 (the real compositor path), a read-back on WebGPU. */
+async function canvasStats(page, backend) {
+  await nextFrames(page);
+  if (backend.name === 'webgpu') return readBackStats(page);
   return pixelStats(decode(await page.locator('#view3d-canvas').screenshot()));
+}
+
+function assertQuadcopter(s, where) {
+  assert(s.body > 0.002, `${where}: no body colour (${JSON.stringify({ ...s, signature: undefined })})`);
+  assert(s.background > 0.3, `${where}: background missing (${JSON.stringify({ ...s, signature: undefined })})`);
+  assert(s.other > 0.001, `${where}: no grid or axes (${JSON.stringify({ ...s, signature: undefined })})`);
 }
 
 for (const backend of BACKENDS) {
@@ -47,24 +57,29 @@ for (const backend of BACKENDS) {
     assert(status.includes(`Graphics: ${backend.expect}`), `status line says '${status}', expected ${backend.expect}`);
     assert(/QuadLab v\d+\.\d+\.\d+/.test(await page.locator('#status-version').textContent()), 'version missing');
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
-    const s = await canvasStats(page);
-    assert(s.body > 0.002, `canvas shows no body colour (${JSON.stringify(s)})`);
-    assert(s.background > 0.3, `canvas background missing (${JSON.stringify(s)})`);
-    assert(s.other > 0.001, `canvas shows no grid or axes (${JSON.stringify(s)})`);
+    assertQuadcopter(await canvasStats(page, backend), 'canvas');
+    // The read-back renders on the page's own device and renderer, on both backends.
+    const rb = await readBackStats(page);
+    assert(rb.backend === backend.expect, `read-back ran on ${rb.backend}`);
+    assertQuadcopter(rb, 'read-back');
+    // The loop keeps presenting (a lost device would stop it).
+    await page.waitForTimeout(500);
+    const later = await readBackStats(page);
+    assert(later.frames > rb.frames, `no new frames presented (${rb.frames} → ${later.frames})`);
   });
   await check(`${backend.name}: keyboard orbit changes the view`, async () => {
     const canvas = page.locator('#view3d-canvas');
     await canvas.focus();
-    const before = await canvas.screenshot();
+    const before = await readBackStats(page);
     for (let i = 0; i < 6; i++) await page.keyboard.press('ArrowLeft');
-    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
-    const after = await canvas.screenshot();
-    const a = decode(before), b = decode(after);
-    let changed = 0;
-    for (let i = 0; i < a.data.length; i += 4) {
-      if (Math.abs(a.data[i] - b.data[i]) + Math.abs(a.data[i + 1] - b.data[i + 1]) > 30) changed++;
-    }
-    assert(changed / (a.data.length / 4) > 0.005, `orbiting changed only ${changed} pixels`);
+    await nextFrames(page);
+    const after = await readBackStats(page);
+    const d = signatureDistance(before.signature, after.signature);
+    assert(d > 0.5, `orbiting changed the view by only ${d.toFixed(3)} (mean luminance difference)`);
+    await page.keyboard.press('Home');
+    await nextFrames(page);
+    const home = await readBackStats(page);
+    assert(signatureDistance(before.signature, home.signature) < d, 'Home did not bring the camera back');
   });
   for (const route of ['lessons', 'device', 'sim']) {
     await check(`${backend.name}: header link to #/${route} (keyboard)`, async () => {
@@ -88,16 +103,14 @@ for (const backend of BACKENDS) {
       assert(title.endsWith('— QuadLab'), `title '${title}'`);
       assert(await page.locator(`[data-route="${route}"]`).isVisible(), `#/${route} not visible`);
     }
-    const s = await canvasStats(page);
-    assert(s.body > 0.002, `canvas blank after reloads (${JSON.stringify(s)})`);
+    assertQuadcopter(await canvasStats(page, backend), 'after reloads');
   });
   await check(`${backend.name}: tablet width keeps the shell usable`, async () => {
     await page.setViewportSize({ width: 768, height: 1024 });
     await page.evaluate(() => new Promise((r) => setTimeout(r, 300)));
     const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
     assert(overflow <= 0, `page overflows horizontally by ${overflow}px`);
-    const s = await canvasStats(page);
-    assert(s.body > 0.002, `canvas blank at tablet width (${JSON.stringify(s)})`);
+    assertQuadcopter(await canvasStats(page, backend), 'tablet width');
   });
   await check(`${backend.name}: no console errors`, async () => {
     assert(problems.length === 0, problems.join('\n'));

@@ -133,15 +133,19 @@ async fn quadcopter_renders_reads_back_and_presents() {
         &camera_on(&hover),
         1.0 / 60.0,
     );
+    // Present over ~1 s on the event loop, as the app does: headless
+    // Chromium without ANGLE/compositing on Vulkan destroys a WebGPU device
+    // asynchronously after its first present (tests/webdriver/webgpu.json).
     let mut presented = 0;
-    for _ in 0..5 {
+    for _ in 0..10 {
         if gpu.present(&renderer) == FrameOutcome::Presented {
             presented += 1;
         }
+        sleep_ms(100).await;
     }
     assert!(presented >= 1, "no frame was presented to the canvas");
     assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
-    assert_eq!(gpu.device_lost(), None);
+    assert_eq!(gpu.device_lost(), None, "the device was lost while presenting");
 }
 
 /// Wait on the browser's event loop.

@@ -78,11 +78,11 @@ pub fn main(args: &[String]) -> ExitCode {
         .position(|a| a == "--only")
         .and_then(|i| args.get(i + 1))
         .cloned();
-    if let Some(only) = &only {
-        if !STAGES.iter().any(|s| s.name == only || s.group == only) {
-            eprintln!("xtask: unknown stage '{only}'; `cargo xtask test --list` lists them");
-            return ExitCode::FAILURE;
-        }
+    if let Some(only) = &only
+        && !STAGES.iter().any(|s| s.name == only || s.group == only)
+    {
+        eprintln!("xtask: unknown stage '{only}'; `cargo xtask test --list` lists them");
+        return ExitCode::FAILURE;
     }
     let started = Instant::now();
     if let Err(err) = setup::ensure(setup::Needs::Test) {
@@ -92,10 +92,11 @@ pub fn main(args: &[String]) -> ExitCode {
     }
     let mut results = Vec::new();
     for stage in STAGES {
-        if let Some(only) = &only {
-            if stage.name != only && stage.group != only {
-                continue;
-            }
+        if let Some(only) = &only
+            && stage.name != only
+            && stage.group != only
+        {
+            continue;
         }
         println!("\n==> xtask test: {} ({})", stage.name, stage.what);
         let t = Instant::now();

@@ -54,6 +54,48 @@ fn shown_state() -> State {
     State::at_rest(Vector3::new(0.0, 0.0, HOVER_HEIGHT_M), speed)
 }
 
+thread_local! {
+    /// The running view, for [`view3d_read_back`].
+    static CURRENT: RefCell<Option<Rc<RefCell<View>>>> = const { RefCell::new(None) };
+}
+
+/// Render the 3D view's current scene once more, offscreen on the same
+/// device and renderer, and read it back: `{backend, frames, width, height,
+/// rgba}` (`rgba`: a `Uint8Array`, rows top to bottom, sRGB).
+///
+/// A diagnostic hook: headless Chromium does not composite WebGPU canvases
+/// into screenshots, so the end-to-end tests check WebGPU frames through it.
+#[wasm_bindgen]
+// The borrow is held across the read-back on purpose: the frame loop uses
+// `try_borrow_mut` and skips frames meanwhile, so nothing can conflict.
+#[allow(clippy::await_holding_refcell_ref)]
+pub async fn view3d_read_back() -> Result<js_sys::Object, JsValue> {
+    let view = CURRENT
+        .with(|c| c.borrow().clone())
+        .ok_or_else(|| JsValue::from_str("the 3D view is not running"))?;
+    let view = view
+        .try_borrow()
+        .map_err(|_| JsValue::from_str("the 3D view is busy"))?;
+    let (width, height) = view.renderer.size();
+    let rgba = render::render_to_rgba(
+        &view.gpu.device,
+        &view.gpu.queue,
+        &view.renderer,
+        width,
+        height,
+    )
+    .await
+    .map_err(|e| JsValue::from_str(&e.to_string()))?;
+    let out = js_sys::Object::new();
+    let set = |k: &str, v: JsValue| js_sys::Reflect::set(&out, &JsValue::from_str(k), &v);
+    set("backend", JsValue::from_str(view.gpu.backend_name()))?;
+    set("frames", JsValue::from_f64(view.frames as f64))?;
+    set("width", JsValue::from(width))?;
+    set("height", JsValue::from(height))?;
+    set("rgba", js_sys::Uint8Array::from(rgba.as_slice()).into())?;
+    Ok(out)
+}
+
 /// The animation-frame callback, kept alive while the loop runs.
 type FrameCallback = Closure<dyn FnMut(f64)>;
 
@@ -97,6 +139,7 @@ async fn run(
         last_time_ms: None,
         frames: 0,
     }));
+    CURRENT.with(|c| *c.borrow_mut() = Some(view.clone()));
     animate(document, canvas, figure, camera, view, restarts);
 }
 
@@ -113,7 +156,15 @@ fn animate(
     let slot: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
     let slot2 = slot.clone();
     *slot.borrow_mut() = Some(Closure::new(move |time_ms: f64| {
-        let lost = view.borrow().gpu.device_lost();
+        // A read-back (`view3d_read_back`) may hold the view across an
+        // await: skip the frame rather than fight over it.
+        let Ok(mut current) = view.try_borrow_mut() else {
+            if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
+                let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
+            }
+            return;
+        };
+        let lost = current.gpu.device_lost();
         if let Some(why) = lost {
             slot2.borrow_mut().take();
             let _ = figure.class_list().remove_1("running");
@@ -148,9 +199,9 @@ fn animate(
             return;
         }
         if router::current() == Route::Sim {
-            frame(&document, &canvas, &camera, &mut view.borrow_mut(), time_ms);
+            frame(&document, &canvas, &camera, &mut current, time_ms);
         } else {
-            view.borrow_mut().last_time_ms = None;
+            current.last_time_ms = None;
         }
         if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
             let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
