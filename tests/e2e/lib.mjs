@@ -57,16 +57,26 @@ export function decode(png) {
   return PNG.sync.read(png);
 }
 
+/** The most frequent colour of RGBA bytes (quantized to 16 levels per channel). */
+export function dominantColour(rgba) {
+  const counts = new Map();
+  for (let i = 0; i < rgba.length; i += 4) {
+    const key = ((rgba[i] >> 4) << 8) | ((rgba[i + 1] >> 4) << 4) | (rgba[i + 2] >> 4);
+    counts.set(key, (counts.get(key) ?? 0) + 1);
+  }
+  let best = 0, bestCount = -1;
+  for (const [k, c] of counts) if (c > bestCount) { best = k; bestCount = c; }
+  return [((best >> 8) << 4) + 8, (((best >> 4) & 15) << 4) + 8, ((best & 15) << 4) + 8];
+}
+
 /** Statistics of an RGBA image against the 3D view's background and body colours. */
 export function pixelStats(img) {
   let background = 0, body = 0, other = 0;
-  const bg = [0, 0, 0];
-  // The background is whatever the top-left corner shows.
-  for (let c = 0; c < 3; c++) bg[c] = img.data[c];
+  const bg = dominantColour(img.data);
   for (let i = 0; i < img.data.length; i += 4) {
     const r = img.data[i], g = img.data[i + 1], b = img.data[i + 2];
     const dbg = Math.abs(r - bg[0]) + Math.abs(g - bg[1]) + Math.abs(b - bg[2]);
-    if (dbg < 12) background++;
+    if (dbg < 30) background++;
     else if (r > 120 && r > g + 30 && g > b + 20) body++; // orange-ish, any lighting
     else other++;
   }

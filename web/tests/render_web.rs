@@ -97,8 +97,13 @@ async fn render(gpu: &GpuContext, renderer: &mut Renderer, state: &State) -> Vec
 async fn view_in_the_browser() {
     console_log!("render_web: section 1, render, read back, present");
     quadcopter_renders_reads_back_and_presents().await;
-    console_log!("render_web: section 2, forced WebGL2");
-    forcing_gl_gives_webgl2().await;
+    // The WebGPU configuration runs ANGLE on Vulkan (tests/webdriver/
+    // webgpu.json), where Chromium offers no WebGL2 context at all; WebGL2
+    // is covered by the WebGL2 run.
+    if expected_backend() != Some("WebGPU") {
+        console_log!("render_web: section 2, forced WebGL2");
+        forcing_gl_gives_webgl2().await;
+    }
     console_log!("render_web: section 3, lost device");
     a_lost_device_is_reported_and_a_new_context_renders().await;
 }
@@ -145,7 +150,11 @@ async fn quadcopter_renders_reads_back_and_presents() {
     }
     assert!(presented >= 1, "no frame was presented to the canvas");
     assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
-    assert_eq!(gpu.device_lost(), None, "the device was lost while presenting");
+    assert_eq!(
+        gpu.device_lost(),
+        None,
+        "the device was lost while presenting"
+    );
 }
 
 /// Wait on the browser's event loop.
