@@ -106,8 +106,9 @@ pub fn parse_thrust_csv(
         let (Ok(command_pct), Ok(thrust_n)) = (a.parse::<f64>(), b.parse::<f64>()) else {
             return Some(Err(ActuatorError::CsvSyntax { line }));
         };
-        if !(0.0..=MAX_COMMAND_PCT).contains(&command_pct)
-            || !(thrust_n.is_finite() && thrust_n >= 0.0)
+        if !((0.0..=MAX_COMMAND_PCT).contains(&command_pct)
+            && thrust_n.is_finite()
+            && thrust_n >= 0.0)
         {
             return Some(Err(ActuatorError::CsvRange { line }));
         }
@@ -281,7 +282,7 @@ impl ThrustCurve {
     /// bisection on the increasing curve (52 halvings of 0–100, to below
     /// 1e-13 %).
     pub fn command_for_thrust(&self, thrust_n: f64) -> f64 {
-        if !(thrust_n > self.raw(0.0).max(0.0)) {
+        if thrust_n.is_nan() || thrust_n <= self.raw(0.0).max(0.0) {
             return 0.0;
         }
         if thrust_n >= self.max_thrust_n {
@@ -374,9 +375,13 @@ impl Motors {
     }
 
     /// Rotor speed [rad/s] the Throttle2AV map gives for a command \[%\]:
-    /// T(u), then eq. (2).
+    /// T(u), then eq. (2). A command of 0 (or less, or NaN) is a stopped
+    /// motor, whatever small thrust the fitted curve has at 0.
     #[inline]
     pub fn rotor_speed_for_command(&self, command_pct: f64) -> f64 {
+        if command_pct.is_nan() || command_pct <= 0.0 {
+            return 0.0;
+        }
         rotor_speed_for_thrust_eq2(self.thrust_coefficient, self.curve.thrust_n(command_pct))
     }
 

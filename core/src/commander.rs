@@ -97,7 +97,7 @@ pub struct SquareWave {
 impl SquareWave {
     /// +1 in the first half of each period after the start, −1 in the second, 0 before.
     pub fn sign(&self, t_s: f64) -> f64 {
-        if t_s < self.start_s || !(self.period_s > 0.0) {
+        if t_s < self.start_s || self.period_s.is_nan() || self.period_s <= 0.0 {
             return 0.0;
         }
         let phase = (t_s - self.start_s) / self.period_s;

@@ -30,6 +30,8 @@
 #![deny(missing_docs)]
 
 pub mod actuator;
+pub mod autotune;
+pub mod closed_loop;
 pub mod commander;
 pub mod controller;
 pub mod dh;
@@ -39,6 +41,7 @@ pub mod integrate;
 pub mod lagrange;
 pub mod lsq;
 mod math;
+pub mod metrics;
 pub mod mixer;
 pub mod newton_euler;
 pub mod params;

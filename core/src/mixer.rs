@@ -57,7 +57,8 @@ impl Mixer {
         let inv = params.mixer().try_inverse().ok_or(MixerError::Singular)?;
         let thrust_from_wrench = inv * params.thrust_coefficient();
         for motor_idx in 0..N_MOTORS {
-            if !(thrust_from_wrench[(motor_idx, 0)] > 0.0) {
+            let v = thrust_from_wrench[(motor_idx, 0)];
+            if v.is_nan() || v <= 0.0 {
                 return Err(MixerError::NegativeCollective { motor_idx });
             }
         }
@@ -133,8 +134,10 @@ impl Mixer {
         }
         let (lo, hi) = range(lambda);
         let s = thrust.clamp(lo, hi.max(lo));
-        let mut out = MotorCommands::default();
-        out.saturated = attitude_saturated || s != thrust;
+        let mut out = MotorCommands {
+            saturated: attitude_saturated || s != thrust,
+            ..MotorCommands::default()
+        };
         for i in 0..N_MOTORS {
             let raw = thrust * v[i] + a[i];
             if !(t_min..=t_max).contains(&raw) {

@@ -14,7 +14,12 @@
 //!   the next output equals the output in effect (e.g. on switching from
 //!   manual to automatic), and remembers the measurement so the derivative
 //!   does not jump;
-//! - a setpoint weight `b` on the proportional term (1 by default: plain PID).
+//! - a setpoint weight `b` on the proportional term (1 by default: plain PID);
+//! - an optional first-order **reference prefilter** of time constant `Tr`
+//!   (0 by default). With integral action on a plant that needs no steady
+//!   input (an attitude axis: a double integrator), ∫e dt must come back to
+//!   zero after a step, so the output *must* overshoot by as much area as it
+//!   lagged during the rise; a smoother reference keeps that area small.
 
 /// PID gains. No invariant, so the fields are public.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +34,8 @@ pub struct PidGains {
     pub derivative_filter_s: f64,
     /// Setpoint weight b on the proportional term (default 1).
     pub setpoint_weight: f64,
+    /// Reference prefilter time constant Tr \[s\] (default 0: none).
+    pub setpoint_filter_s: f64,
 }
 
 impl Default for PidGains {
@@ -40,6 +47,7 @@ impl Default for PidGains {
             kd: 0.0,
             derivative_filter_s: 0.02,
             setpoint_weight: 1.0,
+            setpoint_filter_s: 0.0,
         }
     }
 }
@@ -54,6 +62,7 @@ pub struct Pid {
     integral: f64,
     derivative: f64,
     prev_measurement: Option<f64>,
+    filtered_setpoint: Option<f64>,
     saturated: bool,
 }
 
@@ -73,6 +82,7 @@ impl Pid {
             integral: 0.0,
             derivative: 0.0,
             prev_measurement: None,
+            filtered_setpoint: None,
             saturated: false,
         }
     }
@@ -97,6 +107,7 @@ impl Pid {
         self.integral = 0.0;
         self.derivative = 0.0;
         self.prev_measurement = None;
+        self.filtered_setpoint = None;
         self.saturated = false;
     }
 
@@ -105,6 +116,7 @@ impl Pid {
     pub fn reset_bumpless(&mut self, setpoint: f64, measurement: f64, output_in_effect: f64) {
         self.derivative = 0.0;
         self.prev_measurement = Some(measurement);
+        self.filtered_setpoint = Some(setpoint);
         let p = self.gains.kp * (self.gains.setpoint_weight * setpoint - measurement);
         self.integral = (output_in_effect - p).clamp(self.output_min, self.output_max);
         self.saturated = false;
@@ -139,6 +151,12 @@ impl Pid {
             self.derivative = (tf * self.derivative + g.kd * dt * measurement_rate) / (tf + dt);
         }
         self.prev_measurement = Some(measurement);
+        let tr = g.setpoint_filter_s.max(0.0);
+        let setpoint = match self.filtered_setpoint {
+            Some(prev) if tr > 0.0 => prev + (setpoint - prev) * dt / (tr + dt),
+            _ => setpoint,
+        };
+        self.filtered_setpoint = Some(setpoint);
         let error = setpoint - measurement;
         let p = g.kp * (g.setpoint_weight * setpoint - measurement);
         let candidate = self.integral + g.ki * error * dt;

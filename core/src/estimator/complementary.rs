@@ -127,3 +127,73 @@ impl ComplementaryFilter {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::imu::{Imu, ImuConfig};
+
+    /// A static tilt seen through a biased gyro: the filter converges to the
+    /// true tilt, off by the predicted b τ.
+    #[test]
+    fn converges_to_the_true_tilt_despite_gyro_bias() {
+        let dt = 0.01;
+        let (phi, theta) = (0.2_f64, -0.1_f64);
+        let g = 9.81;
+        let f = Vector3::new(
+            -theta.sin(),
+            theta.cos() * phi.sin(),
+            theta.cos() * phi.cos(),
+        ) * g;
+        let bias = 0.01;
+        let mut imu = Imu::new(
+            ImuConfig {
+                gyro_bias_rad_s: Vector3::new(bias, bias, 0.0),
+                gyro_bias_walk_rad_s_sqrt_s: 0.0,
+                ..ImuConfig::default()
+            },
+            7,
+        );
+        for alpha in [0.95, 0.98, 0.99] {
+            let mut cf = ComplementaryFilter::new(alpha, g);
+            cf.initialize(Vector3::zeros(), 0.0);
+            let tau = time_constant_from_alpha(alpha, dt);
+            assert!((alpha_from_time_constant(tau, dt) - alpha).abs() < 1e-12);
+            let mut est = StateEstimate::default();
+            let (mut sum, mut n) = (Vector3::zeros(), 0.0);
+            for k in 0..3000 {
+                let s = imu.sample(&Vector3::zeros(), &f, dt);
+                let data = SensorData {
+                    fresh: true,
+                    gyro_rad_s: s.gyro_rad_s,
+                    accel_m_s2: s.accel_m_s2,
+                    range_m: None,
+                    truth: None,
+                };
+                est = cf.update(&data, dt);
+                if k >= 2000 {
+                    sum += est.euler_rad;
+                    n += 1.0;
+                }
+            }
+            let mean = sum / n;
+            // Steady error of a first-order blend with a constant rate error
+            // e: e τ. Through W⁻¹ the gyro bias (b, b, 0) is the Euler-rate
+            // error (b (1 + sin φ tan θ), b cos φ). Noise averages out over the
+            // last 10 s to ~1e-4 rad; allow 5 % + 3e-4 rad.
+            let ex = bias * (1.0 + phi.sin() * theta.tan()) * tau;
+            let ey = bias * phi.cos() * tau;
+            assert!(
+                (mean.x - phi - ex).abs() < 0.05 * ex + 3e-4,
+                "alpha {alpha}: {} vs {ex}",
+                mean.x - phi
+            );
+            assert!(
+                (mean.y - theta - ey).abs() < 0.05 * ey + 3e-4,
+                "alpha {alpha}: {} vs {ey}",
+                mean.y - theta
+            );
+            assert!(est.euler_rad.x.is_finite());
+        }
+    }
+}

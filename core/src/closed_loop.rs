@@ -1,0 +1,826 @@
+//! The closed-loop simulator: plant, motors, sensors and disturbances around
+//! one [`Stabilizer`], as the browser, the CLI and the benches run it.
+//!
+//! Each call of [`ClosedLoop::step`] advances the plant one integration step
+//! `dt`. Every `control_period_steps` steps (10 × 1 ms = the paper's 10 ms
+//! Task 2) it first samples the sensors and runs [`Stabilizer::step`]; the
+//! motor commands then hold until the next tick (zero-order hold). The
+//! motors' optional lag and the disturbances act at every plant step.
+//! Nothing allocates.
+// The errors are small; `no_std` has no `Box`.
+#![allow(clippy::result_large_err)]
+
+use nalgebra::Vector3;
+
+use crate::actuator::{Motors, ThrustCurve};
+use crate::commander::Reference;
+use crate::controller::ControllerConfig;
+use crate::disturbance::Disturbances;
+use crate::estimator::Estimator;
+use crate::integrate::Integrator;
+use crate::mixer::MixerError;
+use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench, linear_drag_in_world_eq4};
+use crate::params::VehicleParams;
+use crate::rig::RigModel;
+use crate::sensors::imu::{Imu, ImuConfig};
+use crate::sensors::sonar::{Sonar, SonarConfig};
+use crate::sim::{DIVERGENCE_LIMIT, MAX_ABS_PITCH_RAD, Model};
+use crate::stabilizer::{SensorData, Stabilizer, StabilizerConfig, StateEstimate};
+use crate::state::{N_MOTORS, State};
+use crate::supervisor::LinkEvents;
+
+/// What is being flown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Plant {
+    /// The free vehicle (any [`crate::sim::ModelKind`]).
+    Free(Model),
+    /// The single-axis rig (`model = "rig-single-axis"` in scenario files).
+    Rig(RigModel),
+}
+
+impl Dynamics for Plant {
+    #[inline]
+    fn derivative(&self, x: &StateVector, wrench: &Wrench) -> Result<StateVector, ModelError> {
+        match self {
+            Plant::Free(m) => m.derivative(x, wrench),
+            Plant::Rig(m) => m.derivative(x, wrench),
+        }
+    }
+    fn wrench(&self, rotor_speeds: &[f64; N_MOTORS]) -> Wrench {
+        match self {
+            Plant::Free(m) => m.wrench(rotor_speeds),
+            Plant::Rig(m) => m.wrench(rotor_speeds),
+        }
+    }
+    fn vector_from_state(&self, state: &State) -> Result<StateVector, ModelError> {
+        match self {
+            Plant::Free(m) => m.vector_from_state(state),
+            Plant::Rig(m) => m.vector_from_state(state),
+        }
+    }
+    fn state_from_vector(&self, x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State {
+        match self {
+            Plant::Free(m) => m.state_from_vector(x, rotor_speeds),
+            Plant::Rig(m) => m.state_from_vector(x, rotor_speeds),
+        }
+    }
+}
+
+/// Sensor simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorMode {
+    /// Exact gyro, accelerometer and range (and the truth for [`Estimator::Ideal`]).
+    Ideal,
+    /// The simulated IMU and HC-SR04, seeded.
+    Simulated {
+        /// IMU settings.
+        imu: ImuConfig,
+        /// Sonar settings.
+        sonar: SonarConfig,
+        /// Seed of the sensor noise (the sonar uses `seed + 1`).
+        seed: u64,
+    },
+}
+
+/// Closed-loop run settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosedLoopConfig {
+    /// Plant step \[s\] (default 0.001).
+    pub dt_s: f64,
+    /// Integrator (default RK4).
+    pub integrator: Integrator,
+    /// Plant steps per control tick (default 10: 10 ms at dt = 1 ms).
+    pub control_period_steps: u32,
+    /// Motor lag τ \[s\] (default `None`, as in the paper).
+    pub motor_lag_s: Option<f64>,
+    /// Sensors (default ideal).
+    pub sensors: SensorMode,
+    /// Disturbances (default none).
+    pub disturbances: Disturbances,
+    /// Time at which the link (heartbeat) is lost \[s\], to show the failsafe.
+    pub link_loss_at_s: Option<f64>,
+    /// A roll or pitch beyond this \[rad\] counts as divergence (default π/2).
+    pub max_tilt_rad: f64,
+}
+
+impl Default for ClosedLoopConfig {
+    fn default() -> Self {
+        ClosedLoopConfig {
+            dt_s: 1e-3,
+            integrator: Integrator::Rk4,
+            control_period_steps: 10,
+            motor_lag_s: None,
+            sensors: SensorMode::Ideal,
+            disturbances: Disturbances::none(),
+            link_loss_at_s: None,
+            max_tilt_rad: core::f64::consts::FRAC_PI_2,
+        }
+    }
+}
+
+/// Why a closed-loop run stopped or could not start.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ClosedLoopError {
+    /// `dt` or the control period is not positive.
+    #[error("dt: must be finite and > 0 with at least one step per control period, got {dt_s}")]
+    InvalidTimeStep {
+        /// The step \[s\].
+        dt_s: f64,
+    },
+    /// An initial state variable is not finite.
+    #[error("initial state: {variable} must be finite, got {value}")]
+    InvalidInitialState {
+        /// Variable name.
+        variable: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The layout cannot be mixed.
+    #[error("{0}")]
+    Mixer(MixerError),
+    /// A variable left its range: the loop is unstable.
+    #[error("closed loop diverged at t = {t_s:.3} s: {variable} = {value} (limit {limit})")]
+    Diverged {
+        /// Time \[s\].
+        t_s: f64,
+        /// Variable (`"phi"`, `"theta"`, `"x"`, …).
+        variable: &'static str,
+        /// Its value (finite: the last computed value, or the last good one if that was NaN).
+        value: f64,
+        /// The limit it crossed.
+        limit: f64,
+    },
+    /// The model failed (e.g. Euler-angle singularity).
+    #[error("model failed at t = {t_s:.3} s: {source}")]
+    Model {
+        /// Time \[s\].
+        t_s: f64,
+        /// The model's error.
+        source: ModelError,
+    },
+}
+
+const NAMES: [&str; 12] = [
+    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
+];
+
+/// A closed-loop run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosedLoop {
+    plant: Plant,
+    params: VehicleParams,
+    config: ClosedLoopConfig,
+    n_steps: u64,
+    x: StateVector,
+    motors: Motors,
+    stabilizer: Stabilizer,
+    imu: Imu,
+    sonar: Sonar,
+}
+
+impl ClosedLoop {
+    /// A run of `plant` (vehicle `params`, Throttle2AV `curve`) from
+    /// `initial`, whose rotor speeds are the motors' start.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        plant: Plant,
+        params: VehicleParams,
+        curve: ThrustCurve,
+        stabilizer_config: StabilizerConfig,
+        estimator: Estimator,
+        reference: Reference,
+        config: ClosedLoopConfig,
+        initial: &State,
+    ) -> Result<ClosedLoop, ClosedLoopError> {
+        if !(config.dt_s.is_finite() && config.dt_s > 0.0) || config.control_period_steps == 0 {
+            return Err(ClosedLoopError::InvalidTimeStep { dt_s: config.dt_s });
+        }
+        let values = [
+            initial.position,
+            initial.velocity,
+            initial.euler,
+            initial.body_rates,
+        ];
+        for (i, v) in values.iter().flat_map(|v| v.iter()).enumerate() {
+            if !v.is_finite() {
+                return Err(ClosedLoopError::InvalidInitialState {
+                    variable: NAMES[i],
+                    value: *v,
+                });
+            }
+        }
+        let x = plant
+            .vector_from_state(initial)
+            .map_err(|source| ClosedLoopError::Model { t_s: 0.0, source })?;
+        let mut stab_config = stabilizer_config;
+        stab_config.control_period_s = config.dt_s * f64::from(config.control_period_steps);
+        let stabilizer = Stabilizer::new(&params, curve, stab_config, estimator, reference)
+            .map_err(ClosedLoopError::Mixer)?;
+        let mut motors = Motors::new(curve, params.thrust_coefficient(), config.motor_lag_s);
+        motors.set_rotor_speeds(initial.rotor_speeds);
+        let (imu_cfg, sonar_cfg, seed) = match config.sensors {
+            SensorMode::Ideal => (ImuConfig::perfect(), SonarConfig::default(), 0),
+            SensorMode::Simulated { imu, sonar, seed } => (imu, sonar, seed),
+        };
+        Ok(ClosedLoop {
+            plant,
+            params,
+            config,
+            n_steps: 0,
+            x,
+            motors,
+            stabilizer,
+            imu: Imu::new(imu_cfg, seed),
+            sonar: Sonar::new(sonar_cfg, seed.wrapping_add(1)),
+        })
+    }
+
+    /// Time t = n·dt \[s\].
+    pub fn time_s(&self) -> f64 {
+        self.n_steps as f64 * self.config.dt_s
+    }
+    /// Steps taken.
+    pub fn n_steps(&self) -> u64 {
+        self.n_steps
+    }
+    /// The plant step \[s\].
+    pub fn dt_s(&self) -> f64 {
+        self.config.dt_s
+    }
+    /// The true state.
+    pub fn state(&self) -> State {
+        self.plant
+            .state_from_vector(&self.x, &self.motors.rotor_speeds_rad_s())
+    }
+    /// The stabilizer (estimate, setpoint, control, commands, stats).
+    pub fn stabilizer(&self) -> &Stabilizer {
+        &self.stabilizer
+    }
+    /// The stabilizer, to change the reference or the estimator.
+    pub fn stabilizer_mut(&mut self) -> &mut Stabilizer {
+        &mut self.stabilizer
+    }
+    /// Replaces the gains (bumpless restart of the controller).
+    pub fn set_controller_config(&mut self, config: ControllerConfig) {
+        self.stabilizer.set_controller_config(config);
+    }
+    /// Replaces the reference schedule.
+    pub fn set_reference(&mut self, reference: Reference) {
+        self.stabilizer.commander.reference = reference;
+    }
+    /// The disturbances, to add or clear some.
+    pub fn disturbances_mut(&mut self) -> &mut Disturbances {
+        &mut self.config.disturbances
+    }
+    /// The settings.
+    pub fn config(&self) -> &ClosedLoopConfig {
+        &self.config
+    }
+    /// The vehicle.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+    /// The motors (rotor speeds).
+    pub fn motors(&self) -> &Motors {
+        &self.motors
+    }
+
+    /// The plant's wrench for `rotor_speeds` plus the disturbance
+    /// (`force_in_world`, `torque_in_body`) at `state`.
+    fn wrench_with(
+        &self,
+        rotor_speeds: &[f64; N_MOTORS],
+        force_in_world: &Vector3<f64>,
+        torque_in_body: &Vector3<f64>,
+        state_euler: &Vector3<f64>,
+    ) -> Wrench {
+        let mut w = self.plant.wrench(rotor_speeds);
+        if let Plant::Free(_) = self.plant
+            && *force_in_world != Vector3::zeros()
+        {
+            let body_from_world =
+                nalgebra::Rotation3::from_euler_angles(state_euler.x, state_euler.y, state_euler.z)
+                    .inverse();
+            w.thrust_in_body += body_from_world * force_in_world;
+        }
+        w.torque_in_body += torque_in_body;
+        w
+    }
+
+    fn sensor_data(&mut self, t_s: f64, state: &State, wrench: &Wrench) -> SensorData {
+        let body_from_world = state.world_from_body().inverse();
+        let gravity_up = Vector3::new(0.0, 0.0, self.params.gravity_m_s2());
+        let specific_force_in_body = match self.plant {
+            // The pivot holds the frame: the accelerometer reads −gravity.
+            Plant::Rig(_) => body_from_world * gravity_up,
+            Plant::Free(_) => {
+                let drag_in_world =
+                    linear_drag_in_world_eq4(self.params.linear_drag(), &state.velocity);
+                (wrench.thrust_in_body + body_from_world * drag_in_world) / self.params.mass_kg()
+            }
+        };
+        let truth = StateEstimate {
+            euler_rad: state.euler,
+            body_rates_rad_s: state.body_rates,
+            altitude_m: state.position.z,
+            vertical_velocity_m_s: state.velocity.z,
+        };
+        let period = self.stabilizer.control_period_s();
+        match self.config.sensors {
+            SensorMode::Ideal => SensorData {
+                fresh: true,
+                gyro_rad_s: state.body_rates,
+                accel_m_s2: specific_force_in_body,
+                range_m: Some(state.position.z),
+                truth: Some(truth),
+            },
+            SensorMode::Simulated { .. } => {
+                let s = self
+                    .imu
+                    .sample(&state.body_rates, &specific_force_in_body, period);
+                let (c_phi, c_theta) = (libm::cos(state.euler.x), libm::cos(state.euler.y));
+                SensorData {
+                    fresh: true,
+                    gyro_rad_s: s.gyro_rad_s,
+                    accel_m_s2: s.accel_m_s2,
+                    range_m: self.sonar.sample(t_s, state.position.z, c_phi, c_theta),
+                    truth: Some(truth),
+                }
+            }
+        }
+    }
+
+    /// Advances one plant step; on a control tick first runs the stabilizer.
+    /// On error the state stays at the last good step and nothing non-finite
+    /// enters it.
+    pub fn step(&mut self) -> Result<(), ClosedLoopError> {
+        let dt = self.config.dt_s;
+        let t_s = self.time_s();
+        let euler = nalgebra::Vector3::new(self.x[6], self.x[7], self.x[8]);
+        let (force_in_world, torque_in_body) = self.config.disturbances.at(t_s);
+        if self
+            .n_steps
+            .is_multiple_of(u64::from(self.config.control_period_steps))
+        {
+            let state = self.state();
+            let before = self.wrench_with(
+                &state.rotor_speeds,
+                &force_in_world,
+                &torque_in_body,
+                &euler,
+            );
+            let sensors = self.sensor_data(t_s, &state, &before);
+            let link = LinkEvents {
+                heartbeat: self.config.link_loss_at_s.is_none_or(|t| t_s < t),
+                arm: self.n_steps == 0,
+                disarm: false,
+            };
+            let commands = self.stabilizer.step(t_s, &sensors, &link);
+            self.motors.set_commands(&commands.commands_pct);
+        }
+        let rotor_speeds = self.motors.advance(dt);
+        let wrench = self.wrench_with(&rotor_speeds, &force_in_world, &torque_in_body, &euler);
+        let t_next = t_s + dt;
+        let next = self
+            .config
+            .integrator
+            .step(&self.plant, &self.x, &wrench, dt)
+            .map_err(|source| ClosedLoopError::Model {
+                t_s: t_next,
+                source,
+            })?;
+        for (i, v) in next.iter().enumerate() {
+            if !v.is_finite() || v.abs() > DIVERGENCE_LIMIT {
+                return Err(ClosedLoopError::Diverged {
+                    t_s: t_next,
+                    variable: NAMES[i],
+                    value: if v.is_finite() { *v } else { self.x[i] },
+                    limit: DIVERGENCE_LIMIT,
+                });
+            }
+        }
+        let limit = self.config.max_tilt_rad.min(MAX_ABS_PITCH_RAD);
+        for i in [6, 7] {
+            if next[i].abs() > limit {
+                return Err(ClosedLoopError::Diverged {
+                    t_s: t_next,
+                    variable: NAMES[i],
+                    value: next[i],
+                    limit,
+                });
+            }
+        }
+        self.x = next;
+        self.n_steps += 1;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autotune::{AxisTune, TuneSetup, TuneSpec, tune_axes};
+    use crate::commander::{Axis, ReferenceStep};
+    use crate::controller::AttitudeMode;
+    use crate::disturbance::{Disturbance, Profile};
+    use crate::estimator::complementary::ComplementaryFilter;
+    use crate::metrics::{StepMetrics, StepMetricsBuilder};
+    use crate::sim::{ModelKind, hover_state};
+    use crate::stabilizer::{FlightMode, Setpoint, default_controller_config};
+    use crate::supervisor::{FailsafeReason, SupervisorConfig, SupervisorState};
+
+    fn tuned(mode: AttitudeMode) -> (ControllerConfig, [Option<AxisTune>; 4]) {
+        let params = VehicleParams::default();
+        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+        let curve = ThrustCurve::example();
+        let mut base = default_controller_config(&params, &curve);
+        base.mode = mode;
+        let Ok(xv) = plant.vector_from_state(&x0) else {
+            panic!()
+        };
+        let Ok(setup) = TuneSetup::hover(&plant, &params, curve, &xv, 0.01, None, base) else {
+            panic!()
+        };
+        let mut out = [None; 4];
+        let axes = Axis::ALL.map(|a| (a, TuneSpec::default_for(a)));
+        match tune_axes(&setup, &axes, &mut out) {
+            Ok(c) => (c, out),
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    struct Run {
+        sim: ClosedLoop,
+    }
+
+    fn run(cfg: ControllerConfig, estimator: Estimator, loop_cfg: ClosedLoopConfig) -> Run {
+        let params = VehicleParams::default();
+        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+        let mut reference = Reference::hold(Setpoint {
+            euler_rad: Vector3::zeros(),
+            altitude_m: 1.0,
+            mode: FlightMode::Stabilize,
+        });
+        reference.add_step(ReferenceStep {
+            t_s: 0.5,
+            axis: Axis::Roll,
+            value: STEP,
+        });
+        let stab = StabilizerConfig {
+            control_period_s: 0.01,
+            controller: cfg,
+            supervisor: SupervisorConfig::default(),
+        };
+        match ClosedLoop::new(
+            plant,
+            params,
+            ThrustCurve::example(),
+            stab,
+            estimator,
+            reference,
+            loop_cfg,
+            &x0,
+        ) {
+            Ok(sim) => Run { sim },
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    const STEP: f64 = 10.0 * core::f64::consts::PI / 180.0;
+
+    /// Roll metrics for the step at 0.5 s, measured over windows.
+    fn roll_step(
+        r: &mut Run,
+        duration_s: f64,
+        windows: &mut [(f64, StepMetricsBuilder)],
+    ) -> StepMetrics {
+        let mut m = StepMetricsBuilder::new(0.5, 0.0, STEP);
+        while r.sim.time_s() < duration_s - 1e-9 {
+            if let Err(e) = r.sim.step() {
+                panic!("{e}")
+            }
+            let (t, phi) = (r.sim.time_s(), r.sim.state().euler.x);
+            m.push(t, phi);
+            for (end, w) in windows.iter_mut() {
+                if t < *end {
+                    w.push(t, phi);
+                }
+            }
+        }
+        m.finish()
+    }
+
+    /// The paper's Fig. 8: a 10° roll step with auto-tuned PIDs. Acceptance:
+    /// overshoot ≤ 10 %, 2 % settling within the prediction and ≤ 3 s, final
+    /// error ≤ 2 % of the step.
+    #[test]
+    fn fig8_roll_step_meets_the_acceptance() {
+        for mode in [AttitudeMode::Angle, AttitudeMode::Cascaded] {
+            let (cfg, tunes) = tuned(mode);
+            let Some(roll) = tunes[0] else { panic!() };
+            let mut r = run(cfg, Estimator::Ideal, ClosedLoopConfig::default());
+            let m = roll_step(&mut r, 5.5, &mut []);
+            std::println!("{mode:?}: nonlinear {m:?}\n  tuned {roll:?}");
+            let Some(settling) = m.settling_time_s else {
+                panic!("{mode:?}: not settled")
+            };
+            let Some(predicted) = roll.predicted.settling_time_s else {
+                panic!()
+            };
+            assert!(m.overshoot_pct <= 10.0, "{mode:?}: {m:?}");
+            // The prediction is sampled at the 10 ms control ticks, the
+            // nonlinear run at 1 ms: allow one tick.
+            assert!(
+                settling <= predicted + 0.01,
+                "{mode:?}: {settling} vs {predicted}"
+            );
+            assert!(settling <= 3.0);
+            assert!(m.steady_state_error_pct.abs() <= 2.0, "{mode:?}: {m:?}");
+            // And the linear prediction agrees with the nonlinear run: the
+            // 10° step is small, so overshoot within 1 point, settling within 5 %.
+            // (The prediction samples at 10 ms ticks and can miss the peak of
+            // the fast cascaded response by about a point: allow 1.5.)
+            assert!(
+                (m.overshoot_pct - roll.predicted.overshoot_pct).abs() < 1.5,
+                "{mode:?}"
+            );
+            assert!((settling - predicted).abs() <= 0.05 * predicted + 0.01);
+            assert_eq!(r.sim.stabilizer().stats().n_clamped_commands, 0);
+        }
+    }
+
+    #[test]
+    fn tuned_loops_meet_their_targets_on_the_linear_model() {
+        let (_, tunes) = tuned(AttitudeMode::Angle);
+        for t in tunes.iter().flatten() {
+            let spec = TuneSpec::default_for(t.axis);
+            let name = t.axis.name();
+            assert!(
+                (t.crossover_rad_s / spec.crossover_rad_s - 1.0).abs() < 0.1,
+                "{name}: {t:?}"
+            );
+            assert!(
+                (t.phase_margin_deg / spec.phase_margin_deg - 1.0).abs() < 0.1,
+                "{name}: {t:?}"
+            );
+            assert!(t.gain_margin_db.is_none_or(|g| g > 6.0), "{name}: {t:?}");
+            assert!(
+                t.bandwidth_rad_s.is_some_and(|b| b > spec.crossover_rad_s),
+                "{name}"
+            );
+            assert!(
+                t.predicted.overshoot_pct <= 5.0 && t.predicted.settling_time_s.is_some(),
+                "{name}: {t:?}"
+            );
+        }
+        // Cascaded: the outer crossover is met; the P outer loop has more
+        // phase margin than asked.
+        let (_, tunes) = tuned(AttitudeMode::Cascaded);
+        for t in tunes.iter().flatten() {
+            let spec = TuneSpec::default_for(t.axis);
+            assert!(
+                (t.crossover_rad_s / spec.crossover_rad_s - 1.0).abs() < 0.1,
+                "{t:?}"
+            );
+            assert!(t.phase_margin_deg >= 0.9 * spec.phase_margin_deg, "{t:?}");
+        }
+    }
+
+    /// The paper's Fig. 9: the same step with perturbed forces and torques.
+    #[test]
+    fn fig9_recovers_after_each_disturbance() {
+        let (cfg, _) = tuned(AttitudeMode::Angle);
+        let mut loop_cfg = ClosedLoopConfig::default();
+        let x = Vector3::new(1.0, 0.0, 0.0);
+        let y = Vector3::new(0.0, 1.0, 0.0);
+        let ds = &mut loop_cfg.disturbances;
+        // A torque kick, a lasting torque, and a lasting sideways gust.
+        assert!(ds.add(Disturbance {
+            profile: Profile::Impulse {
+                t_s: 3.0,
+                duration_s: 0.05
+            },
+            force_in_world_n: Vector3::zeros(),
+            torque_in_body_n_m: x * 0.05
+        }));
+        assert!(ds.add(Disturbance {
+            profile: Profile::Step { t_s: 9.0 },
+            force_in_world_n: Vector3::zeros(),
+            torque_in_body_n_m: x * -0.003
+        }));
+        assert!(ds.add(Disturbance {
+            profile: Profile::Step { t_s: 15.0 },
+            force_in_world_n: y * 0.5,
+            torque_in_body_n_m: Vector3::zeros()
+        }));
+        let mut r = run(cfg, Estimator::Ideal, loop_cfg);
+        let mut windows =
+            [3.0, 9.0, 15.0].map(|t| (t + 6.0 - 1e-9, StepMetricsBuilder::new(t, 0.0, STEP)));
+        let m = roll_step(&mut r, 21.0, &mut windows);
+        for (end, w) in windows {
+            let wm = w.finish();
+            std::println!("window ending {end:.1}: {wm:?}");
+            // Back inside the 2 % band before the next disturbance.
+            assert!(
+                wm.settling_time_s.is_some_and(|s| s < 6.0),
+                "window ending {end}: {wm:?}"
+            );
+        }
+        assert!(m.steady_state_error_pct.abs() <= 2.0, "{m:?}");
+    }
+
+    #[test]
+    fn unstable_gains_report_divergence_not_nan() {
+        let (mut cfg, _) = tuned(AttitudeMode::Angle);
+        cfg.angle[0].kp = -0.05;
+        let mut r = run(cfg, Estimator::Ideal, ClosedLoopConfig::default());
+        let mut err = None;
+        for _ in 0..20_000 {
+            if let Err(e) = r.sim.step() {
+                err = Some(e);
+                break;
+            }
+        }
+        let Some(ClosedLoopError::Diverged {
+            t_s,
+            variable,
+            value,
+            limit,
+        }) = err
+        else {
+            panic!("{err:?}")
+        };
+        assert_eq!(variable, "phi");
+        assert!(value.is_finite() && value.abs() > limit, "{value} {limit}");
+        assert!(t_s > 0.5 && t_s < 20.0);
+        let s = r.sim.state();
+        assert!(
+            s.euler
+                .iter()
+                .chain(s.body_rates.iter())
+                .all(|v| v.is_finite())
+        );
+    }
+
+    #[test]
+    fn clamping_is_counted_and_failsafe_stops_the_motors() {
+        // Huge gains: the mixer saturates and the unconstrained commands fall outside 0–100.
+        let (mut cfg, _) = tuned(AttitudeMode::Angle);
+        cfg.angle[0].kp *= 100.0;
+        let mut r = run(cfg, Estimator::Ideal, ClosedLoopConfig::default());
+        for _ in 0..700 {
+            if r.sim.step().is_err() {
+                break;
+            }
+        }
+        let stats = *r.sim.stabilizer().stats();
+        assert!(
+            stats.n_clamped_commands > 0 && stats.n_saturated_ticks > 0,
+            "{stats:?}"
+        );
+        assert!(
+            r.sim
+                .stabilizer()
+                .commands()
+                .commands_pct
+                .iter()
+                .all(|u| (0.0..=100.0).contains(u))
+        );
+        // Link lost at 1 s: failsafe 1 s later, motors 0.
+        let (cfg, _) = tuned(AttitudeMode::Angle);
+        let mut r = run(
+            cfg,
+            Estimator::Ideal,
+            ClosedLoopConfig {
+                link_loss_at_s: Some(1.0),
+                ..Default::default()
+            },
+        );
+        while r.sim.time_s() < 2.5 {
+            if let Err(e) = r.sim.step() {
+                panic!("{e}");
+            }
+        }
+        assert_eq!(
+            r.sim.stabilizer().supervisor_state(),
+            SupervisorState::Failsafe(FailsafeReason::LinkLost)
+        );
+        assert_eq!(r.sim.stabilizer().commands().commands_pct, [0.0; 4]);
+        assert_eq!(r.sim.motors().rotor_speeds_rad_s(), [0.0; 4]);
+    }
+
+    /// Runs `plant` through the 10° roll step (0.5 s) with simulated sensors
+    /// and the complementary filter of blend `alpha`; returns the RMS and
+    /// max of |φ_est − φ| \[rad\] after 0.5 s.
+    fn estimation_error(plant: Plant, cfg: ControllerConfig, alpha: f64, seed: u64) -> (f64, f64) {
+        let params = VehicleParams::default();
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+        let mut reference = Reference::hold(Setpoint {
+            euler_rad: Vector3::zeros(),
+            altitude_m: 1.0,
+            mode: FlightMode::Stabilize,
+        });
+        reference.add_step(ReferenceStep {
+            t_s: 0.5,
+            axis: Axis::Roll,
+            value: STEP,
+        });
+        let stab = StabilizerConfig {
+            control_period_s: 0.01,
+            controller: cfg,
+            supervisor: SupervisorConfig::default(),
+        };
+        let sensors = SensorMode::Simulated {
+            imu: ImuConfig::default(),
+            sonar: SonarConfig::default(),
+            seed,
+        };
+        let est = Estimator::Complementary(ComplementaryFilter::new(alpha, 9.81));
+        let loop_cfg = ClosedLoopConfig {
+            sensors,
+            ..Default::default()
+        };
+        let Ok(mut sim) = ClosedLoop::new(
+            plant,
+            params,
+            ThrustCurve::example(),
+            stab,
+            est,
+            reference,
+            loop_cfg,
+            &x0,
+        ) else {
+            panic!()
+        };
+        let (mut sum2, mut max, mut n) = (0.0, 0.0_f64, 0);
+        while sim.time_s() < 5.5 {
+            if let Err(e) = sim.step() {
+                panic!("{e}")
+            }
+            if sim.n_steps() % 10 == 1 && sim.time_s() > 0.5 {
+                let e = sim.stabilizer().estimate().euler_rad.x - sim.state().euler.x;
+                sum2 += e * e;
+                max = max.max(e.abs());
+                n += 1;
+            }
+        }
+        ((sum2 / n as f64).sqrt(), max)
+    }
+
+    /// The complementary filter's error in closed loop, quantified. On the
+    /// single-axis rig (where the paper used it) the accelerometer sees
+    /// gravity only and the filter is accurate. In free flight a quadcopter's
+    /// accelerometer reads mostly thrust (along body z) whatever the tilt —
+    /// only drag makes it sense a sideways acceleration — so the filter pulls
+    /// the estimate towards level while the vehicle holds a roll, and the
+    /// error is large: a known limit of accelerometer tilt on multirotors.
+    #[test]
+    fn complementary_filter_error_in_closed_loop_is_quantified() {
+        let params = VehicleParams::default();
+        let rig = RigModel {
+            vehicle: params,
+            rig: crate::rig::RigParams::for_vehicle(&params),
+        };
+        let (cfg, _) = tuned(AttitudeMode::Angle);
+        let mut prev: Option<(f64, f64)> = None;
+        for alpha in [0.9, 0.98, 0.995] {
+            let (rms, max) = estimation_error(Plant::Rig(rig), cfg, alpha, 42);
+            let (free_rms, free_max) = estimation_error(
+                Plant::Free(ModelKind::NewtonEuler.build(params)),
+                cfg,
+                alpha,
+                42,
+            );
+            std::println!(
+                "alpha {alpha}: rig RMS {:.3} deg max {:.3} deg; free flight RMS {:.2} deg max {:.2} deg",
+                rms.to_degrees(),
+                max.to_degrees(),
+                free_rms.to_degrees(),
+                free_max.to_degrees()
+            );
+            if alpha == 0.98 {
+                // Measured on the rig: RMS 0.1–0.2°, bounded by the noise and the bias·τ term.
+                assert!(
+                    rms.to_degrees() < 0.5 && max.to_degrees() < 1.5,
+                    "{rms} {max}"
+                );
+                // Free flight: degrees of error (measured about 8° RMS).
+                assert!(free_rms.to_degrees() > 2.0, "{free_rms}");
+            }
+            // The trade-off across α: trusting the gyro longer (larger τ)
+            // lets the residual bias and its random walk build up (rig error
+            // grows), but resists the misleading accelerometer (free-flight
+            // error shrinks).
+            if let Some((rig_prev, free_prev)) = prev {
+                assert!(rms > rig_prev && free_rms < free_prev, "alpha {alpha}");
+            }
+            prev = Some((rms, free_rms));
+        }
+    }
+}
