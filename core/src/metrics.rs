@@ -147,7 +147,8 @@ mod tests {
         assert!((m.rise_time_s.unwrap_or(0.0) - 9f64.ln()).abs() < 2e-3);
         assert!((m.settling_time_s.unwrap_or(0.0) - 50f64.ln()).abs() < 2e-3);
         assert_eq!(m.overshoot_pct, 0.0);
-        assert!(m.steady_state_error_pct.abs() < 0.01); // e^{−9} = 0.012 %
+        // Last sample at t = 9.999 s: error −100 e^{−8.999} % = −0.0123 %.
+        assert!((m.steady_state_error_pct + 100.0 * (-8.999_f64).exp()).abs() < 1e-6);
         // Second order ζ = 0.5: overshoot e^{−πζ/√(1−ζ²)} = 16.3 %.
         let (z, wn) = (0.5_f64, 2.0_f64);
         let wd = wn * (1.0 - z * z).sqrt();
