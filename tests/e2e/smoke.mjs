@@ -85,7 +85,12 @@ for (const backend of BACKENDS) {
     await check(`${backend.name}: header link to #/${route} (keyboard)`, async () => {
       await page.locator(`a[data-route-link="${route}"]`).focus();
       await page.keyboard.press('Enter');
-      await page.waitForFunction((r) => location.hash === `#/${r}`, route);
+      // The router runs on `hashchange`, after the hash itself changed.
+      await page.waitForFunction(
+        (r) => location.hash === `#/${r}` && !document.querySelector(`[data-route="${r}"]`).hidden,
+        route,
+        { timeout: 5_000 },
+      );
       const visible = await page.evaluate(() =>
         [...document.querySelectorAll('[data-route]')].filter((s) => !s.hidden).map((s) => s.dataset.route));
       assert(visible.length === 1 && visible[0] === route, `visible sections: ${visible}`);
