@@ -2,9 +2,12 @@
 //! one [`Stabilizer`], as the browser, the CLI and the benches run it.
 //!
 //! Each call of [`ClosedLoop::step`] advances the plant one integration step
-//! `dt`. Every `control_period_steps` steps (10 × 1 ms = the paper's 10 ms
-//! Task 2) it first samples the sensors and runs [`Stabilizer::step`]; the
-//! motor commands then hold until the next tick (zero-order hold). The
+//! `dt`. At t = 0 and then every `control_period_steps` steps (10 × 1 ms =
+//! the paper's 10 ms Task 2) it samples the sensors and runs
+//! [`Stabilizer::step`]; the motor commands then hold until the next tick
+//! (zero-order hold). So after `new` or `step`, the state, estimate,
+//! setpoint and commands all belong to the current time, and the commands
+//! are those in effect from now on. The
 //! motors' optional lag and the disturbances act at every plant step.
 //! Nothing allocates.
 // The errors are small; `no_std` has no `Box`.
@@ -222,7 +225,7 @@ impl ClosedLoop {
             SensorMode::Ideal => (ImuConfig::perfect(), SonarConfig::default(), 0),
             SensorMode::Simulated { imu, sonar, seed } => (imu, sonar, seed),
         };
-        Ok(ClosedLoop {
+        let mut sim = ClosedLoop {
             plant,
             params,
             config,
@@ -232,7 +235,9 @@ impl ClosedLoop {
             stabilizer,
             imu: Imu::new(imu_cfg, seed),
             sonar: Sonar::new(sonar_cfg, seed.wrapping_add(1)),
-        })
+        };
+        sim.tick();
+        Ok(sim)
     }
 
     /// Time t = n·dt \[s\].
@@ -362,26 +367,6 @@ impl ClosedLoop {
         let t_s = self.time_s();
         let euler = nalgebra::Vector3::new(self.x[6], self.x[7], self.x[8]);
         let (force_in_world, torque_in_body) = self.config.disturbances.at(t_s);
-        if self
-            .n_steps
-            .is_multiple_of(u64::from(self.config.control_period_steps))
-        {
-            let state = self.state();
-            let before = self.wrench_with(
-                &state.rotor_speeds,
-                &force_in_world,
-                &torque_in_body,
-                &euler,
-            );
-            let sensors = self.sensor_data(t_s, &state, &before);
-            let link = LinkEvents {
-                heartbeat: self.config.link_loss_at_s.is_none_or(|t| t_s < t),
-                arm: self.n_steps == 0,
-                disarm: false,
-            };
-            let commands = self.stabilizer.step(t_s, &sensors, &link);
-            self.motors.set_commands(&commands.commands_pct);
-        }
         let rotor_speeds = self.motors.advance(dt);
         let wrench = self.wrench_with(&rotor_speeds, &force_in_world, &torque_in_body, &euler);
         let t_next = t_s + dt;
@@ -416,7 +401,35 @@ impl ClosedLoop {
         }
         self.x = next;
         self.n_steps += 1;
+        if self
+            .n_steps
+            .is_multiple_of(u64::from(self.config.control_period_steps))
+        {
+            self.tick();
+        }
         Ok(())
+    }
+
+    /// A control tick at the current time: sensors → [`Stabilizer::step`] →
+    /// motor commands, which then hold until the next tick.
+    fn tick(&mut self) {
+        let t_s = self.time_s();
+        let state = self.state();
+        let (force_in_world, torque_in_body) = self.config.disturbances.at(t_s);
+        let wrench = self.wrench_with(
+            &state.rotor_speeds,
+            &force_in_world,
+            &torque_in_body,
+            &state.euler,
+        );
+        let sensors = self.sensor_data(t_s, &state, &wrench);
+        let link = LinkEvents {
+            heartbeat: self.config.link_loss_at_s.is_none_or(|t| t_s < t),
+            arm: self.n_steps == 0,
+            disarm: false,
+        };
+        let commands = self.stabilizer.step(t_s, &sensors, &link);
+        self.motors.set_commands(&commands.commands_pct);
     }
 }
 
@@ -822,5 +835,110 @@ mod tests {
             }
             prev = Some((rms, free_rms));
         }
+    }
+
+    /// Records a square-wave run of the rig: (u3 − u1 \[%\], φ \[rad\], p [rad/s])
+    /// at every 10 ms tick for 20 s.
+    fn rig_square_wave(
+        com_offset_m: f64,
+        amplitude_pct: f64,
+    ) -> ([f64; 2000], [f64; 2000], [f64; 2000], crate::rig::RigParams) {
+        use crate::commander::{SquareTarget, SquareWave};
+        let params = VehicleParams::default();
+        let rig = crate::rig::RigParams {
+            com_offset_m,
+            ..crate::rig::RigParams::for_vehicle(&params)
+        };
+        let plant = Plant::Rig(RigModel {
+            vehicle: params,
+            rig,
+        });
+        let mut reference = Reference::hold(Setpoint::default());
+        reference.square_wave = Some(SquareWave {
+            target: SquareTarget::MotorPair {
+                plus: 2,
+                minus: 0,
+                base_pct: 50.0,
+            },
+            amplitude: amplitude_pct,
+            period_s: 1.0,
+            start_s: 0.0,
+        });
+        let curve = ThrustCurve::example();
+        let stab = StabilizerConfig {
+            control_period_s: 0.01,
+            controller: default_controller_config(&params, &curve),
+            supervisor: SupervisorConfig::default(),
+        };
+        let x0 = hover_state(&params, Vector3::zeros());
+        let Ok(mut sim) = ClosedLoop::new(
+            plant,
+            params,
+            curve,
+            stab,
+            Estimator::Ideal,
+            reference,
+            ClosedLoopConfig::default(),
+            &x0,
+        ) else {
+            panic!()
+        };
+        let (mut u, mut phi, mut p) = ([0.0; 2000], [0.0; 2000], [0.0; 2000]);
+        for k in 0..2000 {
+            let c = sim.stabilizer().commands().commands_pct;
+            u[k] = c[2] - c[0];
+            phi[k] = sim.state().euler.x;
+            p[k] = sim.state().body_rates.x;
+            for _ in 0..10 {
+                if let Err(e) = sim.step() {
+                    panic!("{e}")
+                }
+            }
+        }
+        (u, phi, p, rig)
+    }
+
+    /// Torque per % of (u3 − u1) at base 50 %: L dT/du (paper-eq9 layout,
+    /// τx = L (T3 − T1); exact for the quadratic curve, symmetric swing).
+    fn torque_per_pct() -> f64 {
+        VehicleParams::default().arm_length_m() * ThrustCurve::example().slope_n_per_pct(50.0)
+    }
+
+    /// The square-wave identification: fitted parameters within 10 % of the
+    /// simulated truth; the NRMSE on the held-out last 6 s is reported.
+    #[test]
+    fn square_wave_identification_recovers_the_rig() {
+        use crate::sysid::{Identified, identify_first_order, identify_second_order};
+        let (u, phi, _, rig) = rig_square_wave(0.1, 1.0);
+        let fit_n = 1400;
+        let Ok(m) = identify_second_order(&u[..fit_n], &phi[..fit_n], 0.01) else {
+            panic!()
+        };
+        let k = rig.gravity_stiffness_n_m();
+        let wn = (k / rig.inertia_kg_m2).sqrt();
+        let zeta = rig.viscous_friction_n_m_s / (2.0 * (k * rig.inertia_kg_m2).sqrt());
+        let gain = torque_per_pct() / k;
+        let nrmse = Identified::SecondOrder(m).nrmse(&u, &phi, fit_n..2000);
+        std::println!(
+            "second order: {m:?}; truth wn {wn} zeta {zeta} gain {gain}; held-out NRMSE {nrmse}"
+        );
+        assert!((m.natural_frequency_rad_s / wn - 1.0).abs() < 0.1);
+        assert!((m.damping_ratio / zeta - 1.0).abs() < 0.1);
+        assert!((m.gain / gain - 1.0).abs() < 0.1);
+        // sin φ ≈ φ at a few degrees: the held-out prediction is close.
+        assert!(nrmse < 0.1, "{nrmse}");
+        // Without the offset the rate is first order: T = I/c, K = G/c.
+        let (u, _, p, rig) = rig_square_wave(0.0, 0.2);
+        let Ok(m) = identify_first_order(&u[..fit_n], &p[..fit_n], 0.01) else {
+            panic!()
+        };
+        let tau = rig.inertia_kg_m2 / rig.viscous_friction_n_m_s;
+        let gain = torque_per_pct() / rig.viscous_friction_n_m_s;
+        let nrmse = Identified::FirstOrder(m).nrmse(&u, &p, fit_n..2000);
+        std::println!("first order: {m:?}; truth T {tau} K {gain}; held-out NRMSE {nrmse}");
+        assert!((m.time_constant_s / tau - 1.0).abs() < 0.1);
+        assert!((m.gain / gain - 1.0).abs() < 0.1);
+        assert!(m.delay_s <= 0.01);
+        assert!(nrmse < 0.1, "{nrmse}");
     }
 }

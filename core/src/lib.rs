@@ -52,6 +52,7 @@ pub mod sim;
 pub mod stabilizer;
 pub mod state;
 pub mod supervisor;
+pub mod sysid;
 #[cfg(test)]
 mod testutil;
 
