@@ -137,7 +137,7 @@ fn check(u: &[f64], y: &[f64], dt_s: f64, needed: usize) -> Result<(), SysIdErro
                 (a.min(*v), b.max(*v))
             });
         let scale = lo.abs().max(hi.abs()).max(1e-300);
-        if !(hi - lo > 1e-9 * scale) {
+        if hi - lo <= 1e-9 * scale || (hi - lo).is_nan() {
             return Err(SysIdError::NoExcitation { signal });
         }
     }
@@ -265,7 +265,7 @@ impl Identified {
             let yk = match self {
                 Identified::FirstOrder(m) => {
                     let d = m.delay_samples;
-                    let uk = if k >= 1 + d { u[k - 1 - d] } else { u[0] };
+                    let uk = if k > d { u[k - 1 - d] } else { u[0] };
                     m.arx[0] * y1 + m.arx[1] * uk + m.arx[2]
                 }
                 Identified::SecondOrder(m) => {
@@ -297,12 +297,12 @@ mod tests {
         let n = 1000;
         let mut u = [0.0; 1000];
         let mut y = [0.0; 1000];
-        let (k, tau, d) = (2.0, 0.3, 5);
-        let a = (-dt / tau as f64).exp();
+        let (k, tau, d) = (2.0, 0.3_f64, 5);
+        let a = (-dt / tau).exp();
         for i in 0..n {
             u[i] = if (i / 100) % 2 == 0 { 1.0 } else { -1.0 };
             if i > 0 {
-                let ud = if i >= 1 + d { u[i - 1 - d] } else { 0.0 };
+                let ud = if i > d { u[i - 1 - d] } else { 0.0 };
                 y[i] = a * y[i - 1] + k * (1.0 - a) * ud + 0.5 * (1.0 - a);
             }
         }
