@@ -37,10 +37,12 @@ pub fn trunk() -> Command {
     cmd
 }
 
-/// `trunk build --release` into `dist/`.
+/// `trunk build --release` into `dist/`; trunk's log goes to stderr so that
+/// `cargo xtask bench` prints only JSON lines on stdout.
 pub fn build_release() -> Result<()> {
     let status = trunk()
         .args(["build", "--release"])
+        .stdout(std::process::Stdio::from(std::io::stderr()))
         .status()
         .context("could not start trunk")?;
     if !status.success() {
