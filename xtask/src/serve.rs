@@ -122,3 +122,36 @@ pub fn mime(path: &Path) -> &'static str {
         _ => "application/octet-stream",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read;
+
+    fn get(base: &str, path: &str) -> String {
+        let addr = base.trim_start_matches("http://");
+        let mut s = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect: {e}"));
+        write!(s, "GET {path} HTTP/1.1\r\nHost: x\r\n\r\n").unwrap_or_else(|e| panic!("{e}"));
+        let mut out = String::new();
+        s.read_to_string(&mut out).unwrap_or_else(|e| panic!("{e}"));
+        out
+    }
+
+    #[test]
+    fn serves_files_with_their_type_and_refuses_to_leave_the_folder() {
+        let dir = std::env::temp_dir().join(format!("quadlab-serve-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(dir.join("index.html"), "<p>hi</p>").unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(dir.join("a.wasm"), [0u8, 97, 115, 109]).unwrap_or_else(|e| panic!("{e}"));
+        let base = spawn_static(dir).unwrap_or_else(|e| panic!("{e}"));
+        let index = get(&base, "/#/sim");
+        assert!(index.starts_with("HTTP/1.1 200"), "{index}");
+        assert!(
+            index.contains("text/html") && index.ends_with("<p>hi</p>"),
+            "{index}"
+        );
+        assert!(get(&base, "/a.wasm").contains("Content-Type: application/wasm"));
+        assert!(get(&base, "/missing.js").starts_with("HTTP/1.1 404"));
+        assert!(get(&base, "/../Cargo.toml").starts_with("HTTP/1.1 403"));
+    }
+}

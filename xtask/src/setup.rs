@@ -285,6 +285,58 @@ pub fn human(secs: f64) -> String {
     if secs < 60.0 {
         format!("{secs:.1} s")
     } else {
-        format!("{} min {} s", (secs / 60.0).floor(), (secs % 60.0).round())
+        let whole = secs.round() as u64;
+        format!("{} min {} s", whole / 60, whole % 60)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_install_names_the_tool_and_the_command() {
+        let err = step(
+            "installing trunk 0.21.14",
+            "false",
+            &["install", "trunk"],
+            "a moment",
+        )
+        .err()
+        .map(|e| format!("{e:#}"))
+        .unwrap_or_default();
+        assert!(err.contains("installing trunk 0.21.14 failed"), "{err}");
+        assert!(err.contains("Run it by hand"), "{err}");
+        assert!(err.contains("false install trunk"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_program_is_a_clear_error() {
+        let err = step(
+            "installing x",
+            "quadlab-no-such-program",
+            &["a"],
+            "a moment",
+        )
+        .err()
+        .map(|e| format!("{e:#}"))
+        .unwrap_or_default();
+        assert!(
+            err.contains("could not start `quadlab-no-such-program`"),
+            "{err}"
+        );
+        assert!(err.contains("quadlab-no-such-program a"), "{err}");
+    }
+
+    #[test]
+    fn the_cli_version_follows_the_lockfile() {
+        let v = wasm_bindgen_version().unwrap_or_default();
+        assert_eq!(v, "0.2.130", "Cargo.lock pins wasm-bindgen =0.2.130");
+    }
+
+    #[test]
+    fn human_durations() {
+        assert_eq!(human(4.44), "4.4 s");
+        assert_eq!(human(436.7), "7 min 17 s");
     }
 }
