@@ -273,9 +273,9 @@ fn canvas_size(canvas: &HtmlCanvasElement, max_dim: u32) -> (u32, u32) {
 
 fn explain(error: &str) -> String {
     format!(
-        "The 3D view cannot start: {error}. QuadLab draws with WebGPU, or WebGL2 where WebGPU is missing, \
-         and this browser offers neither (or has them turned off). Everything else on the page still works; \
-         a current Chrome, Edge, Firefox or Safari with hardware acceleration enabled shows the view."
+        "The 3D view cannot start: this browser offers neither WebGPU nor WebGL2, or has them turned off. \
+         Everything else on the page still works; a current Chrome, Edge, Firefox or Safari with \
+         hardware acceleration enabled shows the view.\n\nTechnical detail: {error}"
     )
 }
 
