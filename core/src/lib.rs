@@ -31,6 +31,7 @@
 
 pub mod actuator;
 pub mod autotune;
+pub mod bench;
 pub mod closed_loop;
 pub mod commander;
 pub mod controller;

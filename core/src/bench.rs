@@ -1,0 +1,90 @@
+//! Fixed benchmark workloads, so that `quadlab bench` (native) and the browser
+//! build (wasm, `cargo xtask bench`) time exactly the same steps.
+//!
+//! Timing is the caller's: the core has no clock. A workload runs in batches
+//! of [`BATCH_STEPS`] steps (10 s simulated at dt = 1 ms) from the same start,
+//! with small alternating rotor inputs, so every batch does the same work.
+
+use crate::integrate::Integrator;
+use crate::params::VehicleParams;
+use crate::sim::{ModelKind, SimError, Simulator, hover_state};
+use nalgebra::Vector3;
+
+/// Steps per batch.
+pub const BATCH_STEPS: u32 = 10_000;
+
+/// Steps between input switches within a batch.
+const SWITCH_EVERY: u32 = 500;
+
+/// The benchmarked (name, model, integrator) cases, in report order.
+pub const WORKLOADS: [(&str, ModelKind, Integrator); 5] = [
+    ("newton-euler-rk4", ModelKind::NewtonEuler, Integrator::Rk4),
+    ("newton-euler-euler", ModelKind::NewtonEuler, Integrator::Euler),
+    ("lagrange-rk4", ModelKind::Lagrange, Integrator::Rk4),
+    ("lagrange-euler", ModelKind::Lagrange, Integrator::Euler),
+    ("lagrange-printed-rk4", ModelKind::LagrangePrinted, Integrator::Rk4),
+];
+
+/// A ready-to-run workload: a simulator at its start, copied for each batch.
+#[derive(Clone, Copy, Debug)]
+pub struct Workload {
+    start: Simulator,
+    inputs: [[f64; 4]; 2],
+}
+
+impl Workload {
+    /// The workload `name` (one of [`WORKLOADS`]) on the default vehicle at
+    /// dt = 1 ms; `None` for an unknown name.
+    pub fn named(name: &str) -> Option<Result<Workload, SimError>> {
+        let (_, kind, integrator) = WORKLOADS.iter().find(|(n, _, _)| *n == name)?;
+        Some(Workload::new(*kind, *integrator))
+    }
+
+    /// The workload for `kind` and `integrator`.
+    pub fn new(kind: ModelKind, integrator: Integrator) -> Result<Workload, SimError> {
+        let params = VehicleParams::default();
+        let mut s0 = hover_state(&params, Vector3::zeros());
+        s0.body_rates = Vector3::new(0.01, -0.02, 0.03);
+        let hover = params.hover_rotor_speed_rad_s();
+        let inputs = [
+            [hover * 1.001, hover, hover * 0.999, hover],
+            [hover * 0.999, hover, hover * 1.001, hover],
+        ];
+        let start = Simulator::new(kind.build(params), integrator, 1e-3, &s0)?;
+        Ok(Workload { start, inputs })
+    }
+
+    /// Run one batch of [`BATCH_STEPS`] steps; returns the final roll angle
+    /// [rad], which callers should pass to a black box so that the work is
+    /// not optimised away.
+    pub fn run_batch(&self) -> Result<f64, SimError> {
+        let mut sim = self.start;
+        for i in 0..BATCH_STEPS {
+            if i % SWITCH_EVERY == 0 {
+                sim.set_rotor_speeds(self.inputs[(i / SWITCH_EVERY % 2) as usize])?;
+            }
+            sim.step()?;
+        }
+        Ok(sim.state().euler.x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_workload_runs_and_is_deterministic() {
+        for (name, _, _) in WORKLOADS {
+            let w = Workload::named(name).expect("known").expect("valid");
+            let a = w.run_batch().expect("runs");
+            let b = w.run_batch().expect("runs");
+            assert!(a.is_finite(), "{name}");
+            // The same batch from the same start: bit-identical.
+            assert_eq!(a.to_bits(), b.to_bits(), "{name}");
+            // The inputs differ between rotors, so the roll really moves.
+            assert!(a != 0.0, "{name}: no motion");
+        }
+        assert!(Workload::named("nope").is_none());
+    }
+}
