@@ -19,10 +19,18 @@ const SWITCH_EVERY: u32 = 500;
 /// The benchmarked (name, model, integrator) cases, in report order.
 pub const WORKLOADS: [(&str, ModelKind, Integrator); 5] = [
     ("newton-euler-rk4", ModelKind::NewtonEuler, Integrator::Rk4),
-    ("newton-euler-euler", ModelKind::NewtonEuler, Integrator::Euler),
+    (
+        "newton-euler-euler",
+        ModelKind::NewtonEuler,
+        Integrator::Euler,
+    ),
     ("lagrange-rk4", ModelKind::Lagrange, Integrator::Rk4),
     ("lagrange-euler", ModelKind::Lagrange, Integrator::Euler),
-    ("lagrange-printed-rk4", ModelKind::LagrangePrinted, Integrator::Rk4),
+    (
+        "lagrange-printed-rk4",
+        ModelKind::LagrangePrinted,
+        Integrator::Rk4,
+    ),
 ];
 
 /// A ready-to-run workload: a simulator at its start, copied for each batch.
@@ -41,6 +49,8 @@ impl Workload {
     }
 
     /// The workload for `kind` and `integrator`.
+    // SimError carries the last good state by value: core has no allocator to box it.
+    #[allow(clippy::result_large_err)]
     pub fn new(kind: ModelKind, integrator: Integrator) -> Result<Workload, SimError> {
         let params = VehicleParams::default();
         let mut s0 = hover_state(&params, Vector3::zeros());
@@ -57,6 +67,7 @@ impl Workload {
     /// Run one batch of [`BATCH_STEPS`] steps; returns the final roll angle
     /// [rad], which callers should pass to a black box so that the work is
     /// not optimised away.
+    #[allow(clippy::result_large_err)]
     pub fn run_batch(&self) -> Result<f64, SimError> {
         let mut sim = self.start;
         for i in 0..BATCH_STEPS {
