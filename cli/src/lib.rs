@@ -20,7 +20,9 @@ use serde::Deserialize;
 use serde_json::json;
 use toml::Spanned;
 
+pub mod closed;
 pub mod scenario;
+pub mod tools;
 
 use scenario::{Scenario, Source, VehicleFile};
 
@@ -71,11 +73,46 @@ enum Command {
         #[arg(long)]
         printed: bool,
     },
+    /// Auto-tune the PIDs of a closed-loop scenario; print gains, margins,
+    /// bandwidth and predicted step metrics as JSON.
+    Tune {
+        /// The scenario file (TOML) with a [controller] table.
+        scenario: PathBuf,
+        /// Write the gains into the scenario's [controller.<axis>] tables.
+        #[arg(long)]
+        write: bool,
+    },
+    /// Identify a low-order model from a recorded run (CSV); print JSON.
+    Identify {
+        /// A CSV with a header row, e.g. from `quadlab simulate`.
+        run: PathBuf,
+        /// 1: first order plus delay; 2: second order.
+        #[arg(long, default_value_t = 2)]
+        order: u8,
+        /// Input column, or the difference of two columns `A-B`.
+        #[arg(long, default_value = "u3-u1")]
+        input: String,
+        /// Output column.
+        #[arg(long, default_value = "phi")]
+        output: String,
+        /// Sample time of the fit [s] (rows are picked every this much).
+        #[arg(long, default_value_t = 0.01)]
+        sample_time: f64,
+        /// Fraction of the run, at its end, held out of the fit and predicted.
+        #[arg(long, default_value_t = 0.3)]
+        holdout: f64,
+        /// Write the identified model into this scenario file's [identified] table.
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
     /// Measure steps per second of each model and integrator (JSON lines).
     Bench {
         /// Wall time per benchmark [s].
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
+        /// Run only the benchmarks whose name starts with this.
+        #[arg(long)]
+        only: Option<String>,
     },
 }
 
@@ -117,11 +154,37 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             eta_dot,
             printed,
         }) => lagrange_matrices(vehicle.as_deref(), &eta, &eta_dot, printed, out),
-        Some(Command::Bench { seconds }) => bench(seconds, out),
+        Some(Command::Tune { scenario, write }) => tools::tune(&scenario, write, out),
+        Some(Command::Identify {
+            run,
+            order,
+            input,
+            output,
+            sample_time,
+            holdout,
+            write,
+        }) => tools::identify(
+            &run,
+            &tools::IdentifyArgs {
+                order,
+                input: &input,
+                output: &output,
+                sample_time_s: sample_time,
+                holdout,
+                write: write.as_deref(),
+            },
+            out,
+        ),
+        Some(Command::Bench { seconds, only }) => {
+            let only = only.as_deref().unwrap_or("");
+            bench(seconds, only, out)?;
+            tools::bench_closed_loop(seconds, only, out)
+        }
     }
 }
 
-fn read(path: &Path) -> Result<String> {
+/// Reads a text file, naming it in the error.
+pub fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
@@ -303,7 +366,7 @@ fn lagrange_matrices(
     Ok(())
 }
 
-fn bench(seconds: f64, out: &mut dyn Write) -> Result<()> {
+fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
     if !(seconds.is_finite() && seconds > 0.0) {
         bail!("--seconds: must be > 0, got {seconds}");
     }
@@ -325,6 +388,9 @@ fn bench(seconds: f64, out: &mut dyn Write) -> Result<()> {
     ];
     let budget = Duration::from_secs_f64(seconds);
     for (name, kind, integrator) in cases {
+        if !name.starts_with(only) {
+            continue;
+        }
         let mut s0 = hover_state(&params, Vector3::zeros());
         s0.body_rates = Vector3::new(0.01, -0.02, 0.03);
         let hover = params.hover_rotor_speed_rad_s();
@@ -518,7 +584,7 @@ mod tests {
         );
         check_scenario_error(
             &format!("model = \"nope\"\ndt = 0.001\nduration = 1.0\n{INPUT}"),
-            "model: unknown model 'nope', expected one of newton-euler, newton-euler-printed, lagrange, lagrange-printed (line 1)",
+            "model: unknown model 'nope', expected one of newton-euler, newton-euler-printed, lagrange, lagrange-printed, rig-single-axis (line 1)",
         );
         check_scenario_error(
             &format!("dt = -0.001\nduration = 1.0\n{INPUT}"),
@@ -728,8 +794,286 @@ mod tests {
                 "newton-euler-euler",
                 "lagrange-rk4",
                 "lagrange-euler",
-                "lagrange-printed-rk4"
+                "lagrange-printed-rk4",
+                "closed-loop-rk4"
             ]
+        );
+        let values: Vec<(String, String)> = out
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter(|v| v["value"].as_f64().is_some_and(|x| x > 0.0))
+            .filter_map(|v| {
+                Some((
+                    v["name"].as_str()?.to_string(),
+                    v["unit"].as_str()?.to_string(),
+                ))
+            })
+            .collect();
+        assert_eq!(
+            values,
+            [
+                ("autotune-4-axes".to_string(), "ms".to_string()),
+                (
+                    "closed-loop-10000-roll-steps-5s".to_string(),
+                    "s".to_string()
+                )
+            ]
+        );
+        let only = check_ok(&["bench", "--seconds", "0.001", "--only", "lagrange-rk4"]);
+        assert_eq!(only.lines().count(), 1, "{only}");
+    }
+
+    /// Columns of a CSV by header name.
+    fn csv_columns(csv: &str) -> std::collections::HashMap<String, Vec<f64>> {
+        let mut lines = csv.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(String::from)
+            .collect();
+        let mut cols: std::collections::HashMap<String, Vec<f64>> =
+            header.iter().map(|h| (h.clone(), Vec::new())).collect();
+        for l in lines {
+            for (h, v) in header.iter().zip(l.split(',')) {
+                if let Some(c) = cols.get_mut(h) {
+                    c.push(v.parse().unwrap_or(f64::NAN));
+                }
+            }
+        }
+        cols
+    }
+
+    fn example(name: &str) -> String {
+        repo_root()
+            .join("examples/scenarios")
+            .join(name)
+            .to_string_lossy()
+            .to_string()
+    }
+
+    /// Acceptance: `fig8-roll-step` through the CLI: overshoot ≤ 10 %, 2 %
+    /// settling within the tuned prediction and ≤ 3 s, final error ≤ 2 %.
+    #[test]
+    fn fig8_scenario_meets_the_acceptance() {
+        let path = example("fig8-roll-step.toml");
+        let csv = check_ok(&["simulate", &path]);
+        assert_eq!(
+            csv.lines().next(),
+            Some(
+                "t,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,w1,w2,w3,w4,phi_ref,theta_ref,psi_ref,z_ref,phi_est,theta_est,psi_est,u1,u2,u3,u4"
+            )
+        );
+        let c = csv_columns(&csv);
+        let (t, phi) = (&c["t"], &c["phi"]);
+        let step = 10f64.to_radians();
+        assert_eq!(c["phi_ref"][499], 0.0);
+        assert!((c["phi_ref"][500] - step).abs() < 1e-15);
+        let m = quadlab_core::metrics::step_metrics(
+            t.iter().copied().zip(phi.iter().copied()),
+            0.5,
+            0.0,
+            step,
+        );
+        let tune = check_ok(&["tune", &path]);
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&tune) else {
+            panic!("{tune}")
+        };
+        let roll = &v["axes"][0];
+        assert_eq!(roll["axis"], "roll");
+        let predicted = roll["predicted"]["settling_time_s"].as_f64().unwrap_or(0.0);
+        let Some(settling) = m.settling_time_s else {
+            panic!("{m:?}")
+        };
+        assert!(m.overshoot_pct <= 10.0, "{m:?}");
+        // The prediction is sampled at the 10 ms control ticks: one tick of slack.
+        assert!(
+            settling <= predicted + 0.01 && settling <= 3.0,
+            "{settling} vs {predicted}"
+        );
+        assert!(m.steady_state_error_pct.abs() <= 2.0, "{m:?}");
+        // The tuner met its targets (within 10 %).
+        assert!((roll["crossover_rad_s"].as_f64().unwrap_or(0.0) / 6.0 - 1.0).abs() < 0.1);
+        assert!((roll["phase_margin_deg"].as_f64().unwrap_or(0.0) / 60.0 - 1.0).abs() < 0.1);
+        assert!(c["u1"].iter().all(|u| (0.0..=100.0).contains(u)));
+    }
+
+    /// Acceptance: `fig9-roll-step-perturbed`: back inside the 2 % band after
+    /// each disturbance (3 s, 9 s, 15 s; the random torque runs throughout),
+    /// final error ≤ 2 %.
+    #[test]
+    fn fig9_scenario_recovers() {
+        let csv = check_ok(&["simulate", &example("fig9-roll-step-perturbed.toml")]);
+        let c = csv_columns(&csv);
+        let step = 10f64.to_radians();
+        for (t0, t1) in [(3.0, 9.0), (9.0, 15.0), (15.0, 21.0)] {
+            let samples = c["t"]
+                .iter()
+                .copied()
+                .zip(c["phi"].iter().copied())
+                .filter(|(t, _)| *t < t1 - 1e-9);
+            let m = quadlab_core::metrics::step_metrics(samples, t0, 0.0, step);
+            assert!(m.settling_time_s.is_some(), "window from {t0}: {m:?}");
+        }
+        let last = c["phi"].last().copied().unwrap_or(f64::NAN);
+        assert!(((last - step) / step).abs() <= 0.02, "{last}");
+    }
+
+    #[test]
+    fn tune_write_puts_gains_into_the_scenario() {
+        let text = std::fs::read_to_string(example("altitude-step.toml")).unwrap_or_default();
+        let p = temp_file("tune-me.toml", &text);
+        let before = check_ok(&["tune", &p.to_string_lossy()]);
+        check_ok(&["tune", &p.to_string_lossy(), "--write"]);
+        let written = std::fs::read_to_string(&p).unwrap_or_default();
+        for axis in ["roll", "pitch", "yaw", "altitude"] {
+            assert!(
+                written.contains(&format!("[controller.{axis}]\nkp = ")),
+                "{written}"
+            );
+        }
+        // The comments survive, and re-tuning gives the same gains.
+        assert!(written.starts_with("# An altitude step"));
+        assert_eq!(check_ok(&["tune", &p.to_string_lossy()]), before);
+        // With the gains in the file, simulate no longer tunes but runs the same.
+        let a = check_ok(&["simulate", &example("altitude-step.toml")]);
+        let b = check_ok(&["simulate", &p.to_string_lossy()]);
+        assert_eq!(a, b);
+        let c = csv_columns(&a);
+        let m = quadlab_core::metrics::step_metrics(
+            c["t"].iter().copied().zip(c["z"].iter().copied()),
+            0.5,
+            1.0,
+            1.5,
+        );
+        assert!(
+            m.overshoot_pct < 10.0 && m.steady_state_error_pct.abs() < 2.0,
+            "{m:?}"
+        );
+    }
+
+    /// Acceptance: identification of `square-wave-identification` from the
+    /// estimated roll: parameters within 10 % of the simulated truth, and
+    /// the NRMSE on the held-out last 30 % reported.
+    #[test]
+    fn identify_square_wave_run() {
+        let run = std::env::temp_dir().join(format!("quadlab-sq-{}.csv", std::process::id()));
+        let runs = run.to_string_lossy().to_string();
+        check_ok(&[
+            "simulate",
+            &example("square-wave-identification.toml"),
+            "--out",
+            &runs,
+        ]);
+        let out = check_ok(&["identify", &runs, "--order", "2", "--output", "phi_est"]);
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&out) else {
+            panic!("{out}")
+        };
+        // Truth from the scenario: m g d = 0.468·9.81·0.1, I = 4.856e-3, c = 5e-3,
+        // gain = L T'(50 %) / (m g d) with the example curve.
+        let k = 0.468 * 9.81 * 0.1;
+        let (wn, zeta) = (
+            (k / 4.856e-3_f64).sqrt(),
+            5e-3 / (2.0 * (k * 4.856e-3_f64).sqrt()),
+        );
+        let gain = 0.225 * quadlab_core::actuator::ThrustCurve::example().slope_n_per_pct(50.0) / k;
+        let m = &v["model"];
+        let rel = |key: &str, truth: f64| (m[key].as_f64().unwrap_or(f64::NAN) / truth - 1.0).abs();
+        assert!(rel("natural_frequency_rad_s", wn) < 0.1, "{out}");
+        assert!(rel("damping_ratio", zeta) < 0.1, "{out}");
+        assert!(rel("gain", gain) < 0.1, "{out}");
+        let nrmse = v["fit"]["nrmse_holdout"].as_f64().unwrap_or(f64::NAN);
+        assert!(nrmse < 0.05, "{out}");
+        // Write-back into a scenario, which still parses.
+        let text =
+            std::fs::read_to_string(example("square-wave-identification.toml")).unwrap_or_default();
+        let scn = temp_file("identified.toml", &text);
+        check_ok(&[
+            "identify",
+            &runs,
+            "--output",
+            "phi_est",
+            "--write",
+            &scn.to_string_lossy(),
+        ]);
+        let written = std::fs::read_to_string(&scn).unwrap_or_default();
+        assert!(
+            written.contains("[identified]\norder = 2\ngain = "),
+            "{written}"
+        );
+        check_ok(&["simulate", &scn.to_string_lossy(), "--out", "/dev/null"]);
+        // First order on the rate.
+        let out = check_ok(&["identify", &runs, "--order", "1", "--output", "p"]);
+        assert!(out.contains("first-order-plus-delay"), "{out}");
+    }
+
+    #[test]
+    fn identify_and_closed_loop_errors_are_clear() {
+        let flat = temp_file(
+            "flat.csv",
+            "t,u3,u1,phi\n0,50,50,0\n0.01,50,50,0\n0.02,50,50,0\n",
+        );
+        let msg = check_err(&["identify", &flat.to_string_lossy()]);
+        assert!(
+            msg.ends_with("identify: 3 samples, need at least 20"),
+            "{msg}"
+        );
+        let mut rows = String::from("t,u3,u1,phi\n");
+        for i in 0..100 {
+            rows.push_str(&format!(
+                "{},50,50,{}\n",
+                i as f64 * 0.01,
+                (i as f64 * 0.1).sin()
+            ));
+        }
+        let flat = temp_file("flat2.csv", &rows);
+        let msg = check_err(&["identify", &flat.to_string_lossy()]);
+        assert!(
+            msg.ends_with(
+                "identify: the input does not vary (no excitation); record a run with a square wave"
+            ),
+            "{msg}"
+        );
+        let msg = check_err(&["identify", &flat.to_string_lossy(), "--output", "theta"]);
+        assert!(msg.contains("no column 'theta'"), "{msg}");
+        check_scenario_error(
+            &format!("{BASE}\n[controller]\nmode = \"fast\"\n"),
+            "controller.mode: must be \"angle\" or \"cascaded\", got 'fast' (line 6)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[controller]\n[sensors]\nalpha = 1.5\n"),
+            "sensors.alpha: must be in [0, 1), got 1.5 (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[controller]\n[[disturbance]]\nkind = \"gust\"\n"),
+            "disturbance[0].kind: must be constant, step, impulse or random, got 'gust' (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[controller]\n[rig]\ninertia = -1.0\n"),
+            "rig.inertia: must be > 0 kg m^2, got -1 (line 7)",
+        );
+        check_scenario_error(
+            &format!("{BASE}\n[controller]\n[reference]\n[[reference.steps]]\nt = 1.0\n"),
+            "reference.steps[0]: give exactly one of roll_deg, pitch_deg, yaw_deg, altitude (line 8)",
+        );
+        check_scenario_error(
+            &format!("{BASE}{INPUT}\n[controller]\n"),
+            "inputs: give [[inputs]] (open loop) or a [controller] table (closed loop), not both (line 5)",
+        );
+        // Unstable gains: a reported divergence naming time and variable, rows kept.
+        let unstable = temp_file(
+            "unstable.toml",
+            "dt = 0.001\nduration = 20.0\n[initial]\nposition = [0.0, 0.0, 1.0]\n[controller]\n[controller.roll]\nkp = -0.05\n[reference]\n[[reference.steps]]\nt = 0.5\nroll_deg = 10.0\n",
+        );
+        let msg = check_err(&[
+            "simulate",
+            &unstable.to_string_lossy(),
+            "--out",
+            "/dev/null",
+        ]);
+        assert!(
+            msg.starts_with("closed loop diverged at t = ") && msg.contains(": phi = "),
+            "{msg}"
         );
     }
 }

@@ -131,7 +131,16 @@ struct ScenarioFile {
     integrator: Option<Spanned<String>>,
     vehicle: Option<VehicleTable>,
     initial: Option<InitialTable>,
-    inputs: Spanned<Vec<InputEntry>>,
+    inputs: Option<Spanned<Vec<InputEntry>>>,
+    controller: Option<crate::closed::ControllerTable>,
+    reference: Option<crate::closed::ReferenceTable>,
+    sensors: Option<crate::closed::SensorsTable>,
+    actuator: Option<crate::closed::ActuatorTable>,
+    disturbance: Option<Vec<crate::closed::DisturbanceTable>>,
+    rig: Option<crate::closed::RigTable>,
+    /// Written by `quadlab identify --write`; not used by `simulate`.
+    #[allow(dead_code)]
+    identified: Option<toml::Table>,
 }
 
 /// A file holding (at least) a `[vehicle]` table, for `quadlab lagrange`.
@@ -250,8 +259,13 @@ pub struct Scenario {
     pub params: VehicleParams,
     /// Initial state (rotor speeds from the first input).
     pub initial: State,
-    /// `(step index, rotor speeds)`: the speeds hold from that step on.
+    /// `(step index, rotor speeds)`: the speeds hold from that step on
+    /// (open loop; empty in closed loop).
     pub inputs: Vec<(u64, [f64; N_MOTORS])>,
+    /// The closed-loop settings, if the scenario has a `[controller]` table.
+    pub closed: Option<crate::closed::ClosedSpec>,
+    /// `model = "rig-single-axis"`: the single-axis rig (closed loop only).
+    pub rig: bool,
 }
 
 fn finite3(src: &Source, key: &str, v: &Option<Spanned<[f64; 3]>>) -> Result<Vector3<f64>> {
@@ -274,10 +288,16 @@ impl Scenario {
     /// Parses and validates a scenario file.
     pub fn parse(src: &Source) -> Result<Scenario> {
         let file: ScenarioFile = src.parse()?;
+        let rig = file
+            .model
+            .as_ref()
+            .is_some_and(|m| m.get_ref() == crate::closed::RIG_MODEL);
         let model = match &file.model {
             None => ModelKind::NewtonEuler,
+            Some(_) if rig => ModelKind::NewtonEuler,
             Some(m) => ModelKind::from_name(m.get_ref()).ok_or_else(|| {
-                let names: Vec<_> = ModelKind::ALL.iter().map(|k| k.name()).collect();
+                let mut names: Vec<_> = ModelKind::ALL.iter().map(|k| k.name()).collect();
+                names.push(crate::closed::RIG_MODEL);
                 anyhow!(
                     "{}: model: unknown model '{}', expected one of {} {}",
                     src.name,
@@ -320,12 +340,36 @@ impl Scenario {
             file.vehicle.as_ref().unwrap_or(&VehicleTable::default()),
         )?;
 
-        let entries = file.inputs.get_ref();
-        if entries.is_empty() {
+        let closed_loop = file.controller.is_some();
+        let empty = Vec::new();
+        let entries = match (&file.inputs, closed_loop) {
+            (Some(i), false) => i.get_ref(),
+            (None, true) => &empty,
+            (Some(i), true) => bail!(
+                "{}: inputs: give [[inputs]] (open loop) or a [controller] table (closed loop), not both {}",
+                src.name,
+                src.at(&i.span())
+            ),
+            (None, false) => bail!(
+                "{}: inputs: need [[inputs]] entries (open loop) or a [controller] table (closed loop)",
+                src.name
+            ),
+        };
+        if entries.is_empty() && !closed_loop {
+            let span = file.inputs.as_ref().map(Spanned::span).unwrap_or(0..0);
             bail!(
                 "{}: inputs: need at least one [[inputs]] entry {}",
                 src.name,
-                src.at(&file.inputs.span())
+                src.at(&span)
+            );
+        }
+        if rig && !closed_loop {
+            let span = file.model.as_ref().map(Spanned::span).unwrap_or(0..0);
+            bail!(
+                "{}: model: \"{}\" runs closed loop only: add a [controller] table {}",
+                src.name,
+                crate::closed::RIG_MODEL,
+                src.at(&span)
             );
         }
         let mut inputs: Vec<(u64, [f64; N_MOTORS])> = Vec::with_capacity(entries.len());
@@ -386,7 +430,28 @@ impl Scenario {
             velocity: finite3(src, "velocity", &init.velocity)?,
             euler,
             body_rates: finite3(src, "body_rates", &init.body_rates)?,
-            rotor_speeds: inputs[0].1,
+            rotor_speeds: inputs
+                .first()
+                .map(|i| i.1)
+                .or_else(|| params.hover_rotor_speeds())
+                .unwrap_or([params.hover_rotor_speed_rad_s(); N_MOTORS]),
+        };
+        let closed = match &file.controller {
+            None => None,
+            Some(c) => Some(crate::closed::ClosedSpec::parse(
+                src,
+                &crate::closed::Sections {
+                    controller: c,
+                    reference: file.reference.as_ref(),
+                    sensors: file.sensors.as_ref(),
+                    actuator: file.actuator.as_ref(),
+                    disturbance: file.disturbance.as_deref().unwrap_or(&[]),
+                    rig: file.rig.as_ref(),
+                },
+                &params,
+                &initial,
+                dt_s,
+            )?),
         };
         Ok(Scenario {
             model,
@@ -396,6 +461,8 @@ impl Scenario {
             params,
             initial,
             inputs,
+            closed,
+            rig,
         })
     }
 
@@ -424,6 +491,9 @@ impl Scenario {
     /// Runs the scenario, writing CSV to `out`. Rows already written stay
     /// written if the run stops early; the error names time and variable.
     pub fn run(&self, out: &mut dyn Write) -> Result<()> {
+        if let Some(closed) = &self.closed {
+            return crate::closed::run(self, closed, out);
+        }
         let mut sim = self.simulator()?;
         writeln!(out, "t,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,w1,w2,w3,w4")
             .context("writing output")?;
@@ -446,7 +516,8 @@ impl Scenario {
 }
 
 /// Shortest round-trip decimal; exponent form for very small or large magnitudes.
-struct Num(f64);
+#[allow(missing_docs)]
+pub struct Num(pub f64);
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -457,6 +528,16 @@ impl std::fmt::Display for Num {
             write!(f, "{:e}", self.0)
         }
     }
+}
+
+/// Writes the open-loop columns `t,x,…,w4` of `s` (no newline).
+pub fn write_row_prefix(out: &mut dyn Write, t: f64, s: &State) -> std::io::Result<()> {
+    write!(out, "{}", Num(t))?;
+    for v in [s.position, s.velocity, s.euler, s.body_rates] {
+        write!(out, ",{},{},{}", Num(v.x), Num(v.y), Num(v.z))?;
+    }
+    let [w1, w2, w3, w4] = s.rotor_speeds.map(Num);
+    write!(out, ",{w1},{w2},{w3},{w4}")
 }
 
 fn write_row(out: &mut dyn Write, t: f64, s: &State) -> std::io::Result<()> {

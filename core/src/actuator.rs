@@ -279,25 +279,57 @@ impl ThrustCurve {
     }
 
     /// The command \[%\] giving `thrust_n` \[N\], saturated at 0 and 100:
-    /// bisection on the increasing curve (52 halvings of 0–100, to below
-    /// 1e-13 %).
+    /// the quadratic formula for degree ≤ 2, polished (and for higher
+    /// degrees found) by safeguarded Newton iteration on the increasing
+    /// curve, a bisection step whenever Newton would leave the bracket.
     pub fn command_for_thrust(&self, thrust_n: f64) -> f64 {
-        if thrust_n.is_nan() || thrust_n <= self.raw(0.0).max(0.0) {
+        let t0 = self.raw(0.0).max(0.0);
+        if thrust_n.is_nan() || thrust_n <= t0 {
             return 0.0;
         }
         if thrust_n >= self.max_thrust_n {
             return MAX_COMMAND_PCT;
         }
         let (mut lo, mut hi) = (0.0, MAX_COMMAND_PCT);
-        for _ in 0..52 {
-            let mid = 0.5 * (lo + hi);
-            if self.raw(mid) < thrust_n {
-                lo = mid;
-            } else {
-                hi = mid;
+        let c = &self.coefficients;
+        // Start from the closed-form root for degree ≤ 2 (the stable form of
+        // the quadratic formula), else from the chord between the ends.
+        let mut u = match self.degree {
+            1 => MAX_COMMAND_PCT * (thrust_n - c[0]) / c[1],
+            2 => {
+                let d = thrust_n - c[0];
+                let root = math::sqrt((c[1] * c[1] + 4.0 * c[2] * d).max(0.0));
+                MAX_COMMAND_PCT * 2.0 * d / (c[1] + root)
             }
+            _ => MAX_COMMAND_PCT * (thrust_n - t0) / (self.max_thrust_n - t0),
+        };
+        if !(u.is_finite() && (0.0..=MAX_COMMAND_PCT).contains(&u)) {
+            u = MAX_COMMAND_PCT * (thrust_n - t0) / (self.max_thrust_n - t0);
         }
-        0.5 * (lo + hi)
+        for _ in 0..60 {
+            let f = self.raw(u) - thrust_n;
+            // Converged to rounding of the curve's value.
+            if f.abs() <= 4.0 * f64::EPSILON * thrust_n {
+                return u;
+            }
+            if f < 0.0 {
+                lo = u;
+            } else {
+                hi = u;
+            }
+            let slope = self.slope_n_per_pct(u);
+            let newton = u - f / slope;
+            let next = if slope > 0.0 && newton >= lo && newton <= hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - u).abs() < 1e-12 || hi - lo < 1e-12 {
+                return next;
+            }
+            u = next;
+        }
+        u
     }
 
     /// dT/du \[N/%\] at `command_pct`.
@@ -454,7 +486,7 @@ mod tests {
         let curve = ThrustCurve::example();
         for u in [1.0, 20.0, 51.0, 99.5] {
             let t = curve.thrust_n(u);
-            // Bisection to 1e-13 %: inverse is exact to rounding.
+            // Newton to 1e-12 %: the inverse is exact to ~1e-12 %.
             assert!((curve.command_for_thrust(t) - u).abs() < 1e-9);
         }
         assert_eq!(curve.command_for_thrust(-1.0), 0.0);

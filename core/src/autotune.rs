@@ -138,7 +138,7 @@ pub fn linearize<D: Dynamics>(
     let mut b = SMatrix::<f64, 12, 4>::zeros();
     for j in 0..4 {
         // Thrust steps of 1e-4 N, torque steps of 1e-6 N m: far above the
-        // 1e-13 % resolution of the inverse curve, small against the range.
+        // ~1e-12 % resolution of the inverse curve, small against the range.
         let h = if j == 0 { 1e-4 * u0[0].max(1.0) } else { 1e-6 };
         let (mut up, mut um) = (u0, u0);
         up[j] += h;

@@ -179,6 +179,10 @@ pub struct ClosedLoop {
     stabilizer: Stabilizer,
     imu: Imu,
     sonar: Sonar,
+    /// The plant's wrench for `wrench_speeds`, cached: without motor lag the
+    /// rotor speeds change only at control ticks.
+    rotor_wrench: Wrench,
+    wrench_speeds: [f64; N_MOTORS],
 }
 
 impl ClosedLoop {
@@ -235,6 +239,8 @@ impl ClosedLoop {
             stabilizer,
             imu: Imu::new(imu_cfg, seed),
             sonar: Sonar::new(sonar_cfg, seed.wrapping_add(1)),
+            rotor_wrench: plant.wrench(&initial.rotor_speeds),
+            wrench_speeds: initial.rotor_speeds,
         };
         sim.tick();
         Ok(sim)
@@ -297,13 +303,17 @@ impl ClosedLoop {
     /// The plant's wrench for `rotor_speeds` plus the disturbance
     /// (`force_in_world`, `torque_in_body`) at `state`.
     fn wrench_with(
-        &self,
+        &mut self,
         rotor_speeds: &[f64; N_MOTORS],
         force_in_world: &Vector3<f64>,
         torque_in_body: &Vector3<f64>,
         state_euler: &Vector3<f64>,
     ) -> Wrench {
-        let mut w = self.plant.wrench(rotor_speeds);
+        if *rotor_speeds != self.wrench_speeds {
+            self.rotor_wrench = self.plant.wrench(rotor_speeds);
+            self.wrench_speeds = *rotor_speeds;
+        }
+        let mut w = self.rotor_wrench;
         if let Plant::Free(_) = self.plant
             && *force_in_world != Vector3::zeros()
         {

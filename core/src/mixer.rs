@@ -186,7 +186,7 @@ mod tests {
             let cmd = mixer.mix(&c);
             assert!(!cmd.saturated && cmd.n_clamped == 0, "{}", preset.name());
             let w = wrench_of(&params, &mixer, &cmd);
-            // Bisection inverse to 1e-13 %: the wrench comes back to ~1e-12 N.
+            // Newton inverse to ~1e-12 %: the wrench comes back to ~1e-12 N.
             assert!((w[0] - c.thrust_n).abs() < 1e-9, "{}: {w}", preset.name());
             assert!(
                 (w.fixed_rows::<3>(1) - c.torque_in_body_n_m).norm() < 1e-9,
