@@ -25,3 +25,18 @@ for (const backend of BACKENDS) {
     unit: 'ms',
   }));
 }
+
+// The core compiled to wasm, in the page (the same workload `quadlab bench`
+// times natively; cargo xtask bench prints the ratio).
+{
+  const browser = await launch(BACKENDS[0].args);
+  const { page, context } = await newPage(browser);
+  await page.goto(`${base}/#/sim`);
+  await page.waitForFunction(() => window.wasmBindings?.bench_steps_per_second !== undefined, null, { timeout: 60_000 });
+  for (const name of ['newton-euler-rk4', 'lagrange-rk4']) {
+    const sps = await page.evaluate((n) => window.wasmBindings.bench_steps_per_second(n, 2.0), name);
+    console.log(JSON.stringify({ name: `${name}-wasm`, value: Math.round(sps), unit: 'steps/s' }));
+  }
+  await context.close();
+  await browser.close();
+}

@@ -19,7 +19,7 @@ pub fn main() -> Result<()> {
     let root = crate::root();
     let dist = root.join("dist");
     transfer_size(&dist)?;
-    core_benches()?;
+    let native = core_benches()?;
     let base = crate::serve::spawn_static(dist)?;
     let out = Command::new("node")
         .arg(root.join("tests/e2e/bench.mjs"))
@@ -31,7 +31,26 @@ pub fn main() -> Result<()> {
     if !out.status.success() {
         bail!("the browser benchmarks failed ({})", out.status);
     }
-    print!("{}", String::from_utf8_lossy(&out.stdout));
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        println!("{line}");
+        // The wasm build against the native one, measured in this same run.
+        let Ok(v) = serde_json::from_str::<Value>(line) else {
+            continue;
+        };
+        let (Some(name), Some(wasm)) = (v["name"].as_str(), v["value"].as_f64()) else {
+            continue;
+        };
+        if let Some(base) = name.strip_suffix("-wasm")
+            && let Some((_, native)) = native.iter().find(|(n, _)| n == base)
+            && *native > 0.0
+        {
+            figure(
+                &format!("{base}-wasm-to-native"),
+                (wasm / native * 1000.0).round() / 1000.0,
+                "ratio",
+            );
+        }
+    }
     Ok(())
 }
 
@@ -68,9 +87,9 @@ fn transfer_size(dist: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The core's own benchmarks, from `quadlab bench` (release build), once the
-/// CLI has them: `{"name": .., "steps_per_second": N}` lines.
-fn core_benches() -> Result<()> {
+/// The core's own benchmarks, from `quadlab bench` (release build):
+/// `{"name": .., "steps_per_second": N}` lines. Returns (name, steps/s).
+fn core_benches() -> Result<Vec<(String, f64)>> {
     let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .current_dir(crate::root())
         .args([
@@ -91,15 +110,17 @@ fn core_benches() -> Result<()> {
         );
         bail!("`quadlab bench` failed ({})", out.status);
     }
+    let mut found = Vec::new();
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let v: Value = serde_json::from_str(line)
             .with_context(|| format!("`quadlab bench` printed a line that is not JSON: {line}"))?;
         let name = v["name"].as_str().unwrap_or("unnamed");
         if let Some(sps) = v.get("steps_per_second") {
             figure(name, sps.clone(), "steps/s");
+            found.push((name.to_owned(), sps.as_f64().unwrap_or(0.0)));
         } else if let (Some(value), Some(unit)) = (v.get("value"), v["unit"].as_str()) {
             figure(name, value.clone(), unit);
         }
     }
-    Ok(())
+    Ok(found)
 }

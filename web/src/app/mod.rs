@@ -2,6 +2,7 @@
 //! router, the status line and the 3D view. Nothing here may panic on input:
 //! missing elements and failed APIs degrade to a message.
 
+mod bench;
 mod dom;
 mod router;
 mod view3d;

@@ -1,0 +1,37 @@
+//! Benchmarks of the core compiled to wasm, called by `cargo xtask bench`
+//! (`tests/e2e/bench.mjs`) in headless Chromium. The workloads are the
+//! core's own (`quadlab_core::bench`), the same ones `quadlab bench` times
+//! natively, so the two figures compare like with like.
+
+use quadlab_core::bench::{BATCH_STEPS, Workload};
+use wasm_bindgen::prelude::*;
+
+/// Run the core workload `name` (e.g. `"newton-euler-rk4"`) for about
+/// `seconds` [s] of wall time on this thread and return its speed
+/// [steps/s]. Blocks the page meanwhile: a benchmark hook, not for the UI.
+#[wasm_bindgen]
+pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(JsValue::from_str("seconds: must be > 0"));
+    }
+    let workload = Workload::named(name)
+        .ok_or_else(|| JsValue::from_str(&format!("unknown workload '{name}'")))?
+        .map_err(|e| JsValue::from_str(&e.to_string()))?;
+    let perf = web_sys::window()
+        .and_then(|w| w.performance())
+        .ok_or_else(|| JsValue::from_str("no performance clock"))?;
+    let start_ms = perf.now();
+    let mut steps = 0u64;
+    let mut sink = 0.0;
+    loop {
+        sink += workload
+            .run_batch()
+            .map_err(|e| JsValue::from_str(&e.to_string()))?;
+        steps += u64::from(BATCH_STEPS);
+        let elapsed_s = (perf.now() - start_ms) / 1000.0;
+        if elapsed_s >= seconds {
+            std::hint::black_box(sink);
+            return Ok(steps as f64 / elapsed_s);
+        }
+    }
+}
