@@ -768,13 +768,16 @@ mod tests {
         let blocks = doc_toml_blocks();
         assert_eq!(
             blocks.len(),
-            2,
-            "expected the scenario and DH table examples"
+            3,
+            "expected the scenario, closed-loop and DH table examples"
         );
+        let closed = temp_file("doc-closed.toml", &blocks[1]);
+        let csv = check_ok(&["simulate", &closed.to_string_lossy()]);
+        assert_eq!(csv.lines().count(), 1 + 5001);
         let scenario = temp_file("doc-scenario.toml", &blocks[0]);
         let csv = check_ok(&["simulate", &scenario.to_string_lossy()]);
         assert_eq!(csv.lines().count(), 1 + 2001);
-        let table = temp_file("doc-table.toml", &blocks[1]);
+        let table = temp_file("doc-table.toml", &blocks[2]);
         check_ok(&["dh", "0.1", "--table", &table.to_string_lossy()]);
     }
 
