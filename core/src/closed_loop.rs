@@ -951,4 +951,50 @@ mod tests {
         assert!(m.delay_s <= 0.01);
         assert!(nrmse < 0.1, "{nrmse}");
     }
+
+    /// With a motor lag the tuner includes it (first-order input lag in the
+    /// frequency response and the prediction), and the nonlinear run agrees.
+    #[test]
+    fn motor_lag_is_tuned_for_and_the_prediction_holds() {
+        let params = VehicleParams::default();
+        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+        let curve = ThrustCurve::example();
+        let base = default_controller_config(&params, &curve);
+        let Ok(xv) = plant.vector_from_state(&x0) else {
+            panic!()
+        };
+        // 20 ms: a small motor. (At 50 ms and 6 rad/s the PID must add 78° of
+        // lead; the design meets its margins but overshoots 34 %: lower the
+        // crossover there. Prediction and nonlinear run agree either way.)
+        let lag = Some(0.02);
+        let Ok(setup) = TuneSetup::hover(&plant, &params, curve, &xv, 0.01, lag, base) else {
+            panic!()
+        };
+        let mut out = [None; 4];
+        let axes = Axis::ALL.map(|a| (a, TuneSpec::default_for(a)));
+        let Ok(cfg) = tune_axes(&setup, &axes, &mut out) else {
+            panic!()
+        };
+        let Some(roll) = out[0] else { panic!() };
+        assert!((roll.phase_margin_deg - 60.0).abs() < 6.0, "{roll:?}");
+        let mut r = run(
+            cfg,
+            Estimator::Ideal,
+            ClosedLoopConfig {
+                motor_lag_s: lag,
+                ..Default::default()
+            },
+        );
+        let m = roll_step(&mut r, 5.5, &mut []);
+        let (Some(s), Some(p)) = (m.settling_time_s, roll.predicted.settling_time_s) else {
+            panic!("{m:?}")
+        };
+        // Same tolerances as Fig. 8: one tick of sampling, 5 %.
+        assert!((s - p).abs() <= 0.05 * p + 0.01, "{s} vs {p}");
+        assert!(
+            (m.overshoot_pct - roll.predicted.overshoot_pct).abs() < 1.0,
+            "{m:?} {roll:?}"
+        );
+    }
 }

@@ -264,3 +264,93 @@ impl Stabilizer {
         self.control_period_s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::commander::{SquareTarget, SquareWave};
+    use crate::supervisor::SupervisorState;
+
+    fn stabilizer(reference: Reference) -> Stabilizer {
+        let params = VehicleParams::default();
+        let curve = ThrustCurve::example();
+        let config = StabilizerConfig {
+            control_period_s: 0.01,
+            controller: default_controller_config(&params, &curve),
+            supervisor: SupervisorConfig::default(),
+        };
+        match Stabilizer::new(&params, curve, config, Estimator::Ideal, reference) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    const LIVE: LinkEvents = LinkEvents {
+        heartbeat: true,
+        arm: true,
+        disarm: false,
+    };
+
+    #[test]
+    fn motors_run_only_when_the_supervisor_allows() {
+        let mut reference = Reference::hold(Setpoint::default());
+        // Manual mode with out-of-range commands: clamped and counted.
+        reference.square_wave = Some(SquareWave {
+            target: SquareTarget::MotorPair {
+                plus: 2,
+                minus: 0,
+                base_pct: 50.0,
+            },
+            amplitude: 70.0,
+            period_s: 1.0,
+            start_s: 0.0,
+        });
+        let mut s = stabilizer(reference);
+        let fresh = SensorData {
+            fresh: true,
+            ..SensorData::default()
+        };
+        // No heartbeat yet: not armed, motors 0 whatever the setpoint.
+        let no_link = LinkEvents {
+            heartbeat: false,
+            arm: true,
+            disarm: false,
+        };
+        assert_eq!(s.step(0.0, &fresh, &no_link).commands_pct, [0.0; 4]);
+        assert_eq!(s.supervisor_state(), SupervisorState::Idle);
+        let c = s.step(0.01, &fresh, &LIVE);
+        assert_eq!(c.commands_pct, [0.0, 50.0, 100.0, 50.0]);
+        assert_eq!(c.n_clamped, 2);
+        assert_eq!(s.stats().n_clamped_commands, 2);
+        // Disarm: zeros again.
+        let off = LinkEvents {
+            heartbeat: true,
+            arm: false,
+            disarm: true,
+        };
+        assert_eq!(s.step(0.02, &fresh, &off).commands_pct, [0.0; 4]);
+    }
+
+    #[test]
+    fn stabilize_mode_hovers_with_zero_gains() {
+        let mut s = stabilizer(Reference::hold(Setpoint::default()));
+        let truth = StateEstimate::default();
+        let sensors = SensorData {
+            fresh: true,
+            truth: Some(truth),
+            ..SensorData::default()
+        };
+        let c = s.step(0.0, &sensors, &LIVE);
+        // Zero gains: hover thrust m g split evenly, no torque.
+        let params = VehicleParams::default();
+        let t = ThrustCurve::example().thrust_n(c.commands_pct[0]);
+        // Newton inverse of the curve: rounding only.
+        assert!((4.0 * t - params.mass_kg() * params.gravity_m_s2()).abs() < 1e-9);
+        assert!(
+            c.commands_pct
+                .iter()
+                .all(|u| (*u - c.commands_pct[0]).abs() < 1e-9)
+        );
+        assert_eq!(s.control().torque_in_body_n_m, Vector3::zeros());
+    }
+}
