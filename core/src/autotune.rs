@@ -66,7 +66,7 @@ pub enum TuneError {
         axis: &'static str,
         /// Target crossover [rad/s].
         crossover_rad_s: f64,
-        /// Target phase margin [deg].
+        /// Target phase margin \[deg\].
         phase_margin_deg: f64,
         /// The solved Kp.
         kp: f64,
@@ -166,7 +166,7 @@ pub fn axis_indices(axis: Axis) -> (usize, usize, usize) {
 pub struct TuneSpec {
     /// Target crossover ωc [rad/s].
     pub crossover_rad_s: f64,
-    /// Target phase margin [deg] (default 60).
+    /// Target phase margin \[deg\] (default 60).
     pub phase_margin_deg: f64,
     /// ρ in Ki = ρ Kp ωc (default 0.1).
     pub integral_ratio: f64,
@@ -201,9 +201,9 @@ pub struct AxisTune {
     pub angle_to_rate_kp: Option<f64>,
     /// Achieved crossover [rad/s].
     pub crossover_rad_s: f64,
-    /// Achieved phase margin [deg].
+    /// Achieved phase margin \[deg\].
     pub phase_margin_deg: f64,
-    /// Gain margin [dB] (gain increase to instability), `None` if the phase
+    /// Gain margin \[dB\] (gain increase to instability), `None` if the phase
     /// never crosses −180° above crossover in the scanned band.
     pub gain_margin_db: Option<f64>,
     /// Closed-loop −3 dB bandwidth of L/(1 + L) [rad/s].

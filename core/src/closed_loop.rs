@@ -279,6 +279,32 @@ impl ClosedLoop {
     pub fn set_reference(&mut self, reference: Reference) {
         self.stabilizer.commander.reference = reference;
     }
+    /// Switches the sensor simulation (new noise streams from its seed).
+    pub fn set_sensor_mode(&mut self, sensors: SensorMode) {
+        let (imu, sonar, seed) = match sensors {
+            SensorMode::Ideal => (ImuConfig::perfect(), SonarConfig::default(), 0),
+            SensorMode::Simulated { imu, sonar, seed } => (imu, sonar, seed),
+        };
+        self.imu = Imu::new(imu, seed);
+        self.sonar = Sonar::new(sonar, seed.wrapping_add(1));
+        self.config.sensors = sensors;
+    }
+    /// Switches the estimator (the complementary filter restarts from the
+    /// next accelerometer reading).
+    pub fn set_estimator(&mut self, estimator: Estimator) {
+        self.stabilizer.estimator = estimator;
+    }
+    /// Sets the motor lag τ \[s\] (`None`: off).
+    pub fn set_motor_lag(&mut self, lag_s: Option<f64>) {
+        let speeds = self.motors.rotor_speeds_rad_s();
+        self.motors = Motors::new(
+            *self.motors.curve(),
+            self.params.thrust_coefficient(),
+            lag_s,
+        );
+        self.motors.set_rotor_speeds(speeds);
+        self.config.motor_lag_s = self.motors.lag_time_constant_s();
+    }
     /// The disturbances, to add or clear some.
     pub fn disturbances_mut(&mut self) -> &mut Disturbances {
         &mut self.config.disturbances

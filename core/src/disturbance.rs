@@ -2,7 +2,7 @@
 //! forces and torques perturbed"): constant, step, impulse (a short
 //! rectangular pulse), or random with an explicit seed.
 //!
-//! Forces are given in the earth frame [N], torques in the body frame [N m].
+//! Forces are given in the earth frame \[N\], torques in the body frame [N m].
 //! The simulator holds each value over one integration step.
 
 use nalgebra::Vector3;

@@ -26,6 +26,25 @@
 //! - [`Simulator`] (`new`, `set_rotor_speeds`, `step`, `state`) built from
 //!   [`ModelKind::build`], and [`State::world_from_body`] for drawing;
 //! - [`dh::DhTable::forward_kinematics`] for the kinematic-chain view.
+//!
+//! The flight stack (paper §III.B and §IV), one `no_std`, allocation-free
+//! [`stabilizer::Stabilizer::step`] in the stage order sensors → estimator →
+//! commander → supervisor → controller → mixer → motors:
+//! - stage types in [`stabilizer`] (`SensorData`, `StateEstimate`,
+//!   `Setpoint`, `Control`, `MotorCommands`); stages in [`sensors`],
+//!   [`estimator`] (complementary filter), [`commander`] (reference steps and
+//!   the 1 s square wave), [`supervisor`] (arming, heartbeat, failsafe),
+//!   [`controller`] (PID, angle or cascaded), [`mixer`] (Fig. 6) and
+//!   [`actuator`] (Throttle2AV, eq. 2, motor lag);
+//! - [`closed_loop::ClosedLoop`]: the simulator a shell runs — `new(plant,
+//!   params, curve, StabilizerConfig, Estimator, Reference, ClosedLoopConfig,
+//!   initial)`, then `step()` per 1 ms; `state()`, `stabilizer().estimate()`,
+//!   `.setpoint()`, `.commands()`, `.stats()`; `set_reference`,
+//!   `set_controller_config` (gains), `disturbances_mut`, `set_sensor_mode`,
+//!   `set_estimator`, `set_motor_lag`;
+//! - [`autotune`]: `TuneSetup::hover(..)` then `tune_axis` / `tune_axes`
+//!   (gains, margins, bandwidth, predicted step metrics); [`metrics`] for any
+//!   trace; [`sysid`] for identification; [`disturbance`]; [`rig`].
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

@@ -1,4 +1,4 @@
-//! The complementary filter of the paper's Task 2 (§III.B, ref. [12]):
+//! The complementary filter of the paper's Task 2 (§III.B, ref. \[12\]):
 //! attitude from gyro integration, blended with the accelerometer's tilt.
 //!
 //! Per 10 ms sample, with η = (φ, θ, ψ):
