@@ -899,6 +899,26 @@ mod tests {
         assert!((roll["crossover_rad_s"].as_f64().unwrap_or(0.0) / 6.0 - 1.0).abs() < 0.1);
         assert!((roll["phase_margin_deg"].as_f64().unwrap_or(0.0) / 60.0 - 1.0).abs() < 0.1);
         assert!(c["u1"].iter().all(|u| (0.0..=100.0).contains(u)));
+        // `quadlab bench` times this very scenario (core's flight_bench).
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        let Ok(scn) = Scenario::parse(&Source {
+            name: &path,
+            text: &text,
+        }) else {
+            panic!()
+        };
+        let Some(spec) = &scn.closed else { panic!() };
+        let Ok((cfg, _)) = spec.tuned(&scn, true) else {
+            panic!()
+        };
+        assert_eq!(Ok(cfg), quadlab_core::flight_bench::autotune_all_axes());
+        let (Ok(a), Ok(b)) = (
+            spec.simulator(&scn, cfg),
+            quadlab_core::flight_bench::roll_step_simulator(cfg),
+        ) else {
+            panic!()
+        };
+        assert_eq!(a, b);
     }
 
     /// Acceptance: `fig9-roll-step-perturbed`: back inside the 2 % band after

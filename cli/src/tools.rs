@@ -301,43 +301,35 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
     Ok(())
 }
 
-const FIG8: &str = include_str!("../../examples/scenarios/fig8-roll-step.toml");
-
-/// Closed-loop benchmarks: the 5 s Fig. 8 roll step at dt = 1 ms (time for
-/// 10 000 runs, extrapolated from as many as fit in `seconds`), and one
-/// auto-tune of all four axes.
+/// Closed-loop benchmarks ([`quadlab_core::flight_bench`], the Fig. 8 setup):
+/// one auto-tune of all four axes, and the 5 s roll step at dt = 1 ms (time
+/// for 10 000 runs, extrapolated from as many as fit in `seconds`).
 pub fn bench_closed_loop(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
+    use quadlab_core::flight_bench::{
+        ROLL_STEP_STEPS, autotune_all_axes, roll_step_simulator, run_roll_step,
+    };
     let wanted = |n: &str| n.starts_with(only);
     if !(wanted("autotune") || wanted("closed-loop")) {
         return Ok(());
     }
-    let scn = Scenario::parse(&Source {
-        name: "fig8-roll-step.toml",
-        text: FIG8,
-    })?;
-    let Some(spec) = &scn.closed else {
-        bail!("fig8 has no controller")
-    };
     let start = Instant::now();
     let mut n_tunes = 0u32;
     let mut config = None;
     while n_tunes == 0 || start.elapsed().as_secs_f64() < seconds.min(0.5) {
-        config = Some(std::hint::black_box(spec.tuned(&scn, true)?.0));
+        config = Some(std::hint::black_box(
+            autotune_all_axes().map_err(|e| anyhow!("{e}"))?,
+        ));
         n_tunes += 1;
     }
     let tune_s = start.elapsed().as_secs_f64() / f64::from(n_tunes);
     let Some(config) = config else {
         bail!("no tune")
     };
-    let fresh = spec.simulator(&scn, config)?;
+    let fresh = roll_step_simulator(config).map_err(|e| anyhow!("{e}"))?;
     let start = Instant::now();
     let mut runs = 0u32;
     while runs == 0 || start.elapsed().as_secs_f64() < seconds {
-        let mut sim = fresh;
-        for _ in 0..scn.n_steps {
-            sim.step().map_err(|e| anyhow!("{e}"))?;
-        }
-        std::hint::black_box(sim.state());
+        std::hint::black_box(run_roll_step(&fresh).map_err(|e| anyhow!("{e}"))?);
         runs += 1;
     }
     let per_run = start.elapsed().as_secs_f64() / f64::from(runs);
@@ -349,7 +341,7 @@ pub fn bench_closed_loop(seconds: f64, only: &str, out: &mut dyn Write) -> Resul
     writeln!(
         out,
         "{}",
-        json!({"name": "closed-loop-rk4", "steps_per_second": (scn.n_steps as f64 / per_run).round() as u64})
+        json!({"name": "closed-loop-rk4", "steps_per_second": (f64::from(ROLL_STEP_STEPS) / per_run).round() as u64})
     )?;
     writeln!(
         out,
