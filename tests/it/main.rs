@@ -1,4 +1,5 @@
 //! One integration-test binary for the whole workspace (see ARCHITECTURE.md).
 
+mod boundaries;
 mod models;
 mod render;

@@ -1,0 +1,76 @@
+//! Architecture boundaries, enforced (ARCHITECTURE.md, "Invariants"):
+//! `quadlab-core` must stay platform-free, so nothing it depends on, even
+//! transitively, may be a browser, GPU or microcontroller crate.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Crates the core must never reach.
+const FORBIDDEN: [&str; 7] = [
+    "web-sys",
+    "js-sys",
+    "wasm-bindgen",
+    "wgpu",
+    "embassy-executor",
+    "embassy-stm32",
+    "cortex-m",
+];
+
+/// `name → dependency names` from Cargo.lock (versions stripped).
+fn lock_graph() -> BTreeMap<String, Vec<String>> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.lock");
+    let lock = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut graph = BTreeMap::new();
+    for block in lock.split("[[package]]").skip(1) {
+        let mut name = None;
+        let mut deps = Vec::new();
+        let mut in_deps = false;
+        for line in block.lines() {
+            let line = line.trim();
+            if let Some(n) = line.strip_prefix("name = ") {
+                name = Some(n.trim_matches('"').to_owned());
+            } else if line.starts_with("dependencies = [") {
+                in_deps = true;
+            } else if in_deps && line == "]" {
+                in_deps = false;
+            } else if in_deps {
+                let dep = line.trim_matches(|c| c == '"' || c == ',');
+                deps.push(dep.split(' ').next().unwrap_or(dep).to_owned());
+            }
+        }
+        if let Some(name) = name {
+            graph.entry(name).or_insert_with(Vec::new).extend(deps);
+        }
+    }
+    graph
+}
+
+#[test]
+fn core_depends_on_no_platform_crate() {
+    let graph = lock_graph();
+    // Cargo.lock lists every optional dependency too, so this is stricter
+    // than the feature-resolved tree.
+    let mut seen = BTreeSet::new();
+    let mut todo = vec!["quadlab-core".to_owned()];
+    while let Some(name) = todo.pop() {
+        if seen.insert(name.clone()) {
+            todo.extend(graph.get(&name).into_iter().flatten().cloned());
+        }
+    }
+    assert!(
+        seen.contains("nalgebra"),
+        "the walk found the core's graph: {seen:?}"
+    );
+    let bad: Vec<&str> = FORBIDDEN
+        .into_iter()
+        .filter(|f| seen.contains(*f))
+        .collect();
+    assert!(bad.is_empty(), "quadlab-core reaches {bad:?}");
+}
+
+#[test]
+fn the_web_crate_does_reach_wgpu() {
+    // The walk itself works: the same check on the web crate finds wgpu.
+    let graph = lock_graph();
+    let deps = graph.get("quadlab-web").cloned().unwrap_or_default();
+    assert!(deps.iter().any(|d| d == "wgpu"), "{deps:?}");
+}
