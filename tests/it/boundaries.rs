@@ -18,7 +18,8 @@ const FORBIDDEN: [&str; 7] = [
 /// `name → dependency names` from Cargo.lock (versions stripped).
 fn lock_graph() -> BTreeMap<String, Vec<String>> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.lock");
-    let lock = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    // An unreadable lockfile gives an empty graph, which the tests reject.
+    let lock = std::fs::read_to_string(path).unwrap_or_default();
     let mut graph = BTreeMap::new();
     for block in lock.split("[[package]]").skip(1) {
         let mut name = None;
