@@ -315,7 +315,8 @@ pub fn bench_closed_loop(seconds: f64, only: &str, out: &mut dyn Write) -> Resul
     let start = Instant::now();
     let mut n_tunes = 0u32;
     let mut config = None;
-    while n_tunes == 0 || start.elapsed().as_secs_f64() < seconds.min(0.5) {
+    // (Tuned once at least: the closed loop needs the gains.)
+    while n_tunes == 0 || (wanted("autotune") && start.elapsed().as_secs_f64() < seconds.min(0.5)) {
         config = Some(std::hint::black_box(
             autotune_all_axes().map_err(|e| anyhow!("{e}"))?,
         ));
@@ -328,16 +329,21 @@ pub fn bench_closed_loop(seconds: f64, only: &str, out: &mut dyn Write) -> Resul
     let fresh = roll_step_simulator(config).map_err(|e| anyhow!("{e}"))?;
     let start = Instant::now();
     let mut runs = 0u32;
-    while runs == 0 || start.elapsed().as_secs_f64() < seconds {
+    while runs == 0 || (wanted("closed-loop") && start.elapsed().as_secs_f64() < seconds) {
         std::hint::black_box(run_roll_step(&fresh).map_err(|e| anyhow!("{e}"))?);
         runs += 1;
     }
     let per_run = start.elapsed().as_secs_f64() / f64::from(runs);
-    writeln!(
-        out,
-        "{}",
-        json!({"name": "autotune-4-axes", "value": tune_s * 1e3, "unit": "ms"})
-    )?;
+    if wanted("autotune") {
+        writeln!(
+            out,
+            "{}",
+            json!({"name": "autotune-4-axes", "value": tune_s * 1e3, "unit": "ms"})
+        )?;
+    }
+    if !wanted("closed-loop") {
+        return Ok(());
+    }
     writeln!(
         out,
         "{}",
