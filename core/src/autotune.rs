@@ -289,31 +289,37 @@ fn check(
 /// Number of frequencies of the margin scan.
 const N_SCAN: usize = 300;
 
-/// Loop margins of `l(ω)`: (crossover, PM deg, GM dB, bandwidth).
-fn margins(l: impl Fn(f64) -> C64, w_lo: f64, w_hi: f64) -> (f64, f64, Option<f64>, Option<f64>) {
+/// Loop margins of `l(ω)`: (crossover, PM deg, GM dB, bandwidth). With
+/// several gain crossovers (a stiff plant such as the rig's pendulum can dip
+/// |L| below 1 at low frequency) the one nearest `w_target` counts.
+fn margins(
+    l: impl Fn(f64) -> C64,
+    w_lo: f64,
+    w_hi: f64,
+    w_target: f64,
+) -> (f64, f64, Option<f64>, Option<f64>) {
     let ratio = libm::pow(w_hi / w_lo, 1.0 / (N_SCAN - 1) as f64);
     let mut w_prev = w_lo;
     let mut l_prev = l(w_lo);
-    let mut crossover = None;
-    let mut gm: Option<f64> = None;
+    let mut crossover: Option<f64> = None;
     let mut bandwidth = None;
     let closed = |x: C64| cabs(x / (C64::new(1.0, 0.0) + x));
     let mut cl_prev = closed(l_prev);
+    let log_dist = |w: f64| libm::fabs(libm::log(w / w_target));
     for k in 1..N_SCAN {
         let w = w_lo * libm::pow(ratio, k as f64);
         let lw = l(w);
-        if crossover.is_none() && cabs(l_prev) >= 1.0 && cabs(lw) < 1.0 {
+        if cabs(l_prev) >= 1.0 && cabs(lw) < 1.0 {
             // Bisection on log ω for |L| = 1.
             let (mut a, mut b) = (w_prev, w);
             for _ in 0..50 {
                 let m = libm::sqrt(a * b);
                 if cabs(l(m)) >= 1.0 { a = m } else { b = m }
             }
-            crossover = Some(libm::sqrt(a * b));
-        }
-        if crossover.is_some() && l_prev.im.signum() != lw.im.signum() && lw.re < 0.0 {
-            let g = -20.0 * libm::log10(cabs(lw));
-            gm = Some(gm.map_or(g, |x: f64| x.min(g)));
+            let wc = libm::sqrt(a * b);
+            if crossover.is_none_or(|c| log_dist(wc) < log_dist(c)) {
+                crossover = Some(wc);
+            }
         }
         let cl = closed(lw);
         if bandwidth.is_none()
@@ -327,6 +333,18 @@ fn margins(l: impl Fn(f64) -> C64, w_lo: f64, w_hi: f64) -> (f64, f64, Option<f6
         l_prev = lw;
     }
     let wc = crossover.unwrap_or(f64::NAN);
+    // Gain margin: phase crossings of −180° above the crossover.
+    let mut gm: Option<f64> = None;
+    let mut l_prev = l(w_lo);
+    for k in 1..N_SCAN {
+        let w = w_lo * libm::pow(ratio, k as f64);
+        let lw = l(w);
+        if w > wc && l_prev.im.signum() != lw.im.signum() && lw.re < 0.0 {
+            let g = -20.0 * libm::log10(cabs(lw));
+            gm = Some(gm.map_or(g, |x: f64| x.min(g)));
+        }
+        l_prev = lw;
+    }
     let phase = carg(l(wc)).to_degrees();
     let pm = 180.0 + phase;
     let pm = if pm > 180.0 { pm - 360.0 } else { pm };
@@ -554,9 +572,9 @@ pub fn tune_axis(
         angle_kp = Some(k_outer);
         config.rate[axis_idx] = gains;
         config.angle_to_rate_kp[axis_idx] = k_outer;
-        margins(|w| inner(w) / C64::new(0.0, w) * k_outer, w_lo, w_hi)
+        margins(|w| inner(w) / C64::new(0.0, w) * k_outer, w_lo, w_hi, wo)
     } else {
-        margins(|w| pid_response(&gains, w) * plant(w), w_lo, w_hi)
+        margins(|w| pid_response(&gains, w) * plant(w), w_lo, w_hi, wc)
     };
     // Reference shaping: prefilter Tr and setpoint weight b for the fastest
     // predicted settling with overshoot ≤ 5 %.
