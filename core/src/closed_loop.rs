@@ -1023,4 +1023,98 @@ mod tests {
             "{m:?} {roll:?}"
         );
     }
+
+    /// The rig (a stiff plant: its pendulum makes |L| dip below 1 at low
+    /// frequency) is tuned to its targets too.
+    #[test]
+    fn rig_roll_is_tuned_to_its_targets() {
+        let params = VehicleParams::default();
+        let rig = crate::rig::RigParams {
+            com_offset_m: 0.02,
+            ..crate::rig::RigParams::for_vehicle(&params)
+        };
+        let plant = Plant::Rig(RigModel {
+            vehicle: params,
+            rig,
+        });
+        let x0 = hover_state(&params, Vector3::zeros());
+        let curve = ThrustCurve::example();
+        let base = default_controller_config(&params, &curve);
+        let Ok(xv) = plant.vector_from_state(&x0) else {
+            panic!()
+        };
+        let Ok(setup) = TuneSetup::hover(&plant, &params, curve, &xv, 0.01, None, base) else {
+            panic!()
+        };
+        let spec = TuneSpec::default_for(Axis::Roll);
+        let Ok((t, _)) = crate::autotune::tune_axis(&setup, Axis::Roll, &spec) else {
+            panic!()
+        };
+        assert!(
+            (t.crossover_rad_s / spec.crossover_rad_s - 1.0).abs() < 0.1,
+            "{t:?}"
+        );
+        assert!(
+            (t.phase_margin_deg / spec.phase_margin_deg - 1.0).abs() < 0.1,
+            "{t:?}"
+        );
+        // Pitch has no dynamics on the rig: a clear error, not a NaN gain.
+        let pitch =
+            crate::autotune::tune_axis(&setup, Axis::Pitch, &TuneSpec::default_for(Axis::Pitch));
+        assert!(pitch.is_err(), "{pitch:?}");
+    }
+
+    /// Hover with the simulated IMU and HC-SR04 through the complementary
+    /// filter's altitude blend: from 0.8 m up to the 1 m reference.
+    #[test]
+    fn hover_with_simulated_sensors_holds_altitude() {
+        let params = VehicleParams::default();
+        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 0.8));
+        let (cfg, _) = tuned(AttitudeMode::Angle);
+        let reference = Reference::hold(Setpoint {
+            euler_rad: Vector3::zeros(),
+            altitude_m: 1.0,
+            mode: FlightMode::Stabilize,
+        });
+        let stab = StabilizerConfig {
+            control_period_s: 0.01,
+            controller: cfg,
+            supervisor: SupervisorConfig::default(),
+        };
+        let sensors = SensorMode::Simulated {
+            imu: ImuConfig::default(),
+            sonar: SonarConfig::default(),
+            seed: 7,
+        };
+        let est = Estimator::Complementary(ComplementaryFilter::new(0.98, 9.81));
+        let Ok(mut sim) = ClosedLoop::new(
+            plant,
+            params,
+            ThrustCurve::example(),
+            stab,
+            est,
+            reference,
+            ClosedLoopConfig {
+                sensors,
+                ..Default::default()
+            },
+            &x0,
+        ) else {
+            panic!()
+        };
+        while sim.time_s() < 8.0 {
+            if let Err(e) = sim.step() {
+                panic!("{e}")
+            }
+        }
+        let s = sim.state();
+        // Sonar noise 3 mm, 3 mm steps, bias drift: within 2 cm and 1°.
+        assert!((s.position.z - 1.0).abs() < 0.02, "{}", s.position.z);
+        assert!(
+            s.euler.x.abs() < 0.0175 && s.euler.y.abs() < 0.0175,
+            "{:?}",
+            s.euler
+        );
+    }
 }
