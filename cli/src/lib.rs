@@ -11,11 +11,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use nalgebra::{IsometryMatrix3, Matrix3, Vector3};
+use quadlab_core::bench::Workload;
 use quadlab_core::dh::{DhLink, DhTable, JointKind};
-use quadlab_core::integrate::Integrator;
 use quadlab_core::lagrange;
 use quadlab_core::params::VehicleParams;
-use quadlab_core::sim::{ModelKind, Simulator, hover_state};
 use serde::Deserialize;
 use serde_json::json;
 use toml::Spanned;
@@ -370,51 +369,19 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
     if !(seconds.is_finite() && seconds > 0.0) {
         bail!("--seconds: must be > 0, got {seconds}");
     }
-    let params = VehicleParams::default();
-    let cases = [
-        ("newton-euler-rk4", ModelKind::NewtonEuler, Integrator::Rk4),
-        (
-            "newton-euler-euler",
-            ModelKind::NewtonEuler,
-            Integrator::Euler,
-        ),
-        ("lagrange-rk4", ModelKind::Lagrange, Integrator::Rk4),
-        ("lagrange-euler", ModelKind::Lagrange, Integrator::Euler),
-        (
-            "lagrange-printed-rk4",
-            ModelKind::LagrangePrinted,
-            Integrator::Rk4,
-        ),
-    ];
     let budget = Duration::from_secs_f64(seconds);
-    for (name, kind, integrator) in cases {
+    // The core's fixed workloads: the browser build times the same ones.
+    for (name, kind, integrator) in quadlab_core::bench::WORKLOADS {
         if !name.starts_with(only) {
             continue;
         }
-        let mut s0 = hover_state(&params, Vector3::zeros());
-        s0.body_rates = Vector3::new(0.01, -0.02, 0.03);
-        let hover = params.hover_rotor_speed_rad_s();
-        let inputs = [
-            [hover * 1.001, hover, hover * 0.999, hover],
-            [hover * 0.999, hover, hover * 1.001, hover],
-        ];
-        let fresh = Simulator::new(kind.build(params), integrator, 1e-3, &s0)
-            .map_err(|e| anyhow!("{e}"))?;
+        let workload = Workload::new(kind, integrator).map_err(|e| anyhow!("{name}: {e}"))?;
         let start = Instant::now();
         let mut steps: u64 = 0;
-        // Batches of 10 000 steps (10 s simulated) from the same start, with
-        // alternating small inputs, so every batch does the same work.
         while start.elapsed() < budget {
-            let mut sim = fresh;
-            for i in 0..10_000 {
-                if i % 500 == 0 {
-                    sim.set_rotor_speeds(inputs[i / 500 % 2])
-                        .map_err(|e| anyhow!("{e}"))?;
-                }
-                sim.step().map_err(|e| anyhow!("{name}: {e}"))?;
-            }
-            steps += 10_000;
-            std::hint::black_box(sim.state_vector());
+            let roll = workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?;
+            std::hint::black_box(roll);
+            steps += u64::from(quadlab_core::bench::BATCH_STEPS);
         }
         let sps = steps as f64 / start.elapsed().as_secs_f64();
         writeln!(

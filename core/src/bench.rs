@@ -65,7 +65,7 @@ impl Workload {
     }
 
     /// Run one batch of [`BATCH_STEPS`] steps; returns the final roll angle
-    /// [rad], which callers should pass to a black box so that the work is
+    /// \[rad\], which callers should pass to a black box so that the work is
     /// not optimised away.
     #[allow(clippy::result_large_err)]
     pub fn run_batch(&self) -> Result<f64, SimError> {

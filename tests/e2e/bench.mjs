@@ -37,6 +37,8 @@ for (const backend of BACKENDS) {
     const sps = await page.evaluate((n) => window.wasmBindings.bench_steps_per_second(n, 2.0), name);
     console.log(JSON.stringify({ name: `${name}-wasm`, value: Math.round(sps), unit: 'steps/s' }));
   }
+  const tune = await page.evaluate(() => window.wasmBindings.bench_autotune_ms(5));
+  console.log(JSON.stringify({ name: 'autotune-4-axes-wasm', value: Math.round(tune * 10) / 10, unit: 'ms' }));
   await context.close();
   await browser.close();
 }

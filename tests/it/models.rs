@@ -82,20 +82,30 @@ fn every_model_hovers_every_preset() {
 /// (CI stage `core-thumbv7em`), where a hidden `alloc` use would not link.
 #[test]
 fn core_sources_do_not_use_alloc() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
-    let entries = std::fs::read_dir(&dir);
-    assert!(entries.is_ok(), "cannot read {}", dir.display());
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+    assert!(root.is_dir(), "cannot read {}", root.display());
+    // Every .rs file under core/src, subfolders (controller/, sensors/, …) included.
     let mut sources = Vec::new();
-    for entry in entries.into_iter().flatten().flatten() {
-        let path = entry.path();
-        let text = std::fs::read_to_string(&path).unwrap_or_default();
-        sources.push((
-            path.file_name()
-                .map(|n| n.to_string_lossy().to_string())
-                .unwrap_or_default(),
-            text,
-        ));
+    let mut dirs = vec![root.clone()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap_or_default();
+                let name = path
+                    .strip_prefix(&root)
+                    .map(|p| p.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                sources.push((name, text));
+            }
+        }
     }
+    assert!(
+        sources.iter().any(|(n, _)| n.starts_with("controller/")),
+        "the walk missed the subfolders"
+    );
     assert!(
         sources.len() >= 9,
         "only {} files in core/src",
