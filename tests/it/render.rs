@@ -23,23 +23,11 @@ fn gpu() -> HeadlessGpu {
 }
 
 fn hover_state() -> State {
-    let mut state = State::at_rest(Default::default(), 600.0);
-    state.position.x = 0.3;
-    state.position.y = -0.2;
-    state.position.z = 1.0;
-    state
+    probe::acceptance_hover_state()
 }
 
-/// The camera of the acceptance tests: aimed at the vehicle, from the
-/// front-right and above.
 fn camera_on(state: &State) -> OrbitCamera {
-    let p = state.position;
-    OrbitCamera::new(
-        glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32),
-        (-60f32).to_radians(),
-        35f32.to_radians(),
-        1.0,
-    )
+    probe::acceptance_camera(state)
 }
 
 fn render(gpu: &HeadlessGpu, renderer: &mut Renderer, state: &State) -> Vec<u8> {

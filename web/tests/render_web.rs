@@ -13,7 +13,7 @@
 
 use quadlab_core::State;
 use quadlab_web::render::{
-    FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput, glam, init_for_canvas, probe,
+    FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput, init_for_canvas, probe,
     render_to_rgba, wgpu,
 };
 use wasm_bindgen::JsCast;
@@ -59,22 +59,11 @@ async fn gpu_on_new_canvas() -> (GpuContext, web_sys::HtmlCanvasElement) {
 }
 
 fn hover_state() -> State {
-    let mut state = State::at_rest(Default::default(), 600.0);
-    state.position.x = 0.3;
-    state.position.y = -0.2;
-    state.position.z = 1.0;
-    state
+    probe::acceptance_hover_state()
 }
 
-/// The same camera as the native test: aimed at the vehicle.
 fn camera_on(state: &State) -> OrbitCamera {
-    let p = state.position;
-    OrbitCamera::new(
-        glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32),
-        (-60f32).to_radians(),
-        35f32.to_radians(),
-        1.0,
-    )
+    probe::acceptance_camera(state)
 }
 
 async fn render(gpu: &GpuContext, renderer: &mut Renderer, state: &State) -> Vec<u8> {

@@ -1,7 +1,9 @@
 //! Checks on rendered RGBA images, shared by the native and the browser
 //! tests so both assert exactly the same properties.
 
+use super::camera::OrbitCamera;
 use super::renderer::BACKGROUND_LINEAR;
+use quadlab_core::State;
 
 /// Is this sRGB-encoded pixel the (lit) body orange?
 ///
@@ -221,6 +223,29 @@ pub fn check_hover_and_tilt(
         return fail("tilted: fewer than 1 % of the pixels changed");
     }
     Ok(report)
+}
+
+/// The hover state of the acceptance tests: at rest 1 m up, off the world
+/// origin (so the body is not hidden behind the world axes), rotors at
+/// 600 rad/s.
+pub fn acceptance_hover_state() -> State {
+    let mut state = State::at_rest(Default::default(), 600.0);
+    state.position.x = 0.3;
+    state.position.y = -0.2;
+    state.position.z = 1.0;
+    state
+}
+
+/// The camera of the acceptance tests: aimed at the vehicle from the
+/// front-right and above, 1 m away.
+pub fn acceptance_camera(state: &State) -> OrbitCamera {
+    let p = state.position;
+    OrbitCamera::new(
+        glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32),
+        (-60f32).to_radians(),
+        35f32.to_radians(),
+        1.0,
+    )
 }
 
 #[cfg(test)]
