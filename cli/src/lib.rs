@@ -20,6 +20,7 @@ use serde_json::json;
 use toml::Spanned;
 
 pub mod closed;
+pub mod lessons;
 pub mod scenario;
 pub mod tools;
 
@@ -113,6 +114,21 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
+    /// Lessons: check the lesson files (see lessons/README.md).
+    Lessons {
+        #[command(subcommand)]
+        action: LessonsAction,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum LessonsAction {
+    /// Check every lesson in DIR; print `file:line:col: message` per problem.
+    Check {
+        /// The lessons folder.
+        #[arg(default_value = "lessons")]
+        dir: PathBuf,
+    },
 }
 
 /// Runs `quadlab` with `args` (without the program name), writing results to
@@ -179,6 +195,9 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             bench(seconds, only, out)?;
             tools::bench_closed_loop(seconds, only, out)
         }
+        Some(Command::Lessons {
+            action: LessonsAction::Check { dir },
+        }) => lessons::check_command(&dir, out),
     }
 }
 

@@ -1,0 +1,576 @@
+//! Lessons: parsing and checking `lessons/NN-slug.md` (format in
+//! `lessons/README.md`).
+//!
+//! [`check_dir`] reads every lesson in a folder and returns one
+//! [`Diagnostic`] per problem, each pointing (1-based line and column, the
+//! column counted in characters) at the offending text. The registries of
+//! widgets, core functions and exercise functions live in [`registry`].
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use math_core::{LatexToMathML, MathCoreConfig, MathDisplay};
+use pulldown_cmark::{CodeBlockKind, Event, Options, Parser, Tag, TagEnd};
+use serde::Deserialize;
+use toml::Spanned;
+
+pub mod registry;
+
+/// The paper's equations are numbered 1 to 24.
+pub const EQUATIONS: std::ops::RangeInclusive<i64> = 1..=24;
+
+/// The callout kinds a `> [!kind]` block quote may name.
+pub const CALLOUTS: &[&str] = &["erratum", "note"];
+
+/// One problem in one lesson file.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Diagnostic {
+    /// The file, as found in the checked folder.
+    pub file: PathBuf,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in characters.
+    pub col: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file.display(),
+            self.line,
+            self.col,
+            self.message
+        )
+    }
+}
+
+/// The front matter of a lesson, every key optional so that a missing one is
+/// reported rather than failing the whole parse.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrontMatter {
+    title: Option<Spanned<String>>,
+    summary: Option<Spanned<String>>,
+    order: Option<Spanned<u32>>,
+    prerequisites: Option<Vec<Spanned<String>>>,
+    equations: Option<Vec<Spanned<i64>>>,
+    code: Option<Vec<Spanned<String>>>,
+}
+
+/// An exercise block's body (TOML).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExerciseBlock {
+    function: Spanned<String>,
+    inputs: BTreeMap<Spanned<String>, Spanned<f64>>,
+    answer: Spanned<String>,
+    tolerance: Spanned<f64>,
+    prompt: Option<String>,
+    hint: Option<String>,
+}
+
+/// Pieces of a fenced block's text, each with its offset in the body.
+type TextParts = Vec<(String, usize)>;
+
+/// A lesson file in the checked folder.
+struct LessonFile {
+    path: PathBuf,
+    text: String,
+}
+
+/// Collects the diagnostics of one file; turns byte offsets into line:col.
+struct Report<'a> {
+    path: &'a Path,
+    text: &'a str,
+    out: Vec<Diagnostic>,
+}
+
+impl Report<'_> {
+    fn at(&mut self, offset: usize, message: impl Into<String>) {
+        let offset = offset.min(self.text.len());
+        let before = self.text.get(..offset).unwrap_or(self.text);
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let col = before.get(line_start..).map_or(0, |s| s.chars().count()) + 1;
+        self.out.push(Diagnostic {
+            file: self.path.to_path_buf(),
+            line,
+            col,
+            message: message.into(),
+        });
+    }
+}
+
+/// The slug of `NN-slug.md`, or `None` if the name has another shape.
+pub fn slug_of(file_name: &str) -> Option<&str> {
+    let stem = file_name.strip_suffix(".md")?;
+    let (number, slug) = stem.split_once('-')?;
+    let slug_ok = !slug.is_empty()
+        && slug
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
+    (number.len() == 2 && number.chars().all(|c| c.is_ascii_digit()) && slug_ok).then_some(slug)
+}
+
+/// Checks every `*.md` lesson in `dir` (not `README.md`) and returns the
+/// problems, sorted by file, line and column. `Err` only if the folder or a
+/// file cannot be read.
+pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>> {
+    let mut files = Vec::new();
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+    for entry in entries {
+        let path = entry
+            .with_context(|| format!("cannot read {}", dir.display()))?
+            .path();
+        let is_md = path.extension().is_some_and(|e| e == "md");
+        let is_readme = path.file_name().is_some_and(|n| n == "README.md");
+        if is_md && !is_readme {
+            let text = crate::read(&path)?;
+            files.push(LessonFile { path, text });
+        }
+    }
+    files.sort_by(|a, b| a.path.cmp(&b.path));
+    let slugs: BTreeSet<String> = files
+        .iter()
+        .filter_map(|f| f.path.file_name()?.to_str())
+        .filter_map(slug_of)
+        .map(str::to_owned)
+        .collect();
+    let converter = LatexToMathML::new(MathCoreConfig::default())
+        .map_err(|(e, _, _)| anyhow::anyhow!("math-core: {e}"))?;
+    let mut out = Vec::new();
+    for file in &files {
+        let mut report = Report {
+            path: &file.path,
+            text: &file.text,
+            out: Vec::new(),
+        };
+        check_lesson(&mut report, &slugs, &converter);
+        out.append(&mut report.out);
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn check_lesson(report: &mut Report<'_>, slugs: &BTreeSet<String>, converter: &LatexToMathML) {
+    let name = report
+        .path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("");
+    if slug_of(name).is_none() {
+        report.at(0, "file name must be NN-slug.md (slug: a-z, 0-9, -)");
+    }
+    let text = report.text;
+    let Some(rest) = text.strip_prefix("+++\n") else {
+        report.at(
+            0,
+            "missing front matter: the file must start with a `+++` line",
+        );
+        return;
+    };
+    let fm_start = 4;
+    let Some(fm_len) = rest.match_indices("+++").map(|(i, _)| i).find(|&i| {
+        (i == 0 || rest.as_bytes().get(i - 1) == Some(&b'\n')) && line_is_fence(rest, i)
+    }) else {
+        report.at(0, "front matter is not closed by a `+++` line");
+        return;
+    };
+    let fm_text = rest.get(..fm_len).unwrap_or("");
+    let body_start = fm_start + fm_len + rest.get(fm_len..).map_or(0, line_len);
+    check_front_matter(report, fm_text, fm_start, slugs);
+    let body = text.get(body_start..).unwrap_or("");
+    check_body(report, body, body_start, slugs, converter);
+}
+
+/// Whether the line starting at `i` in `s` is exactly `+++`.
+fn line_is_fence(s: &str, i: usize) -> bool {
+    s.get(i..)
+        .and_then(|l| l.split('\n').next())
+        .is_some_and(|l| l.trim_end() == "+++")
+}
+
+/// Length of the first line of `s`, with its newline.
+fn line_len(s: &str) -> usize {
+    s.find('\n').map_or(s.len(), |i| i + 1)
+}
+
+fn check_front_matter(report: &mut Report<'_>, fm: &str, base: usize, slugs: &BTreeSet<String>) {
+    let parsed: FrontMatter = match toml::from_str(fm) {
+        Ok(f) => f,
+        Err(e) => {
+            let at = e.span().map_or(0, |s| s.start);
+            report.at(base + at, format!("front matter: {}", e.message().trim()));
+            return;
+        }
+    };
+    let opening = 0;
+    let missing = [
+        ("title", parsed.title.is_none()),
+        ("summary", parsed.summary.is_none()),
+        ("order", parsed.order.is_none()),
+        ("prerequisites", parsed.prerequisites.is_none()),
+        ("equations", parsed.equations.is_none()),
+        ("code", parsed.code.is_none()),
+    ];
+    for (key, is_missing) in missing {
+        if is_missing {
+            report.at(opening, format!("missing front-matter key `{key}`"));
+        }
+    }
+    for title in [&parsed.title, &parsed.summary].into_iter().flatten() {
+        if title.get_ref().trim().is_empty() {
+            report.at(base + title.span().start, "must not be empty");
+        }
+    }
+    for prerequisite in parsed.prerequisites.iter().flatten() {
+        if !slugs.contains(prerequisite.get_ref()) {
+            report.at(
+                base + prerequisite.span().start,
+                format!("unknown prerequisite lesson `{}`", prerequisite.get_ref()),
+            );
+        }
+    }
+    for eq in parsed.equations.iter().flatten() {
+        if !EQUATIONS.contains(eq.get_ref()) {
+            report.at(
+                base + eq.span().start,
+                format!("equation {} is outside 1–24", eq.get_ref()),
+            );
+        }
+    }
+    for path in parsed.code.iter().flatten() {
+        if !registry::CORE_FUNCTIONS.contains(&path.get_ref().as_str()) {
+            report.at(
+                base + path.span().start,
+                format!("unknown core function `{}`", path.get_ref()),
+            );
+        }
+    }
+}
+
+/// Where `inner` (a piece of an event's text) sits in the source: at
+/// `range.start + i` if the source slice contains it verbatim, else at the
+/// start of the range.
+fn locate(body: &str, range: &Range<usize>, inner: &str) -> usize {
+    body.get(range.clone())
+        .and_then(|src| src.find(inner))
+        .map_or(range.start, |i| range.start + i)
+}
+
+fn check_body(
+    report: &mut Report<'_>,
+    body: &str,
+    base: usize,
+    slugs: &BTreeSet<String>,
+    converter: &LatexToMathML,
+) {
+    let parser = Parser::new_ext(body, Options::ENABLE_MATH | Options::ENABLE_TABLES);
+    // An open fenced block: its info string, where that starts, and its text.
+    let mut block: Option<(String, usize, TextParts)> = None;
+    for (event, range) in parser.into_offset_iter() {
+        match event {
+            Event::InlineMath(latex) | Event::DisplayMath(latex) => {
+                let display = if body.get(range.clone()).is_some_and(|s| s.starts_with("$$")) {
+                    MathDisplay::Block
+                } else {
+                    MathDisplay::Inline
+                };
+                if let Err(e) = converter.convert_with_local_state(&latex, display) {
+                    let start = locate(body, &range, &latex);
+                    let exact = body.get(start..start + latex.len()) == Some(&*latex);
+                    let at = if exact { start + e.0.start } else { start };
+                    report.at(base + at, format!("bad LaTeX: {}", e.error_message()));
+                }
+            }
+            Event::Start(Tag::Link { dest_url, .. }) => {
+                let at = base + locate(body, &range, &dest_url);
+                check_link(report, at, &dest_url, slugs);
+            }
+            Event::Start(Tag::BlockQuote(_)) => {
+                check_callout(report, body, base, &range);
+            }
+            Event::Start(Tag::CodeBlock(CodeBlockKind::Fenced(info))) => {
+                let info_at = locate(body, &range, &info);
+                block = Some((info.to_string(), info_at, Vec::new()));
+            }
+            Event::Text(text) => {
+                if let Some((_, _, parts)) = block.as_mut() {
+                    parts.push((text.to_string(), locate(body, &range, &text)));
+                }
+            }
+            Event::End(TagEnd::CodeBlock) => {
+                if let Some((info, start, parts)) = block.take() {
+                    check_block(report, base, &info, start, &parts);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+fn check_link(report: &mut Report<'_>, at: usize, dest: &str, slugs: &BTreeSet<String>) {
+    if let Some(slug) = dest.strip_prefix("lesson:") {
+        let slug = slug.split('#').next().unwrap_or(slug);
+        if !slugs.contains(slug) {
+            report.at(at, format!("broken link: no lesson `{slug}`"));
+        }
+    } else if let Some(number) = dest.strip_prefix("eq:") {
+        match number.parse::<i64>() {
+            Ok(n) if EQUATIONS.contains(&n) => {}
+            _ => report.at(
+                at,
+                format!("broken link: `eq:{number}` is not an equation 1–24"),
+            ),
+        }
+    }
+}
+
+fn check_callout(report: &mut Report<'_>, body: &str, base: usize, range: &Range<usize>) {
+    let Some(first_line) = body.get(range.clone()).and_then(|s| s.lines().next()) else {
+        return;
+    };
+    let after_marker = first_line.trim_start().trim_start_matches('>').trim_start();
+    let Some(kind) = after_marker
+        .strip_prefix("[!")
+        .and_then(|s| s.split_once(']'))
+        .map(|(kind, _)| kind)
+    else {
+        return;
+    };
+    if !CALLOUTS.contains(&kind) {
+        let at = range.start + first_line.find("[!").unwrap_or(0) + 2;
+        report.at(
+            base + at,
+            format!("unknown callout `[!{kind}]` (known: erratum, note)"),
+        );
+    }
+}
+
+/// Joins a fenced block's text parts into `(line, offset in body)` pairs.
+fn block_lines(parts: &[(String, usize)]) -> Vec<(String, usize)> {
+    let mut lines = Vec::new();
+    for (text, offset) in parts {
+        let mut at = *offset;
+        for line in text.split_inclusive('\n') {
+            lines.push((line.trim_end_matches(['\n', '\r']).to_owned(), at));
+            at += line.len();
+        }
+    }
+    lines
+}
+
+fn check_block(
+    report: &mut Report<'_>,
+    base: usize,
+    info: &str,
+    start: usize,
+    parts: &[(String, usize)],
+) {
+    let mut words = info.split_whitespace();
+    match words.next() {
+        Some("widget") => {
+            let Some(name) = words.next() else {
+                report.at(base + start, "widget block without a widget name");
+                return;
+            };
+            let Some(widget) = registry::widget(name) else {
+                let known: Vec<&str> = registry::WIDGETS.iter().map(|w| w.name).collect();
+                let at = start + info.find(name).unwrap_or(0);
+                report.at(
+                    base + at,
+                    format!("unknown widget `{name}` (known: {})", known.join(", ")),
+                );
+                return;
+            };
+            check_widget_params(report, base, widget, parts);
+        }
+        Some("exercise") => check_exercise(report, base, start, parts),
+        _ => {}
+    }
+}
+
+fn check_widget_params(
+    report: &mut Report<'_>,
+    base: usize,
+    widget: &registry::Widget,
+    parts: &[(String, usize)],
+) {
+    for (line, offset) in block_lines(parts) {
+        let content = line.trim();
+        if content.is_empty() || content.starts_with('#') {
+            continue;
+        }
+        let indent = line.len() - line.trim_start().len();
+        let at = base + offset + indent;
+        let Some((key, value)) = content.split_once('=') else {
+            report.at(at, "expected `key = value`");
+            continue;
+        };
+        let (key, value) = (key.trim(), value.trim());
+        let value_at = at + content.find('=').map_or(0, |i| i + 1) + {
+            let after = content.split_once('=').map_or("", |(_, v)| v);
+            after.len() - after.trim_start().len()
+        };
+        let Some(param) = widget.params.iter().find(|p| p.name == key) else {
+            let known: Vec<&str> = widget.params.iter().map(|p| p.name).collect();
+            report.at(
+                at,
+                format!(
+                    "unknown parameter `{key}` of widget `{}` (known: {})",
+                    widget.name,
+                    known.join(", ")
+                ),
+            );
+            continue;
+        };
+        match param.kind {
+            registry::ParamKind::Number { min, max, unit } => match value.parse::<f64>() {
+                Ok(v) if (min..=max).contains(&v) => {}
+                _ => report.at(
+                    value_at,
+                    format!("`{key}` must be a number in {min}..={max} [{unit}]"),
+                ),
+            },
+            registry::ParamKind::Choice(choices) => {
+                let unquoted = value.trim_matches('"');
+                if !choices.contains(&unquoted) {
+                    report.at(
+                        value_at,
+                        format!("`{key}` must be one of: {}", choices.join(", ")),
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn check_exercise(report: &mut Report<'_>, base: usize, start: usize, parts: &[(String, usize)]) {
+    // The block's text is contiguous in the source unless the block sits in
+    // a container (list, quote); then positions fall back to the fence.
+    let text: String = parts.iter().map(|(t, _)| t.as_str()).collect();
+    let text_at = parts.first().map_or(start, |(_, o)| *o);
+    let contiguous = parts.len() <= 1;
+    let pos = |span: Range<usize>| {
+        if contiguous {
+            text_at + span.start
+        } else {
+            start
+        }
+    };
+    let ex: ExerciseBlock = match toml::from_str(&text) {
+        Ok(ex) => ex,
+        Err(e) => {
+            let at = e.span().map_or(start, &pos);
+            report.at(base + at, format!("exercise: {}", e.message().trim()));
+            return;
+        }
+    };
+    for (key, text) in [("prompt", &ex.prompt), ("hint", &ex.hint)] {
+        if text.as_ref().is_some_and(|t| t.trim().is_empty()) {
+            report.at(base + start, format!("exercise `{key}` must not be empty"));
+        }
+    }
+    let Some(function) = registry::exercise_fn(ex.function.get_ref()) else {
+        let known: Vec<&str> = registry::EXERCISE_FUNCTIONS
+            .iter()
+            .map(|f| f.name)
+            .collect();
+        report.at(
+            base + pos(ex.function.span()),
+            format!(
+                "unknown exercise function `{}` (known: {})",
+                ex.function.get_ref(),
+                known.join(", ")
+            ),
+        );
+        return;
+    };
+    let mut ok = true;
+    for key in ex.inputs.keys() {
+        if !function.inputs.iter().any(|i| i.name == key.get_ref()) {
+            ok = false;
+            report.at(
+                base + pos(key.span()),
+                format!("`{}` takes no input `{}`", function.name, key.get_ref()),
+            );
+        }
+    }
+    let mut args = Vec::new();
+    for input in function.inputs {
+        match ex.inputs.iter().find(|(k, _)| k.get_ref() == input.name) {
+            Some((_, v)) => args.push(*v.get_ref()),
+            None => {
+                ok = false;
+                report.at(
+                    base + start,
+                    format!(
+                        "exercise is missing input `{}` [{}]",
+                        input.name, input.unit
+                    ),
+                );
+            }
+        }
+    }
+    let answer_idx = function
+        .outputs
+        .iter()
+        .position(|o| o.name == ex.answer.get_ref());
+    if answer_idx.is_none() {
+        ok = false;
+        let known: Vec<&str> = function.outputs.iter().map(|o| o.name).collect();
+        report.at(
+            base + pos(ex.answer.span()),
+            format!(
+                "`{}` has no output `{}` (known: {})",
+                function.name,
+                ex.answer.get_ref(),
+                known.join(", ")
+            ),
+        );
+    }
+    let tolerance = *ex.tolerance.get_ref();
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        ok = false;
+        report.at(
+            base + pos(ex.tolerance.span()),
+            "tolerance must be a finite number > 0",
+        );
+    }
+    if let (true, Some(idx)) = (ok, answer_idx) {
+        match (function.eval)(&args) {
+            Ok(values) if values.get(idx).is_some_and(|v| v.is_finite()) => {}
+            Ok(_) => report.at(base + start, "the core function gave no finite answer"),
+            Err(e) => report.at(base + start, format!("the core function failed: {e}")),
+        }
+    }
+}
+
+/// `quadlab lessons check DIR`: prints each problem as `file:line:col:
+/// message` and fails if there is any; prints one summary line otherwise.
+pub fn check_command(dir: &Path, out: &mut dyn std::io::Write) -> Result<()> {
+    let diagnostics = check_dir(dir)?;
+    for d in &diagnostics {
+        writeln!(out, "{d}")?;
+    }
+    if diagnostics.is_empty() {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{} problem(s) in the lessons in {}",
+            diagnostics.len(),
+            dir.display()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,116 @@
+//! The checker against fixtures (`cli/tests/fixtures/lessons-*`) and against
+//! the real `lessons/` folder.
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+use super::*;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+/// Runs `quadlab lessons check DIR` through [`crate::run`]: (succeeded, output).
+fn run_check(dir: &Path) -> (bool, String) {
+    let mut out = Vec::new();
+    let args = [
+        OsString::from("lessons"),
+        OsString::from("check"),
+        dir.as_os_str().to_owned(),
+    ];
+    let ok = crate::run(args, &mut out).is_ok();
+    (ok, String::from_utf8(out).unwrap())
+}
+
+#[test]
+fn broken_fixtures_give_exactly_these_diagnostics() {
+    let dir = fixture("lessons-broken");
+    let (ok, out) = run_check(&dir);
+    assert!(!ok, "the broken fixtures passed:\n{out}");
+    let prefix = format!("{}/", dir.display());
+    let got: Vec<&str> = out
+        .lines()
+        .map(|l| l.strip_prefix(&prefix).unwrap_or(l))
+        .collect();
+    let known_fns = registry::EXERCISE_FUNCTIONS
+        .iter()
+        .map(|f| f.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    let unknown_fn = format!(
+        "04-exercises.md:11:12: unknown exercise function `newton_euler::no_such_function` (known: {known_fns})"
+    );
+    let expected = [
+        "01-widgets.md:10:11: unknown widget `spinning-top` (known: rotation-matrix, rotor-thrust, hover-speed, linear-drag)",
+        "01-widgets.md:16:1: unknown parameter `gamma` of widget `rotation-matrix` (known: phi, theta, psi, show)",
+        "01-widgets.md:17:9: `theta` must be a number in -90..=90 [deg]",
+        "01-widgets.md:18:8: `show` must be one of: corrected, printed, both",
+        "02-math-and-links.md:5:18: unknown prerequisite lesson `no-such-lesson`",
+        "02-math-and-links.md:6:14: equation 0 is outside 1–24",
+        "02-math-and-links.md:6:20: equation 25 is outside 1–24",
+        "02-math-and-links.md:7:9: unknown core function `newton_euler::world_from_body_eq99`",
+        "02-math-and-links.md:10:33: bad LaTeX: Unknown command \"\\foo\".",
+        "02-math-and-links.md:12:14: broken link: no lesson `nowhere`",
+        "02-math-and-links.md:12:36: broken link: `eq:25` is not an equation 1–24",
+        "02-math-and-links.md:14:5: unknown callout `[!warning]` (known: erratum, note)",
+        "03-missing-keys.md:1:1: missing front-matter key `code`",
+        "03-missing-keys.md:1:1: missing front-matter key `equations`",
+        "03-missing-keys.md:1:1: missing front-matter key `prerequisites`",
+        "03-missing-keys.md:1:1: missing front-matter key `summary`",
+        unknown_fn.as_str(),
+        "04-exercises.md:17:4: exercise is missing input `omega` [rad/s]",
+        "04-exercises.md:19:25: `newton_euler::rotor_thrust_eq2` takes no input `speed`",
+        "04-exercises.md:20:10: `newton_euler::rotor_thrust_eq2` has no output `power` (known: thrust)",
+        "04-exercises.md:21:13: tolerance must be a finite number > 0",
+        "05-no-front-matter.md:1:1: missing front matter: the file must start with a `+++` line",
+    ];
+    assert_eq!(got, expected);
+}
+
+#[test]
+fn good_fixture_passes_silently() {
+    let (ok, out) = run_check(&fixture("lessons-good"));
+    assert!(ok, "{out}");
+    assert_eq!(out, "");
+}
+
+#[test]
+fn the_real_lessons_pass() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let diagnostics = check_dir(&dir).unwrap();
+    let shown: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
+    assert!(shown.is_empty(), "{}", shown.join("\n"));
+    // Guard against checking an empty folder: lessons 1 and 2 are there.
+    let n_lessons = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| slug_of(n).is_some())
+        .count();
+    assert!(n_lessons >= 2, "{n_lessons} lessons");
+}
+
+#[test]
+fn slugs_come_from_nn_slug_names() {
+    assert_eq!(
+        slug_of("01-frames-and-rotation.md"),
+        Some("frames-and-rotation")
+    );
+    assert_eq!(slug_of("1-frames.md"), None);
+    assert_eq!(slug_of("01-Frames.md"), None);
+    assert_eq!(slug_of("01-frames.txt"), None);
+}
+
+#[test]
+fn positions_count_characters_not_bytes() {
+    let path = Path::new("x.md");
+    let mut report = Report {
+        path,
+        text: "ab\nφθ$x",
+        out: Vec::new(),
+    };
+    // "φθ" is 4 bytes but 2 characters: `$` is at column 3.
+    report.at("ab\nφθ".len(), "here");
+    assert_eq!(report.out[0].to_string(), "x.md:2:3: here");
+}
