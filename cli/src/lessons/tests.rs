@@ -114,3 +114,31 @@ fn positions_count_characters_not_bytes() {
     report.at("ab\nφθ".len(), "here");
     assert_eq!(report.out[0].to_string(), "x.md:2:3: here");
 }
+
+#[test]
+fn readme_example_passes() {
+    let lessons = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let readme = std::fs::read_to_string(lessons.join("README.md")).unwrap();
+    let (_, after) = readme.split_once("<!-- example-lesson:start -->").unwrap();
+    let (block, _) = after.split_once("<!-- example-lesson:end -->").unwrap();
+    let example = block
+        .trim()
+        .strip_prefix("`````markdown\n")
+        .and_then(|s| s.strip_suffix("`````"))
+        .unwrap();
+    // The example links to the real lessons, so check it beside copies of them.
+    let dir = std::env::temp_dir().join(format!("quadlab-readme-example-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(&lessons).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "md") {
+            std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    std::fs::write(dir.join("99-tilt-and-lift.md"), example).unwrap();
+    let diagnostics = check_dir(&dir).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let shown: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
+    assert!(shown.is_empty(), "{}", shown.join("\n"));
+    assert!(example.contains("```exercise") && example.contains("```widget"));
+}
