@@ -65,6 +65,10 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         "04-exercises.md:20:10: `newton_euler::rotor_thrust_eq2` has no output `power` (known: thrust)",
         "04-exercises.md:21:13: tolerance must be a finite number > 0",
         "05-no-front-matter.md:1:1: missing front matter: the file must start with a `+++` line",
+        "06-bad-values.md:4:9: front matter: invalid type: string \"first\", expected u32",
+        "06-bad-values.md:14:5: bad LaTeX: Unknown command \"\\nope\".",
+        "Notes.md:1:1: file name must be NN-slug.md (slug: a-z, 0-9, -)",
+        "Notes.md:1:1: front matter is not closed by a `+++` line",
     ];
     assert_eq!(got, expected);
 }
@@ -141,4 +145,30 @@ fn readme_example_passes() {
     let shown: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
     assert!(shown.is_empty(), "{}", shown.join("\n"));
     assert!(example.contains("```exercise") && example.contains("```widget"));
+}
+
+#[test]
+fn readme_lists_every_widget_parameter_and_exercise_function() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons/README.md"))
+            .unwrap();
+    let mut missing = Vec::new();
+    for widget in registry::WIDGETS {
+        missing.extend(
+            std::iter::once(widget.name)
+                .chain(widget.params.iter().map(|p| p.name))
+                .filter(|name| !readme.contains(&format!("`{name}`"))),
+        );
+    }
+    for function in registry::EXERCISE_FUNCTIONS {
+        let names = std::iter::once(function.name)
+            .chain(function.inputs.iter().map(|q| q.name))
+            .chain(function.outputs.iter().map(|q| q.name))
+            .filter(|name| !readme.contains(name));
+        missing.extend(names);
+    }
+    assert!(
+        missing.is_empty(),
+        "lessons/README.md does not list {missing:?}"
+    );
 }
