@@ -147,20 +147,49 @@ pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>> {
     let converter = LatexToMathML::new(MathCoreConfig::default())
         .map_err(|(e, _, _)| anyhow::anyhow!("math-core: {e}"))?;
     let mut out = Vec::new();
+    // The first file (in name order) to use each slug and each `order`.
+    let mut slug_owner: BTreeMap<String, String> = BTreeMap::new();
+    let mut order_owner: BTreeMap<u32, String> = BTreeMap::new();
     for file in &files {
         let mut report = Report {
             path: &file.path,
             text: &file.text,
             out: Vec::new(),
         };
-        check_lesson(&mut report, &slugs, &converter);
+        let name = file
+            .path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_owned();
+        if let Some(slug) = slug_of(&name) {
+            match slug_owner.get(slug) {
+                Some(first) => report.at(0, format!("slug `{slug}` is also the slug of {first}")),
+                None => {
+                    slug_owner.insert(slug.to_owned(), name.clone());
+                }
+            }
+        }
+        if let Some((order, at)) = check_lesson(&mut report, &slugs, &converter) {
+            match order_owner.get(&order) {
+                Some(first) => report.at(at, format!("order {order} is also the order of {first}")),
+                None => {
+                    order_owner.insert(order, name);
+                }
+            }
+        }
         out.append(&mut report.out);
     }
     out.sort();
     Ok(out)
 }
 
-fn check_lesson(report: &mut Report<'_>, slugs: &BTreeSet<String>, converter: &LatexToMathML) {
+/// Checks one lesson; returns its `order` and the offset of that value.
+fn check_lesson(
+    report: &mut Report<'_>,
+    slugs: &BTreeSet<String>,
+    converter: &LatexToMathML,
+) -> Option<(u32, usize)> {
     let name = report
         .path
         .file_name()
@@ -175,20 +204,21 @@ fn check_lesson(report: &mut Report<'_>, slugs: &BTreeSet<String>, converter: &L
             0,
             "missing front matter: the file must start with a `+++` line",
         );
-        return;
+        return None;
     };
     let fm_start = 4;
     let Some(fm_len) = rest.match_indices("+++").map(|(i, _)| i).find(|&i| {
         (i == 0 || rest.as_bytes().get(i - 1) == Some(&b'\n')) && line_is_fence(rest, i)
     }) else {
         report.at(0, "front matter is not closed by a `+++` line");
-        return;
+        return None;
     };
     let fm_text = rest.get(..fm_len).unwrap_or("");
     let body_start = fm_start + fm_len + rest.get(fm_len..).map_or(0, line_len);
-    check_front_matter(report, fm_text, fm_start, slugs);
+    let order = check_front_matter(report, fm_text, fm_start, slugs);
     let body = text.get(body_start..).unwrap_or("");
     check_body(report, body, body_start, slugs, converter);
+    order
 }
 
 /// Whether the line starting at `i` in `s` is exactly `+++`.
@@ -203,13 +233,19 @@ fn line_len(s: &str) -> usize {
     s.find('\n').map_or(s.len(), |i| i + 1)
 }
 
-fn check_front_matter(report: &mut Report<'_>, fm: &str, base: usize, slugs: &BTreeSet<String>) {
+/// Checks the front matter; returns its `order` and the offset of that value.
+fn check_front_matter(
+    report: &mut Report<'_>,
+    fm: &str,
+    base: usize,
+    slugs: &BTreeSet<String>,
+) -> Option<(u32, usize)> {
     let parsed: FrontMatter = match toml::from_str(fm) {
         Ok(f) => f,
         Err(e) => {
             let at = e.span().map_or(0, |s| s.start);
             report.at(base + at, format!("front matter: {}", e.message().trim()));
-            return;
+            return None;
         }
     };
     let opening = 0;
@@ -255,6 +291,9 @@ fn check_front_matter(report: &mut Report<'_>, fm: &str, base: usize, slugs: &BT
             );
         }
     }
+    parsed
+        .order
+        .map(|order| (*order.get_ref(), base + order.span().start))
 }
 
 /// Where `inner` (a piece of an event's text) sits in the source: at

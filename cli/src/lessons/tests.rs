@@ -67,6 +67,8 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         "05-no-front-matter.md:1:1: missing front matter: the file must start with a `+++` line",
         "06-bad-values.md:4:9: front matter: invalid type: string \"first\", expected u32",
         "06-bad-values.md:14:5: bad LaTeX: Unknown command \"\\nope\".",
+        "07-widgets.md:1:1: slug `widgets` is also the slug of 01-widgets.md",
+        "07-widgets.md:4:9: order 1 is also the order of 01-widgets.md",
         "Notes.md:1:1: file name must be NN-slug.md (slug: a-z, 0-9, -)",
         "Notes.md:1:1: front matter is not closed by a `+++` line",
     ];
