@@ -67,7 +67,7 @@ for (const backend of BACKENDS) {
     const later = await readBackStats(page);
     assert(later.frames > rb.frames, `no new frames presented (${rb.frames} → ${later.frames})`);
   });
-  await check(`${backend.name}: keyboard orbit changes the view`, async () => {
+  await check(`${backend.name}: keyboard orbit changes the view and survives a reload`, async () => {
     const canvas = page.locator('#view3d-canvas');
     await canvas.focus();
     const before = await readBackStats(page);
@@ -76,6 +76,13 @@ for (const backend of BACKENDS) {
     const after = await readBackStats(page);
     const d = signatureDistance(before.signature, after.signature);
     assert(d > 0.5, `orbiting changed the view by only ${d.toFixed(3)} (mean luminance difference)`);
+    // The camera survives a reload (localStorage).
+    await page.reload();
+    await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    const reloaded = await readBackStats(page);
+    const dr = signatureDistance(after.signature, reloaded.signature);
+    assert(dr < d / 3, `after a reload the view moved by ${dr.toFixed(3)} (orbit moved it ${d.toFixed(3)})`);
+    await canvas.focus();
     await page.keyboard.press('Home');
     await nextFrames(page);
     const home = await readBackStats(page);

@@ -34,6 +34,12 @@ const STAGES: &[Stage] = &[
         run: native,
     },
     Stage {
+        name: "lessons",
+        group: "lessons",
+        what: "quadlab lessons check lessons",
+        run: lessons,
+    },
+    Stage {
         name: "core-thumbv7em",
         group: "core-thumbv7em",
         what: "quadlab-core, no_std, for thumbv7em-none-eabihf",
@@ -199,6 +205,19 @@ fn native() -> Result<()> {
         std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700))?;
     }
     run(cargo(&["test", "--workspace"]).env("XDG_RUNTIME_DIR", &xdg))
+}
+
+fn lessons() -> Result<()> {
+    run(&mut cargo(&[
+        "run",
+        "-q",
+        "-p",
+        "quadlab-cli",
+        "--",
+        "lessons",
+        "check",
+        "lessons",
+    ]))
 }
 
 fn core_thumb() -> Result<()> {

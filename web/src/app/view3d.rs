@@ -3,6 +3,7 @@
 //! ratio), and camera input from mouse, touch and keyboard.
 
 use super::{dom, router};
+use crate::persist;
 use crate::render::{
     self, CameraStep, FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput,
 };
@@ -27,7 +28,7 @@ pub fn start(document: &Document) {
     let Some(figure) = document.get_element_by_id("view3d") else {
         return;
     };
-    let camera = Rc::new(RefCell::new(default_camera()));
+    let camera = Rc::new(RefCell::new(stored_camera().unwrap_or_else(default_camera)));
     install_input(&canvas, &camera);
     let document = document.clone();
     wasm_bindgen_futures::spawn_local(async move {
@@ -43,6 +44,21 @@ fn default_camera() -> OrbitCamera {
     let mut camera = OrbitCamera::default();
     camera.set_target(glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32));
     camera
+}
+
+/// The camera saved by an earlier visit, if storage holds a valid one.
+fn stored_camera() -> Option<OrbitCamera> {
+    let storage = dom::window()?.local_storage().ok()??;
+    let text = storage.get_item(persist::CAMERA_KEY).ok()??;
+    persist::camera_from_str(&text)
+}
+
+/// Save the camera so that a reload shows the same view (storage may be
+/// unavailable or full: the view works without it).
+fn store_camera(camera: &OrbitCamera) {
+    if let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage()) {
+        let _ = storage.set_item(persist::CAMERA_KEY, &persist::camera_to_string(camera));
+    }
 }
 
 /// The state the view shows until the simulator drives it: the default
@@ -105,6 +121,8 @@ struct View {
     scene: SceneInput,
     last_time_ms: Option<f64>,
     frames: u64,
+    /// The camera as last saved to storage.
+    saved_camera: Option<OrbitCamera>,
 }
 
 async fn run(
@@ -138,6 +156,7 @@ async fn run(
         scene: SceneInput::new(shown_state()),
         last_time_ms: None,
         frames: 0,
+        saved_camera: None,
     }));
     CURRENT.with(|c| *c.borrow_mut() = Some(view.clone()));
     animate(document, canvas, figure, camera, view, restarts);
@@ -229,12 +248,13 @@ fn frame(
         view.gpu.resize(width, height);
         view.renderer.resize(&view.gpu.device, width, height);
     }
-    view.renderer.update(
-        &view.gpu.queue,
-        &view.scene,
-        &camera.borrow(),
-        dt_secs as f32,
-    );
+    let cam = *camera.borrow();
+    if view.saved_camera != Some(cam) {
+        store_camera(&cam);
+        view.saved_camera = Some(cam);
+    }
+    view.renderer
+        .update(&view.gpu.queue, &view.scene, &cam, dt_secs as f32);
     if view.gpu.present(&view.renderer) == FrameOutcome::Skipped {
         return; // outdated or timed-out surface: try again next frame
     }
