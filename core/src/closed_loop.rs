@@ -163,9 +163,7 @@ pub enum ClosedLoopError {
     },
 }
 
-const NAMES: [&str; 12] = [
-    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
-];
+const NAMES: [&str; 12] = crate::state::VARIABLE_NAMES;
 
 /// A closed-loop run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,19 +200,8 @@ impl ClosedLoop {
         if !(config.dt_s.is_finite() && config.dt_s > 0.0) || config.control_period_steps == 0 {
             return Err(ClosedLoopError::InvalidTimeStep { dt_s: config.dt_s });
         }
-        let values = [
-            initial.position,
-            initial.velocity,
-            initial.euler,
-            initial.body_rates,
-        ];
-        for (i, v) in values.iter().flat_map(|v| v.iter()).enumerate() {
-            if !v.is_finite() {
-                return Err(ClosedLoopError::InvalidInitialState {
-                    variable: NAMES[i],
-                    value: *v,
-                });
-            }
+        if let Some((variable, value)) = initial.first_non_finite() {
+            return Err(ClosedLoopError::InvalidInitialState { variable, value });
         }
         let x = plant
             .vector_from_state(initial)

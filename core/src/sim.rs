@@ -177,9 +177,7 @@ impl fmt::Display for StateDisplay<'_> {
     }
 }
 
-const NE_NAMES: [&str; 12] = [
-    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
-];
+const NE_NAMES: [&str; 12] = crate::state::VARIABLE_NAMES;
 const EL_NAMES: [&str; 12] = [
     "x",
     "y",
@@ -276,19 +274,8 @@ impl Simulator {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(SimError::InvalidTimeStep { dt_s });
         }
-        let values = [
-            initial.position,
-            initial.velocity,
-            initial.euler,
-            initial.body_rates,
-        ];
-        for (i, v) in values.iter().flat_map(|v| v.iter()).enumerate() {
-            if !v.is_finite() {
-                return Err(SimError::InvalidInitialState {
-                    variable: NE_NAMES[i],
-                    value: *v,
-                });
-            }
+        if let Some((variable, value)) = initial.first_non_finite() {
+            return Err(SimError::InvalidInitialState { variable, value });
         }
         if initial.euler.y.abs() >= MAX_ABS_PITCH_RAD {
             return Err(SimError::EulerSingularity {

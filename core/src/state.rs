@@ -20,7 +20,24 @@ pub struct State {
     pub rotor_speeds: [f64; N_MOTORS],
 }
 
+/// Names of the rigid-body variables, in CSV column order (`quadlab simulate`).
+pub const VARIABLE_NAMES: [&str; 12] = [
+    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
+];
+
 impl State {
+    /// The first rigid-body variable that is not finite, as (name, value),
+    /// in [`VARIABLE_NAMES`] order; `None` when all are finite.
+    pub fn first_non_finite(&self) -> Option<(&'static str, f64)> {
+        let values = [self.position, self.velocity, self.euler, self.body_rates];
+        values
+            .iter()
+            .flat_map(|v| v.iter().copied())
+            .zip(VARIABLE_NAMES)
+            .find(|(v, _)| !v.is_finite())
+            .map(|(v, name)| (name, v))
+    }
+
     /// A vehicle at rest at `position` \[m\], level, with every rotor at
     /// `rotor_speed` [rad/s].
     pub fn at_rest(position: Vector3<f64>, rotor_speed: f64) -> Self {
@@ -43,6 +60,15 @@ impl State {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_non_finite_names_the_variable() {
+        let mut s = State::at_rest(Vector3::zeros(), 0.0);
+        assert_eq!(s.first_non_finite(), None);
+        s.body_rates.y = f64::NAN;
+        s.velocity.z = f64::INFINITY;
+        assert_eq!(s.first_non_finite(), Some(("vz", f64::INFINITY)));
+    }
 
     #[test]
     fn world_from_body_is_zyx() {
