@@ -494,10 +494,8 @@ mod tests {
         sim: ClosedLoop,
     }
 
-    fn run(cfg: ControllerConfig, estimator: Estimator, loop_cfg: ClosedLoopConfig) -> Run {
-        let params = VehicleParams::default();
-        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
-        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+    /// Hold level at 1 m, then step roll by [`STEP`] at t = 0.5 s.
+    fn roll_step_reference() -> Reference {
         let mut reference = Reference::hold(Setpoint {
             euler_rad: Vector3::zeros(),
             altitude_m: 1.0,
@@ -508,11 +506,24 @@ mod tests {
             axis: Axis::Roll,
             value: STEP,
         });
-        let stab = StabilizerConfig {
+        reference
+    }
+
+    /// The paper's 10 ms control period with `controller`.
+    fn stabilizer_at_100_hz(controller: ControllerConfig) -> StabilizerConfig {
+        StabilizerConfig {
             control_period_s: 0.01,
-            controller: cfg,
+            controller,
             supervisor: SupervisorConfig::default(),
-        };
+        }
+    }
+
+    fn run(cfg: ControllerConfig, estimator: Estimator, loop_cfg: ClosedLoopConfig) -> Run {
+        let params = VehicleParams::default();
+        let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
+        let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
+        let reference = roll_step_reference();
+        let stab = stabilizer_at_100_hz(cfg);
         match ClosedLoop::new(
             plant,
             params,
@@ -757,21 +768,8 @@ mod tests {
     fn estimation_error(plant: Plant, cfg: ControllerConfig, alpha: f64, seed: u64) -> (f64, f64) {
         let params = VehicleParams::default();
         let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
-        let mut reference = Reference::hold(Setpoint {
-            euler_rad: Vector3::zeros(),
-            altitude_m: 1.0,
-            mode: FlightMode::Stabilize,
-        });
-        reference.add_step(ReferenceStep {
-            t_s: 0.5,
-            axis: Axis::Roll,
-            value: STEP,
-        });
-        let stab = StabilizerConfig {
-            control_period_s: 0.01,
-            controller: cfg,
-            supervisor: SupervisorConfig::default(),
-        };
+        let reference = roll_step_reference();
+        let stab = stabilizer_at_100_hz(cfg);
         let sensors = SensorMode::Simulated {
             imu: ImuConfig::default(),
             sonar: SonarConfig::default(),
@@ -1064,11 +1062,7 @@ mod tests {
             altitude_m: 1.0,
             mode: FlightMode::Stabilize,
         });
-        let stab = StabilizerConfig {
-            control_period_s: 0.01,
-            controller: cfg,
-            supervisor: SupervisorConfig::default(),
-        };
+        let stab = stabilizer_at_100_hz(cfg);
         let sensors = SensorMode::Simulated {
             imu: ImuConfig::default(),
             sonar: SonarConfig::default(),

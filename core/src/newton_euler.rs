@@ -352,6 +352,19 @@ pub fn split(x: &StateVector) -> [Vector3<f64>; 4] {
     ]
 }
 
+/// The [`State`] whose position, velocity, Euler angles and body rates are
+/// the four 3-vectors of `x` (the Newton–Euler layout), with `rotor_speeds`.
+pub fn state_from_parts(x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State {
+    let [position, velocity, euler, body_rates] = split(x);
+    State {
+        position,
+        velocity,
+        euler,
+        body_rates,
+        rotor_speeds: *rotor_speeds,
+    }
+}
+
 /// Joins four 3-vectors into a state vector.
 #[inline]
 pub fn join(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>) -> StateVector {
@@ -432,14 +445,7 @@ impl Dynamics for NewtonEuler {
     }
 
     fn state_from_vector(&self, x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State {
-        let [position, velocity, euler, body_rates] = split(x);
-        State {
-            position,
-            velocity,
-            euler,
-            body_rates,
-            rotor_speeds: *rotor_speeds,
-        }
+        state_from_parts(x, rotor_speeds)
     }
 }
 

@@ -14,7 +14,7 @@
 use nalgebra::Vector3;
 
 use crate::math;
-use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench, join, split};
+use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench, join, state_from_parts};
 use crate::params::VehicleParams;
 use crate::state::{N_MOTORS, State};
 
@@ -137,14 +137,7 @@ impl Dynamics for RigModel {
     }
 
     fn state_from_vector(&self, x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State {
-        let [position, velocity, euler, body_rates] = split(x);
-        State {
-            position,
-            velocity,
-            euler,
-            body_rates,
-            rotor_speeds: *rotor_speeds,
-        }
+        state_from_parts(x, rotor_speeds)
     }
 }
 
