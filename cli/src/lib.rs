@@ -19,9 +19,7 @@ use serde::Deserialize;
 use serde_json::json;
 use toml::Spanned;
 
-pub mod closed;
-pub mod lessons;
-pub mod scenario;
+pub use quadlab_lab::{closed, lessons, read, scenario};
 pub mod tools;
 
 use scenario::{Scenario, Source, VehicleFile};
@@ -199,11 +197,6 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             action: LessonsAction::Check { dir },
         }) => lessons::check_command(&dir, out),
     }
-}
-
-/// Reads a text file, naming it in the error.
-pub fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
 fn simulate(path: &Path, out_path: Option<&Path>, out: &mut dyn Write) -> Result<()> {

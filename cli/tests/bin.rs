@@ -63,3 +63,21 @@ fn negative_joint_values_are_plain_arguments() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("{\"rotation\":"));
 }
+
+#[test]
+fn lessons_check_prints_file_line_col_and_fails_on_the_broken_fixture() {
+    let broken = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../lab/tests/fixtures/lessons-broken"
+    );
+    let o = quadlab(&["lessons", "check", broken]).expect("run quadlab");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(2), "{out}");
+    assert!(
+        out.contains("01-widgets.md:10:11: unknown widget `spinning-top`"),
+        "{out}"
+    );
+    let lessons = concat!(env!("CARGO_MANIFEST_DIR"), "/../lessons");
+    let o = quadlab(&["lessons", "check", lessons]).expect("run quadlab");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+}

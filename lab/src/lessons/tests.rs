@@ -1,7 +1,6 @@
-//! The checker against fixtures (`cli/tests/fixtures/lessons-*`) and against
+//! The checker against fixtures (`lab/tests/fixtures/lessons-*`) and against
 //! the real `lessons/` folder.
 
-use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 use super::*;
@@ -12,15 +11,10 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Runs `quadlab lessons check DIR` through [`crate::run`]: (succeeded, output).
+/// Runs what `quadlab lessons check DIR` runs: (succeeded, output).
 fn run_check(dir: &Path) -> (bool, String) {
     let mut out = Vec::new();
-    let args = [
-        OsString::from("lessons"),
-        OsString::from("check"),
-        dir.as_os_str().to_owned(),
-    ];
-    let ok = crate::run(args, &mut out).is_ok();
+    let ok = check_command(dir, &mut out).is_ok();
     (ok, String::from_utf8(out).unwrap())
 }
 
