@@ -18,6 +18,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 pub mod registry;
+pub mod view;
 
 /// The paper's equations are numbered 1 to 24.
 pub const EQUATIONS: std::ops::RangeInclusive<i64> = 1..=24;
