@@ -276,12 +276,38 @@ fn firmware() -> Result<()> {
     run(cargo(&["build", "--release"]).current_dir(&dir))
 }
 
+/// The end-to-end scripts: every `tests/e2e/*.mjs` except the shared
+/// `lib.mjs` and the benchmarks (`bench*.mjs`), in name order.
+fn e2e_scripts(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
+    let mut scripts = Vec::new();
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let path = entry?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.ends_with(".mjs") && name != "lib.mjs" && !name.starts_with("bench") {
+            scripts.push(path);
+        }
+    }
+    scripts.sort();
+    Ok(scripts)
+}
+
 fn e2e() -> Result<()> {
     crate::serve::build_release()?;
     let root = crate::root();
     let base = crate::serve::spawn_static(root.join("dist"))?;
-    run(Command::new("node")
-        .arg(root.join("tests/e2e/smoke.mjs"))
-        .arg(&base)
-        .env("NODE_PATH", root.join("tests/e2e/node_modules")))
+    let mut failed = Vec::new();
+    for script in e2e_scripts(&root.join("tests/e2e"))? {
+        println!("xtask: e2e {}", script.display());
+        if let Err(e) = run(Command::new("node")
+            .arg(&script)
+            .arg(&base)
+            .env("NODE_PATH", root.join("tests/e2e/node_modules")))
+        {
+            failed.push(format!("{}: {e}", script.display()));
+        }
+    }
+    if !failed.is_empty() {
+        bail!("end-to-end scripts failed:\n{}", failed.join("\n"));
+    }
+    Ok(())
 }
