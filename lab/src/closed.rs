@@ -881,6 +881,33 @@ fn parse_rig(src: &Source, r: Option<&RigTable>, params: &VehicleParams) -> Resu
 /// The closed-loop CSV header (open-loop columns, then the columns).
 pub const HEADER: &str = "t,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,w1,w2,w3,w4,phi_ref,theta_ref,psi_ref,z_ref,phi_est,theta_est,psi_est,u1,u2,u3,u4";
 
+/// Writes one closed-loop CSV row (the [`HEADER`] columns) of `sim` at
+/// time `t_s`, with its newline. The browser's session writes its rows with
+/// this too, so its export is the CLI's output byte for byte.
+pub fn write_row(out: &mut dyn Write, t_s: f64, sim: &ClosedLoop) -> std::io::Result<()> {
+    let s = sim.state();
+    let stab = sim.stabilizer();
+    let sp = stab.setpoint();
+    let est = stab.estimate();
+    let u = stab.commands().commands_pct;
+    write_row_prefix(out, t_s, &s)?;
+    writeln!(
+        out,
+        ",{},{},{},{},{},{},{},{},{},{},{}",
+        Num(sp.euler_rad.x),
+        Num(sp.euler_rad.y),
+        Num(sp.euler_rad.z),
+        Num(sp.altitude_m),
+        Num(est.euler_rad.x),
+        Num(est.euler_rad.y),
+        Num(est.euler_rad.z),
+        Num(u[0]),
+        Num(u[1]),
+        Num(u[2]),
+        Num(u[3])
+    )
+}
+
 /// Runs a closed-loop scenario, writing the CSV to `out` and a JSON summary
 /// line (clamping and saturation counts) to stderr.
 pub fn run(scn: &Scenario, spec: &ClosedSpec, out: &mut dyn Write) -> Result<()> {
@@ -889,28 +916,7 @@ pub fn run(scn: &Scenario, spec: &ClosedSpec, out: &mut dyn Write) -> Result<()>
     writeln!(out, "{HEADER}").context("writing output")?;
     let mut result = Ok(());
     for n in 0..=scn.n_steps {
-        let s = sim.state();
-        let stab = sim.stabilizer();
-        let sp = stab.setpoint();
-        let est = stab.estimate();
-        let u = stab.commands().commands_pct;
-        write_row_prefix(out, scn.time_of_step(n), &s).context("writing output")?;
-        writeln!(
-            out,
-            ",{},{},{},{},{},{},{},{},{},{},{}",
-            Num(sp.euler_rad.x),
-            Num(sp.euler_rad.y),
-            Num(sp.euler_rad.z),
-            Num(sp.altitude_m),
-            Num(est.euler_rad.x),
-            Num(est.euler_rad.y),
-            Num(est.euler_rad.z),
-            Num(u[0]),
-            Num(u[1]),
-            Num(u[2]),
-            Num(u[3])
-        )
-        .context("writing output")?;
+        write_row(out, scn.time_of_step(n), &sim).context("writing output")?;
         if n < scn.n_steps
             && let Err(e) = sim.step()
         {

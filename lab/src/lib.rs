@@ -6,7 +6,12 @@
 //! - [`closed`]: the closed-loop tables, the closed-loop run and its CSV
 //!   (the browser's export is byte-for-byte `quadlab simulate`);
 //! - [`lessons`]: the lesson format (`lessons/README.md`): parse, check,
-//!   render to HTML with MathML.
+//!   render to HTML with MathML;
+//! - [`setup`]: the simulator page's whole set-up, its permalink and the
+//!   scenario file it runs;
+//! - [`session`]: one live run of a set-up, stepped by the caller, with its
+//!   CSV, a compared model in lockstep, pushes and reference nudges;
+//! - [`plot`]: the live plots' ring buffer and min/max decimation.
 //!
 //! Everything here is `std` but platform-free: no file system except
 //! [`read`] and [`lessons::check_dir`], which the browser never calls.
@@ -17,7 +22,10 @@ use anyhow::{Context, Result};
 
 pub mod closed;
 pub mod lessons;
+pub mod plot;
 pub mod scenario;
+pub mod session;
+pub mod setup;
 
 /// Reads a text file, naming it in the error.
 pub fn read(path: &Path) -> Result<String> {

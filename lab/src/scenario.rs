@@ -540,7 +540,8 @@ pub fn write_row_prefix(out: &mut dyn Write, t: f64, s: &State) -> std::io::Resu
     write!(out, ",{w1},{w2},{w3},{w4}")
 }
 
-fn write_row(out: &mut dyn Write, t: f64, s: &State) -> std::io::Result<()> {
+/// Writes one open-loop CSV row `t,x,…,w4` of `s`, with its newline.
+pub fn write_row(out: &mut dyn Write, t: f64, s: &State) -> std::io::Result<()> {
     write!(out, "{}", Num(t))?;
     for v in [s.position, s.velocity, s.euler, s.body_rates] {
         write!(out, ",{},{},{}", Num(v.x), Num(v.y), Num(v.z))?;
