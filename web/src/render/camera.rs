@@ -1,6 +1,12 @@
 //! An orbit camera around a target point, z up. Pure maths: the app wires
 //! mouse, touch and keyboard events to [`OrbitCamera::orbit`],
 //! [`OrbitCamera::pan`], [`OrbitCamera::zoom`] and [`OrbitCamera::step`].
+//!
+//! Follow mode ([`OrbitCamera::set_follow`]): each [`OrbitCamera::track`]
+//! puts the target exactly on the vehicle (plus any pan made while
+//! following), with no smoothing, so the vehicle stays on the same pixel
+//! however fast it moves. Out of follow mode `track` does nothing and the
+//! camera stays where it is.
 
 use core::f32::consts::{FRAC_PI_2, PI, TAU};
 use glam::{Mat4, Vec3};
@@ -28,6 +34,8 @@ pub enum CameraStep {
     PanUp,
     /// Pan the target down on screen.
     PanDown,
+    /// Switch follow mode on or off ([`OrbitCamera::toggle_follow`]).
+    ToggleFollow,
 }
 
 /// A camera on a sphere around `target`: `yaw` about world +z, `pitch`
@@ -42,6 +50,11 @@ pub struct OrbitCamera {
     yaw_rad: f32,
     pitch_rad: f32,
     distance_m: f32,
+    /// Follow mode: [`OrbitCamera::track`] moves the target.
+    follow: bool,
+    /// Target minus vehicle position while following \[m\]: the pans made
+    /// in follow mode.
+    follow_offset: Vec3,
 }
 
 impl OrbitCamera {
@@ -89,6 +102,8 @@ impl OrbitCamera {
             } else {
                 d.distance_m
             },
+            follow: false,
+            follow_offset: Vec3::ZERO,
         };
         cam.normalise();
         cam
@@ -124,10 +139,42 @@ impl OrbitCamera {
         self.distance_m
     }
 
-    /// Move the target to `target` \[m\] (e.g. to follow the vehicle); a
-    /// non-finite target is ignored.
+    /// Move the target to `target` \[m\]; a non-finite target is ignored.
+    /// In follow mode the next [`OrbitCamera::track`] moves it back onto
+    /// the vehicle.
     pub fn set_target(&mut self, target: Vec3) {
         if target.is_finite() {
+            self.target = target;
+        }
+    }
+
+    /// Is follow mode on? (default: off)
+    pub fn follow(&self) -> bool {
+        self.follow
+    }
+
+    /// Switch follow mode on or off. Switching it on forgets earlier pans,
+    /// so the next [`OrbitCamera::track`] centres the vehicle; switching
+    /// it off leaves the camera where it is.
+    pub fn set_follow(&mut self, follow: bool) {
+        if follow && !self.follow {
+            self.follow_offset = Vec3::ZERO;
+        }
+        self.follow = follow;
+    }
+
+    /// Switch follow mode over (for a key or a button).
+    pub fn toggle_follow(&mut self) {
+        self.set_follow(!self.follow);
+    }
+
+    /// In follow mode, put the target on `vehicle_position_m` (world frame
+    /// \[m\]) plus the pans made while following, exactly (no smoothing);
+    /// otherwise do nothing. Call it once per frame before
+    /// `Renderer::update`. A non-finite position is ignored.
+    pub fn track(&mut self, vehicle_position_m: Vec3) {
+        let target = vehicle_position_m + self.follow_offset;
+        if self.follow && target.is_finite() {
             self.target = target;
         }
     }
@@ -172,7 +219,11 @@ impl OrbitCamera {
         let up = right.cross(forward);
         let m_per_px =
             self.distance_m * 2.0 * (Self::FOV_Y_RAD / 2.0).tan() / Self::PAN_REFERENCE_HEIGHT_PX;
-        self.target += (-dx_px * right + dy_px * up) * m_per_px;
+        let shift = (-dx_px * right + dy_px * up) * m_per_px;
+        self.target += shift;
+        if self.follow {
+            self.follow_offset += shift;
+        }
     }
 
     /// One keyboard step.
@@ -190,6 +241,7 @@ impl OrbitCamera {
             CameraStep::PanRight => self.pan(-pan_px, 0.0),
             CameraStep::PanUp => self.pan(0.0, pan_px),
             CameraStep::PanDown => self.pan(0.0, -pan_px),
+            CameraStep::ToggleFollow => self.toggle_follow(),
         }
     }
 
@@ -220,6 +272,8 @@ impl Default for OrbitCamera {
             yaw_rad: (-60.0f32).to_radians().rem_euclid(TAU),
             pitch_rad: 25.0f32.to_radians(),
             distance_m: 1.5,
+            follow: false,
+            follow_offset: Vec3::ZERO,
         }
     }
 }
@@ -334,6 +388,61 @@ mod tests {
             check_close(cam.eye(), start.eye());
             check_close(cam.target(), start.target());
         }
+    }
+
+    #[test]
+    fn follow_keeps_the_vehicle_centred_and_fixed_does_not() {
+        let start = OrbitCamera::new(Vec3::new(0.0, 0.0, 1.0), 0.5, 0.3, 2.0);
+        let path = [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.4, -0.3, 1.2),
+            Vec3::new(-2.0, 1.5, 3.0),
+        ];
+        let mut fixed = start;
+        let mut following = start;
+        following.set_follow(true);
+        assert!(following.follow() && !fixed.follow());
+        for p in path {
+            fixed.track(p);
+            following.track(p);
+            let ndc = project(&following, p);
+            assert!(ndc.x.abs() < EPS && ndc.y.abs() < EPS, "{p}: {ndc}");
+            // Orbit and zoom keep it centred too.
+            following.orbit(30.0, 5.0);
+            following.zoom(0.9);
+            following.track(p);
+            let ndc = project(&following, p);
+            assert!(ndc.x.abs() < EPS && ndc.y.abs() < EPS, "{p}: {ndc}");
+        }
+        // The fixed camera did not move, so the last point is off-centre.
+        assert_eq!(fixed, start);
+        let ndc = project(&fixed, path[2]);
+        assert!(ndc.x.abs() + ndc.y.abs() > 0.1, "{ndc}");
+    }
+
+    #[test]
+    fn follow_keeps_pans_until_switched_on_again_and_stops_in_place() {
+        let mut cam = OrbitCamera::new(Vec3::ZERO, 0.0, 0.0, 2.0);
+        cam.step(CameraStep::ToggleFollow);
+        assert!(cam.follow());
+        cam.track(Vec3::new(1.0, 0.0, 0.0));
+        cam.pan(-60.0, 0.0);
+        let offset = cam.target() - Vec3::new(1.0, 0.0, 0.0);
+        assert!(offset.length() > 1e-3);
+        cam.track(Vec3::new(2.0, 0.0, 0.0));
+        check_close(cam.target(), Vec3::new(2.0, 0.0, 0.0) + offset);
+        // Off: the camera stays where it is, whatever the vehicle does.
+        cam.set_follow(false);
+        let here = cam.target();
+        cam.track(Vec3::new(5.0, 5.0, 5.0));
+        assert_eq!(cam.target(), here);
+        // On again: pans are forgotten and the vehicle is centred.
+        cam.set_follow(true);
+        cam.track(Vec3::new(3.0, 0.0, 0.0));
+        check_close(cam.target(), Vec3::new(3.0, 0.0, 0.0));
+        // A NaN position is ignored.
+        cam.track(Vec3::NAN);
+        check_close(cam.target(), Vec3::new(3.0, 0.0, 0.0));
     }
 
     #[test]

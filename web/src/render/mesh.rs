@@ -59,6 +59,38 @@ pub(crate) mod colour {
     pub const Y: [f32; 3] = [0.05, 0.8, 0.05];
     /// z axis: blue.
     pub const Z: [f32; 3] = [0.1, 0.2, 1.0];
+    /// Thrust arrows: magenta, unlike every other colour of the scene (see
+    /// `probe::is_thrust_colour`).
+    pub const THRUST: [f32; 3] = [0.75, 0.03, 0.55];
+    /// The trail: Okabe–Ito yellow (sRGB 240, 228, 66), faded by alpha.
+    pub const TRAIL: [f32; 3] = [0.87, 0.77, 0.055];
+    /// The reference-attitude ghost: pale sky blue, drawn translucent.
+    pub const GHOST: [f32; 3] = [0.45, 0.75, 1.0];
+}
+
+/// One vertex of the trail: a world position and the ring slot it was
+/// written to, from which the shader computes its age.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub(crate) struct TrailVertex {
+    /// Position, world frame \[m\].
+    pub(crate) position: [f32; 3],
+    /// Ring slot of the segment, 0…capacity−1 (an exact small integer).
+    pub(crate) slot: f32,
+}
+
+impl TrailVertex {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32];
+
+    /// The buffer layout matching `scene.wgsl`'s `TrailInput`.
+    pub(crate) fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: core::mem::size_of::<TrailVertex>() as wgpu::BufferAddress,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
 }
 
 /// Rotor blade radius \[m\] (default: 0.11), less than half the distance
@@ -88,8 +120,15 @@ impl MeshBuilder {
         self.vertex(b, Vec3::Z, colour);
     }
 
-    /// A flat triangle with normal `n`.
+    /// A flat triangle with normal `n`, wound counter-clockwise seen from
+    /// the side `n` points to (wgpu's default front face), so that a
+    /// pipeline may cull back faces.
     fn triangle(&mut self, a: Vec3, b: Vec3, c: Vec3, n: Vec3, colour: [f32; 3]) {
+        let (b, c) = if (b - a).cross(c - a).dot(n) < 0.0 {
+            (c, b)
+        } else {
+            (b, c)
+        };
         self.vertex(a, n, colour);
         self.vertex(b, n, colour);
         self.vertex(c, n, colour);
@@ -121,6 +160,64 @@ impl MeshBuilder {
                 self.quad(corners, sign * n, colour);
             }
         }
+    }
+}
+
+/// Vertices of one thrust arrow: a box shaft (36) and a pyramid head (18).
+pub(crate) const ARROW_VERTEX_COUNT: usize = 36 + 18;
+/// Head length of a full-size thrust arrow \[m\].
+const ARROW_HEAD_M: f32 = 0.045;
+/// Half width of the head of a full-size thrust arrow \[m\].
+const ARROW_HEAD_HALF_WIDTH_M: f32 = 0.016;
+/// Half width of a thrust arrow's shaft \[m\].
+const ARROW_SHAFT_HALF_WIDTH_M: f32 = 0.0045;
+
+impl MeshBuilder {
+    /// A square pyramid with its base centred on `base`, `half_width`
+    /// \[m\] wide each side of it in x and y, and its apex `height` \[m\]
+    /// above along +z. 18 vertices, normals outwards.
+    fn pyramid(&mut self, base: Vec3, half_width: f32, height: f32, colour: [f32; 3]) {
+        let apex = base + Vec3::Z * height;
+        let corner = |sx: f32, sy: f32| base + Vec3::new(sx * half_width, sy * half_width, 0.0);
+        let corners = [
+            corner(1.0, 1.0),
+            corner(-1.0, 1.0),
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+        ];
+        let centre = base + Vec3::Z * (height / 4.0);
+        for i in 0..4 {
+            let (a, b) = (corners[i], corners[(i + 1) % 4]);
+            let mut n = (b - a).cross(apex - a).normalize_or_zero();
+            if n.dot((a + b + apex) / 3.0 - centre) < 0.0 {
+                n = -n;
+            }
+            self.triangle(a, b, apex, n, colour);
+        }
+        self.quad(corners, -Vec3::Z, colour);
+    }
+
+    /// A thrust arrow from `base` along +z, `length_m` \[m\] long (≥ 0):
+    /// a thin shaft and a head of [`ARROW_HEAD_M`], shrunk in proportion
+    /// when the arrow is shorter than 2.5 heads. Always
+    /// [`ARROW_VERTEX_COUNT`] vertices (degenerate at length 0).
+    pub(crate) fn arrow(&mut self, base: Vec3, length_m: f32, colour: [f32; 3]) {
+        let length = if length_m.is_finite() {
+            length_m.max(0.0)
+        } else {
+            0.0
+        };
+        let head = ARROW_HEAD_M.min(0.4 * length);
+        let head_half_width = ARROW_HEAD_HALF_WIDTH_M * head / ARROW_HEAD_M;
+        let shaft = length - head;
+        let shaft_half_width = ARROW_SHAFT_HALF_WIDTH_M.min(head_half_width);
+        self.oriented_box(
+            base + Vec3::Z * (shaft / 2.0),
+            Vec3::X,
+            Vec3::new(shaft_half_width, shaft_half_width, shaft / 2.0),
+            colour,
+        );
+        self.pyramid(base + Vec3::Z * shaft, head_half_width, head, colour);
     }
 }
 
@@ -247,12 +344,62 @@ mod tests {
         let cw = rotor_mesh(Spin::Cw);
         let ccw = rotor_mesh(Spin::Ccw);
         assert_eq!(cw.len(), ccw.len());
-        for (a, b) in cw.iter().zip(&ccw) {
-            // Mirror in the blade's own axis: same x, y negated.
-            assert!((a.position[0] - b.position[0]).abs() < 1e-6);
-            assert!((a.position[1] + b.position[1]).abs() < 1e-6);
+        for (a, b) in cw.chunks_exact(3).zip(ccw.chunks_exact(3)) {
+            // Mirror in the blade's own axis: same x, y negated. Mirroring
+            // reverses the winding, which `triangle` restores, so the
+            // vertices of a triangle may come in another order.
+            for va in a {
+                assert!(
+                    b.iter()
+                        .any(|vb| (va.position[0] - vb.position[0]).abs() < 1e-6
+                            && (va.position[1] + vb.position[1]).abs() < 1e-6),
+                    "{va:?} has no mirror image in {b:?}"
+                );
+            }
         }
         assert_ne!(cw[0].colour, ccw[0].colour);
+    }
+
+    /// Every triangle of the body is wound counter-clockwise seen from
+    /// outside, so the ghost's pipeline can cull back faces.
+    #[test]
+    fn body_triangles_face_their_normals() {
+        let body = body_mesh(&RotorLayout::default());
+        for tri in body.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|i| Vec3::from_array(tri[i].position));
+            let n = Vec3::from_array(tri[0].normal);
+            assert!((b - a).cross(c - a).dot(n) > 0.0, "{a} {b} {c} n {n}");
+        }
+    }
+
+    #[test]
+    fn arrows_have_a_fixed_size_and_their_length() {
+        for length in [0.0f32, 0.01, 0.05, 0.225, 0.9, f32::NAN, -1.0] {
+            let mut m = MeshBuilder::default();
+            let base = Vec3::new(0.1, -0.2, 0.04);
+            m.arrow(base, length, colour::THRUST);
+            assert_eq!(m.vertices.len(), ARROW_VERTEX_COUNT, "length {length}");
+            let top = m
+                .vertices
+                .iter()
+                .map(|v| v.position[2])
+                .fold(f32::NEG_INFINITY, f32::max);
+            let expected = if length.is_finite() {
+                length.max(0.0)
+            } else {
+                0.0
+            };
+            // Sums of a few f32 values of order 0.1: rounding only.
+            assert!(
+                (top - base.z - expected).abs() < 1e-6,
+                "{length}: top {top}"
+            );
+            for tri in m.vertices.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|i| Vec3::from_array(tri[i].position));
+                let n = Vec3::from_array(tri[0].normal);
+                assert!((b - a).cross(c - a).dot(n) >= 0.0);
+            }
+        }
     }
 
     #[test]

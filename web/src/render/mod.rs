@@ -9,7 +9,46 @@
 //!
 //! Frames: the world is the earth frame of `quadlab-core`, z up, metres.
 //! The body frame is x forward, y left, z up. nalgebra (dynamics) becomes
-//! glam (graphics) in one place only: [`Renderer::update`].
+//! glam (graphics) in one place only: [`Renderer::update`] (and the small
+//! converters beside it, [`world_point`]).
+//!
+//! # The API a simulator page uses, once per animation frame
+//!
+//! ```text
+//! let mut scene = SceneInput::new(state);           // today's picture
+//! scene.layout = RotorLayout::from(params.layout());
+//! scene.thrust_n = Some(thrust_per_rotor_n);        // magenta arrows, body +z
+//! scene.thrust_arrow_m_per_n =                       // hover thrust = one arm
+//!     thrust_arrow_scale_m_per_n(arm_length_m, mass_kg * g / 4.0);
+//! scene.reference_euler_rad = Some([roll, pitch, yaw]); // translucent ghost
+//! scene.frames = vec![(world_from_link, origin_m)]; // extra axis triads
+//! renderer.push_trail(&state.position);             // per physics step or frame
+//! camera.track(world_point(&state.position));       // no-op unless follow()
+//! renderer.update(&queue, &scene, &camera, dt_secs);
+//! // renderer.rejected() says what was ignored as non-finite.
+//! ```
+//!
+//! * Thrust arrows: one per rotor from its hub along body +z, length
+//!   `thrust · thrust_arrow_m_per_n` (default scale
+//!   [`SceneInput::DEFAULT_THRUST_ARROW_M_PER_N`]: the default vehicle's
+//!   hover thrust 1.148 N is one arm, 0.225 m), at most
+//!   [`SceneInput::MAX_THRUST_ARROW_M`].
+//! * Trail: [`Renderer::push_trail`] / [`Renderer::clear_trail`]; a ring of
+//!   [`TRAIL_CAPACITY`] segments in one fixed GPU buffer (no allocation per
+//!   frame), points closer than [`TRAIL_MIN_SPACING_M`] are dropped, and a
+//!   segment's opacity falls linearly with its age.
+//! * Ghost: the body and arms at the vehicle's position with the reference
+//!   attitude, [`GHOST_ALPHA`] opaque, alpha-blended after the opaque
+//!   scene with depth writes off.
+//! * Frames: at most [`MAX_FRAMES`] triads (x red, y green, z blue),
+//!   [`SceneInput::frame_axis_length_m`] long.
+//! * Follow camera: [`OrbitCamera::set_follow`], [`OrbitCamera::follow`],
+//!   [`OrbitCamera::toggle_follow`] (also [`CameraStep::ToggleFollow`]);
+//!   [`OrbitCamera::track`] puts the target exactly on the vehicle each
+//!   frame in follow mode, and does nothing otherwise.
+//!
+//! Four pipelines, one per material: lit (opaque triangles), lines, ghost
+//! (lit, translucent, back faces culled) and trail (translucent lines).
 
 mod camera;
 #[cfg(not(target_arch = "wasm32"))]
@@ -30,9 +69,11 @@ pub use gpu_web::{FrameOutcome, GpuContext, init_for_canvas};
 pub use mesh::Vertex;
 pub use offscreen::{RenderError, render_to_rgba};
 pub use renderer::{
-    BACKGROUND_LINEAR, BODY_COLOUR_LINEAR, MAX_VISUAL_ROTOR_RATE, Renderer, visual_rotor_rate,
+    BACKGROUND_LINEAR, BODY_COLOUR_LINEAR, GHOST_ALPHA, GHOST_COLOUR_LINEAR, MAX_FRAMES,
+    MAX_VISUAL_ROTOR_RATE, Rejected, Renderer, THRUST_COLOUR_LINEAR, TRAIL_ALPHA, TRAIL_CAPACITY,
+    TRAIL_COLOUR_LINEAR, TRAIL_MIN_SPACING_M, visual_rotor_rate, world_point,
 };
-pub use scene::{RotorGeom, RotorLayout, SceneInput, Spin};
+pub use scene::{RotorGeom, RotorLayout, SceneInput, Spin, thrust_arrow_scale_m_per_n};
 
 use core::fmt;
 

@@ -3,6 +3,8 @@
 
 use super::camera::OrbitCamera;
 use super::renderer::BACKGROUND_LINEAR;
+use super::scene::SceneInput;
+use nalgebra::{Matrix3, Vector3};
 use quadlab_core::State;
 
 /// Is this sRGB-encoded pixel the (lit) body orange?
@@ -27,6 +29,30 @@ pub fn is_cw_rotor_colour(px: [u8; 4]) -> bool {
 pub fn is_ccw_rotor_colour(px: [u8; 4]) -> bool {
     let [r, g, b, _] = px.map(i32::from);
     r > 150 && g > 140 && b > 90 && r >= b + 20 && (r - g).abs() < 30
+}
+
+/// Is this sRGB-encoded pixel a lit thrust arrow (magenta)? Red and blue
+/// both well above green; the body (little blue), the axes, the rotors,
+/// the grid, the trail and the ghost all fail.
+pub fn is_thrust_colour(px: [u8; 4]) -> bool {
+    let [r, g, b, _] = px.map(i32::from);
+    r >= 110 && b >= 90 && r >= g + 70 && b >= g + 60 && (r - b).abs() <= 70
+}
+
+/// Number of pixels of `rgba` for which `class` holds.
+pub fn count_pixels(rgba: &[u8], class: fn([u8; 4]) -> bool) -> usize {
+    rgba.chunks_exact(4)
+        .filter(|px| class([px[0], px[1], px[2], px[3]]))
+        .count()
+}
+
+/// Number of pixels that differ by more than `levels` in any colour
+/// channel between two images of the same size.
+pub fn pixels_changed(a: &[u8], b: &[u8], levels: u8) -> usize {
+    a.chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| (0..3).any(|i| p[i].abs_diff(q[i]) > levels))
+        .count()
 }
 
 /// The background colour as sRGB-encoded bytes.
@@ -176,11 +202,7 @@ pub fn check_hover_and_tilt(
     let mask_a = body_mask(hover, width, height);
     let mask_b = body_mask(tilted, width, height);
     let body_mask_changed = mask_a.iter().zip(&mask_b).filter(|(x, y)| x != y).count();
-    let pixels_changed = hover
-        .chunks_exact(4)
-        .zip(tilted.chunks_exact(4))
-        .filter(|(p, q)| (0..3).any(|i| p[i].abs_diff(q[i]) > 8))
-        .count();
+    let pixels_changed = pixels_changed(hover, tilted, 8);
     let dx = a.body_centroid.0 - b.body_centroid.0;
     let dy = a.body_centroid.1 - b.body_centroid.1;
     let report = PairReport {
@@ -248,6 +270,127 @@ pub fn acceptance_camera(state: &State) -> OrbitCamera {
     )
 }
 
+/// Hover thrust per rotor of the default vehicle \[N\]: 0.468 kg · 9.81
+/// m/s² / 4.
+pub const DEFAULT_HOVER_THRUST_N: f64 = 0.468 * 9.81 / 4.0;
+
+/// The reference attitude of the acceptance tests' ghost: roll 30°, pitch
+/// −15°, yaw 40° \[rad\].
+pub fn acceptance_reference_euler_rad() -> [f64; 3] {
+    [
+        30f64.to_radians(),
+        (-15f64).to_radians(),
+        40f64.to_radians(),
+    ]
+}
+
+/// Two extra frames of the acceptance tests beside the vehicle: one
+/// axis-aligned, one turned 90° about world z, 0.25 m apart.
+pub fn acceptance_frames(state: &State) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+    let p = state.position;
+    let turned = Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+    vec![
+        (Matrix3::identity(), p + Vector3::new(-0.25, 0.1, -0.2)),
+        (turned, p + Vector3::new(-0.25, -0.15, -0.2)),
+    ]
+}
+
+/// The trail of the acceptance tests: 200 points on a straight line 0.3 m
+/// below the vehicle, from its −y side (oldest) to its +y side (newest),
+/// 1 cm apart.
+pub fn acceptance_trail(state: &State) -> Vec<Vector3<f64>> {
+    (0..200)
+        .map(|i| state.position + Vector3::new(0.0, -1.0 + 0.01 * f64::from(i), -0.3))
+        .collect()
+}
+
+/// The images [`check_overlays`] compares: one scene drawn without
+/// overlays and with each overlay alone.
+pub struct OverlayImages<'a> {
+    /// `SceneInput::new(state)`, nothing else.
+    pub plain: &'a [u8],
+    /// With `thrust_n` at hover.
+    pub thrust: &'a [u8],
+    /// With the ghost at [`acceptance_reference_euler_rad`].
+    pub ghost: &'a [u8],
+    /// With [`acceptance_trail`] pushed.
+    pub trail: &'a [u8],
+    /// With [`acceptance_frames`].
+    pub frames: &'a [u8],
+}
+
+/// What [`check_overlays`] measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OverlayReport {
+    /// Thrust-coloured pixels without and with the arrows.
+    pub thrust_pixels: (usize, usize),
+    /// Pixels changed (by more than 8 levels) by the ghost, the trail and
+    /// the frames, each against the plain image.
+    pub changed: [usize; 3],
+}
+
+/// The overlay checks shared by the native and the browser tests: the
+/// plain picture has no thrust colour and the arrows bring at least 0.1 %
+/// of the pixels of it; the ghost changes at least 1 % of the pixels, the
+/// trail and the frames at least 0.1 % each.
+pub fn check_overlays(
+    images: &OverlayImages,
+    width: u32,
+    height: u32,
+) -> Result<OverlayReport, String> {
+    let n_pixels = (width * height) as usize;
+    let all = [
+        images.plain,
+        images.thrust,
+        images.ghost,
+        images.trail,
+        images.frames,
+    ];
+    if all.iter().any(|img| img.len() != n_pixels * 4) {
+        return Err(format!("an image is not {width}x{height} RGBA"));
+    }
+    let report = OverlayReport {
+        thrust_pixels: (
+            count_pixels(images.plain, is_thrust_colour),
+            count_pixels(images.thrust, is_thrust_colour),
+        ),
+        changed: [images.ghost, images.trail, images.frames]
+            .map(|img| pixels_changed(images.plain, img, 8)),
+    };
+    let r = &report;
+    let fail = |what: &str| Err(format!("{what}; measured: {r:?}"));
+    if r.thrust_pixels.0 > 0 {
+        return fail("the plain picture has thrust-coloured pixels");
+    }
+    if r.thrust_pixels.1 * 1000 < n_pixels {
+        return fail("thrust arrows: fewer than 0.1 % thrust-coloured pixels");
+    }
+    if r.changed[0] * 100 < n_pixels {
+        return fail("ghost: fewer than 1 % of the pixels changed");
+    }
+    if r.changed[1] * 1000 < n_pixels {
+        return fail("trail: fewer than 0.1 % of the pixels changed");
+    }
+    if r.changed[2] * 1000 < n_pixels {
+        return fail("frames: fewer than 0.1 % of the pixels changed");
+    }
+    Ok(report)
+}
+
+/// The acceptance scene with one overlay, for [`OverlayImages`]: `which`
+/// is "plain", "thrust", "ghost" or "frames" (the trail is pushed into the
+/// renderer, not the scene).
+pub fn acceptance_overlay_scene(state: &State, which: &str) -> SceneInput {
+    let mut scene = SceneInput::new(*state);
+    match which {
+        "thrust" => scene.thrust_n = Some([DEFAULT_HOVER_THRUST_N; 4]),
+        "ghost" => scene.reference_euler_rad = Some(acceptance_reference_euler_rad()),
+        "frames" => scene.frames = acceptance_frames(state),
+        _ => {}
+    }
+    scene
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -268,6 +411,22 @@ mod tests {
         assert!(is_ccw_rotor_colour([239, 231, 195, 255]));
         assert!(!is_ccw_rotor_colour([240, 150, 40, 255]));
         assert!(!is_cw_rotor_colour([240, 150, 40, 255]));
+        // Thrust magenta, lit at ambient and in full light; none of the
+        // other colours of the scene.
+        assert!(is_thrust_colour([140, 26, 121, 255]));
+        assert!(is_thrust_colour([226, 48, 196, 255]));
+        for other in [
+            [240, 150, 40, 255],
+            [255, 60, 60, 255],
+            [89, 124, 255, 255],
+            [239, 231, 195, 255],
+            [0, 115, 180, 255],
+            [97, 97, 100, 255],
+            [240, 228, 66, 255],
+            [170, 225, 255, 255],
+        ] {
+            assert!(!is_thrust_colour(other), "{other:?}");
+        }
         let [r, g, b] = background_rgb();
         assert!(!is_body_colour([r, g, b, 255]));
         assert!(is_background([r, g, b, 255]));

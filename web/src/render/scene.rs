@@ -1,5 +1,8 @@
-//! What the renderer draws: the vehicle state plus the rotor geometry.
+//! What the renderer draws: the vehicle state, the rotor geometry and the
+//! optional overlays (thrust arrows, the reference-attitude ghost, extra
+//! coordinate frames).
 
+use nalgebra::{Matrix3, Vector3};
 use quadlab_core::State;
 use quadlab_core::state::N_MOTORS;
 
@@ -88,20 +91,77 @@ impl Default for RotorLayout {
 }
 
 /// Everything [`super::Renderer::update`] needs about the world.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// The nalgebra (f64) side of the renderer: [`super::Renderer::update`]
+/// turns it into glam (f32). Non-finite values never reach the GPU; see
+/// [`super::Rejected`] for what was ignored.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SceneInput {
     /// The vehicle: position, attitude and rotor speeds are drawn.
     pub state: State,
     /// Rotor positions and spin directions.
     pub layout: RotorLayout,
+    /// Thrust of each rotor, motor order \[N\] (default: `None`, no
+    /// arrows). Each is drawn as an arrow along body +z from its rotor hub,
+    /// [`SceneInput::thrust_arrow_m_per_n`] metres long per newton (at most
+    /// [`SceneInput::MAX_THRUST_ARROW_M`]); negative thrust draws as none,
+    /// a non-finite one hides that arrow.
+    pub thrust_n: Option<[f64; N_MOTORS]>,
+    /// Length of a thrust arrow per newton of thrust \[m/N\] (default:
+    /// [`SceneInput::DEFAULT_THRUST_ARROW_M_PER_N`], so the default vehicle's
+    /// hover thrust is one arm length). Use [`thrust_arrow_scale_m_per_n`]
+    /// for another vehicle.
+    pub thrust_arrow_m_per_n: f32,
+    /// The reference attitude, ZYX Euler angles (roll φ, pitch θ, yaw ψ)
+    /// \[rad\] (default: `None`, no ghost). Drawn as a translucent ghost of
+    /// the body and arms at the vehicle's position.
+    pub reference_euler_rad: Option<[f64; 3]>,
+    /// Extra coordinate frames drawn as axis triads (x red, y green, z
+    /// blue), e.g. the links of a Denavit–Hartenberg chain (default: none):
+    /// `(world_from_frame, origin_in_world_m)`. The matrix's columns are
+    /// the frame's x, y and z axes in the world frame; it need not be
+    /// orthonormal (a wrong, printed matrix shows as skewed axes). At most
+    /// [`super::MAX_FRAMES`] are drawn; non-finite ones are skipped.
+    pub frames: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    /// Axis length of each extra frame \[m\] (default:
+    /// [`SceneInput::DEFAULT_FRAME_AXIS_LENGTH_M`]).
+    pub frame_axis_length_m: f32,
+}
+
+/// Thrust-arrow scale \[m/N\] that draws `hover_thrust_per_rotor_n` \[N\]
+/// (m·g/4 for a quadcopter) as one `arm_length_m` \[m\]. Non-finite or
+/// non-positive inputs give [`SceneInput::DEFAULT_THRUST_ARROW_M_PER_N`].
+pub fn thrust_arrow_scale_m_per_n(arm_length_m: f64, hover_thrust_per_rotor_n: f64) -> f32 {
+    let scale = arm_length_m / hover_thrust_per_rotor_n;
+    if arm_length_m > 0.0 && hover_thrust_per_rotor_n > 0.0 && scale.is_finite() {
+        scale as f32
+    } else {
+        SceneInput::DEFAULT_THRUST_ARROW_M_PER_N
+    }
 }
 
 impl SceneInput {
-    /// `state` drawn with the default X layout.
+    /// Thrust-arrow scale of the default vehicle \[m/N\] (default: 0.196):
+    /// arm 0.225 m over the hover thrust per rotor 0.468 kg · 9.81 m/s² / 4
+    /// = 1.148 N (`quadlab_core::VehicleSpec::with_default_values`).
+    pub const DEFAULT_THRUST_ARROW_M_PER_N: f32 = 0.225 / (0.468 * 9.81 / 4.0);
+    /// Longest drawn thrust arrow \[m\] (default: 1.0, about 4.4 arm
+    /// lengths of the default vehicle).
+    pub const MAX_THRUST_ARROW_M: f32 = 1.0;
+    /// Default axis length of the extra frames \[m\] (default: 0.15).
+    pub const DEFAULT_FRAME_AXIS_LENGTH_M: f32 = 0.15;
+
+    /// `state` drawn with the default X layout, and no thrust arrows, no
+    /// ghost and no extra frames.
     pub fn new(state: State) -> Self {
         Self {
             state,
             layout: RotorLayout::default(),
+            thrust_n: None,
+            thrust_arrow_m_per_n: Self::DEFAULT_THRUST_ARROW_M_PER_N,
+            reference_euler_rad: None,
+            frames: Vec::new(),
+            frame_axis_length_m: Self::DEFAULT_FRAME_AXIS_LENGTH_M,
         }
     }
 }
@@ -109,7 +169,29 @@ impl SceneInput {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quadlab_core::{LayoutPreset, MotorLayout};
+    use quadlab_core::{LayoutPreset, MotorLayout, VehicleParams, VehicleSpec};
+
+    #[test]
+    fn default_arrow_scale_draws_hover_thrust_as_one_arm() {
+        let spec = VehicleSpec::with_default_values(LayoutPreset::X);
+        let params = VehicleParams::new(spec).expect("default vehicle");
+        let hover_n = spec.mass_kg * spec.gravity_m_s2 / 4.0;
+        // The rotors' own hover thrust, k ω², agrees with m g / 4.
+        let omega = params.hover_rotor_speed_rad_s();
+        assert!((spec.thrust_coefficient * omega * omega - hover_n).abs() < 1e-9);
+        let scale = thrust_arrow_scale_m_per_n(spec.arm_length_m, hover_n);
+        // f32 rounding of a constant expression only.
+        assert!((scale - SceneInput::DEFAULT_THRUST_ARROW_M_PER_N).abs() < 1e-6);
+        assert!((scale * hover_n as f32 - RotorLayout::DEFAULT_ARM_LENGTH_M).abs() < 1e-6);
+        assert_eq!(
+            thrust_arrow_scale_m_per_n(0.2, f64::NAN),
+            SceneInput::DEFAULT_THRUST_ARROW_M_PER_N
+        );
+        assert_eq!(
+            thrust_arrow_scale_m_per_n(0.2, 0.0),
+            SceneInput::DEFAULT_THRUST_ARROW_M_PER_N
+        );
+    }
 
     #[test]
     fn default_layout_is_cores_x_preset() {

@@ -1,4 +1,6 @@
-// The QuadLab 3D view: lit triangles and unlit lines, z-up world.
+// The QuadLab 3D view: lit triangles and unlit lines, z-up world; and the
+// translucent materials drawn last without depth writes: the ghost of the
+// reference attitude and the fading trail.
 // WebGL2-safe: uniform buffers only, vec4-aligned members.
 
 struct Globals {
@@ -9,6 +11,13 @@ struct Globals {
     light: vec4<f32>,
     // x = 1 when the target is not sRGB and the shader must encode.
     params: vec4<f32>,
+    // Ghost colour (linear RGB) and opacity.
+    ghost: vec4<f32>,
+    // Trail colour (linear RGB) and the opacity of its newest segment.
+    trail_colour: vec4<f32>,
+    // Trail ring: x = slot of the newest segment, y = segments drawn,
+    // z = capacity (all exact small integers).
+    trail: vec4<f32>,
 };
 
 struct Object {
@@ -71,4 +80,44 @@ fn fs_lit(in: VertexOutput) -> @location(0) vec4<f32> {
 @fragment
 fn fs_line(in: VertexOutput) -> @location(0) vec4<f32> {
     return vec4<f32>(encode(in.colour), 1.0);
+}
+
+// The ghost: the body's shape, lit, in one translucent colour.
+@fragment
+fn fs_ghost(in: VertexOutput) -> @location(0) vec4<f32> {
+    let n = normalize(in.normal);
+    let ambient = globals.light.w;
+    let diffuse = max(dot(n, globals.light.xyz), 0.0);
+    let shade = ambient + (1.0 - ambient) * diffuse;
+    return vec4<f32>(encode(globals.ghost.rgb * shade), globals.ghost.a);
+}
+
+struct TrailInput {
+    @location(0) position: vec3<f32>,
+    // Ring slot of this segment.
+    @location(1) slot: f32,
+};
+
+struct TrailOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) alpha: f32,
+};
+
+@vertex
+fn vs_trail(v: TrailInput) -> TrailOutput {
+    var out: TrailOutput;
+    out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
+    // Age in segments: 0 for the newest, growing backwards round the ring.
+    var age = globals.trail.x - v.slot;
+    if (age < 0.0) {
+        age = age + globals.trail.z;
+    }
+    // Linear fade over the segments drawn: the oldest is nearly clear.
+    out.alpha = globals.trail_colour.a * clamp(1.0 - age / max(globals.trail.y, 1.0), 0.0, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_trail(in: TrailOutput) -> @location(0) vec4<f32> {
+    return vec4<f32>(encode(globals.trail_colour.rgb), in.alpha);
 }
