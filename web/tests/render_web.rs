@@ -93,7 +93,9 @@ async fn view_in_the_browser() {
         console_log!("render_web: section 2, forced WebGL2");
         forcing_gl_gives_webgl2().await;
     }
-    console_log!("render_web: section 3, lost device");
+    console_log!("render_web: section 3, overlays");
+    overlays_render_on_the_browser_backend().await;
+    console_log!("render_web: section 4, lost device");
     a_lost_device_is_reported_and_a_new_context_renders().await;
 }
 
@@ -144,6 +146,53 @@ async fn quadcopter_renders_reads_back_and_presents() {
         None,
         "the device was lost while presenting"
     );
+}
+
+/// Thrust arrows, the ghost, the trail and the extra frames render on this
+/// backend: the same `probe::check_overlays` as the native test.
+async fn overlays_render_on_the_browser_backend() {
+    let (gpu, _canvas) = gpu_on_new_canvas().await;
+    let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
+    let state = hover_state();
+    let camera = camera_on(&state);
+    let mut images = Vec::new();
+    for which in ["plain", "thrust", "ghost", "frames", "trail"] {
+        if which == "trail" {
+            for p in probe::acceptance_trail(&state) {
+                renderer.push_trail(&p);
+            }
+        }
+        let scene = probe::acceptance_overlay_scene(&state, which);
+        renderer.update(&gpu.queue, &scene, &camera, 0.0);
+        assert!(
+            !renderer.rejected().any(),
+            "{which}: {:?}",
+            renderer.rejected()
+        );
+        let rgba = render_to_rgba(&gpu.device, &gpu.queue, &renderer, WIDTH, HEIGHT)
+            .await
+            .unwrap_or_else(|e| panic!("{which}: offscreen render failed: {e}"));
+        images.push(rgba);
+    }
+    let [plain, thrust, ghost, frames, trail] = &images[..] else {
+        panic!("five images");
+    };
+    let checked = probe::check_overlays(
+        &probe::OverlayImages {
+            plain,
+            thrust,
+            ghost,
+            trail,
+            frames,
+        },
+        WIDTH,
+        HEIGHT,
+    );
+    match checked {
+        Ok(report) => console_log!("render_web: overlays {report:?}"),
+        Err(e) => panic!("{}: {e}", gpu.backend_name()),
+    }
+    assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
 }
 
 /// Wait on the browser's event loop.
