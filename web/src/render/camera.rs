@@ -81,8 +81,8 @@ impl OrbitCamera {
 
     /// A camera looking at `target` \[m\] from `distance_m` \[m\], `yaw_rad`
     /// about world +z (0 looks along −x, from the +x side) and `pitch_rad`
-    /// above the horizon. Out-of-range or non-finite values are clamped or
-    /// replaced by the defaults.
+    /// above the horizon, not following. Out-of-range or non-finite values
+    /// are clamped or replaced by the defaults.
     pub fn new(target: Vec3, yaw_rad: f32, pitch_rad: f32, distance_m: f32) -> Self {
         let d = Self::default();
         let mut cam = Self {
