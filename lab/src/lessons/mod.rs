@@ -444,6 +444,9 @@ fn check_widget_params(
     widget: &registry::Widget,
     parts: &[(String, usize)],
 ) {
+    // Each `key = value` line with where its key and its value start.
+    let mut pairs: Vec<(String, String, usize, usize)> = Vec::new();
+    let mut any_error = false;
     for (line, offset) in block_lines(parts) {
         let content = line.trim();
         if content.is_empty() || content.starts_with('#') {
@@ -453,6 +456,7 @@ fn check_widget_params(
         let at = base + offset + indent;
         let Some((key, value)) = content.split_once('=') else {
             report.at(at, "expected `key = value`");
+            any_error = true;
             continue;
         };
         let (key, value) = (key.trim(), value.trim());
@@ -460,35 +464,41 @@ fn check_widget_params(
             let after = content.split_once('=').map_or("", |(_, v)| v);
             after.len() - after.trim_start().len()
         };
-        let Some(param) = widget.params.iter().find(|p| p.name == key) else {
-            let known: Vec<&str> = widget.params.iter().map(|p| p.name).collect();
-            report.at(
-                at,
-                format!(
-                    "unknown parameter `{key}` of widget `{}` (known: {})",
-                    widget.name,
-                    known.join(", ")
-                ),
-            );
+        // The same parse as the page's form: one pair at a time, so that
+        // every bad line is reported.
+        if let Err((_, message)) = widget.inputs(&[(key, value)]) {
+            any_error = true;
+            let pos = if widget.param(key).is_some() {
+                value_at
+            } else {
+                at
+            };
+            report.at(pos, message);
             continue;
-        };
-        match param.kind {
-            registry::ParamKind::Number { min, max, unit } => match value.parse::<f64>() {
-                Ok(v) if (min..=max).contains(&v) => {}
-                _ => report.at(
-                    value_at,
-                    format!("`{key}` must be a number in {min}..={max} [{unit}]"),
-                ),
-            },
-            registry::ParamKind::Choice(choices) => {
-                let unquoted = value.trim_matches('"');
-                if !choices.contains(&unquoted) {
-                    report.at(
-                        value_at,
-                        format!("`{key}` must be one of: {}", choices.join(", ")),
-                    );
-                }
+        }
+        pairs.push((key.to_owned(), value.to_owned(), at, value_at));
+    }
+    if any_error {
+        return;
+    }
+    let given: Vec<(&str, &str)> = pairs
+        .iter()
+        .map(|(k, v, _, _)| (k.as_str(), v.as_str()))
+        .collect();
+    let block_at = pairs
+        .first()
+        .map(|(_, _, at, _)| *at)
+        .or_else(|| parts.first().map(|(_, o)| base + o))
+        .unwrap_or(base);
+    match widget.inputs(&given) {
+        Ok(inputs) => {
+            if let Err(e) = (widget.compute)(&inputs) {
+                report.at(block_at, format!("widget `{}` failed: {e}", widget.name));
             }
+        }
+        Err((idx, message)) => {
+            let at = pairs.get(idx).map_or(block_at, |(_, _, _, v)| *v);
+            report.at(at, message);
         }
     }
 }

@@ -36,8 +36,16 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
     let unknown_fn = format!(
         "04-exercises.md:11:12: unknown exercise function `newton_euler::no_such_function` (known: {known_fns})"
     );
+    let known_widgets = registry::WIDGETS
+        .iter()
+        .map(|w| w.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    assert!(known_widgets.starts_with("rotation-matrix, rotor-thrust, hover-speed, linear-drag, "));
+    let unknown_widget =
+        format!("01-widgets.md:10:11: unknown widget `spinning-top` (known: {known_widgets})");
     let expected = [
-        "01-widgets.md:10:11: unknown widget `spinning-top` (known: rotation-matrix, rotor-thrust, hover-speed, linear-drag)",
+        unknown_widget.as_str(),
         "01-widgets.md:16:1: unknown parameter `gamma` of widget `rotation-matrix` (known: phi, theta, psi, show)",
         "01-widgets.md:17:9: `theta` must be a number in -90..=90 [deg]",
         "01-widgets.md:18:8: `show` must be one of: corrected, printed, both",
