@@ -408,12 +408,12 @@ pub const WIDGETS: &[Widget] = &[
               squares fit, its residuals and the hover command (actuator::ThrustCurve::fit_csv)",
         params: &[
             choice("degree", &["2", "1", "3", "4"], "polynomial degree of T(u)"),
-            num("t0", 0.0, 10.0, "N", 0.008, "thrust measured at 0 %"),
-            num("t20", 0.0, 10.0, "N", 0.239, "thrust measured at 20 %"),
-            num("t40", 0.0, 10.0, "N", 0.735, "thrust measured at 40 %"),
-            num("t60", 0.0, 10.0, "N", 1.534, "thrust measured at 60 %"),
-            num("t80", 0.0, 10.0, "N", 2.628, "thrust measured at 80 %"),
-            num("t100", 0.0, 10.0, "N", 4.018, "thrust measured at 100 %"),
+            num("t0", 0.0, 0.5, "N", 0.008, "thrust measured at 0 %"),
+            num("t20", 0.0, 1.0, "N", 0.239, "thrust measured at 20 %"),
+            num("t40", 0.0, 2.0, "N", 0.735, "thrust measured at 40 %"),
+            num("t60", 0.0, 3.0, "N", 1.534, "thrust measured at 60 %"),
+            num("t80", 0.0, 4.0, "N", 2.628, "thrust measured at 80 %"),
+            num("t100", 0.0, 6.0, "N", 4.018, "thrust measured at 100 %"),
         ],
         compute: throttle_fit,
     },
@@ -3480,8 +3480,8 @@ mod tests {
                 let moved = match (&p.kind, &p.default) {
                     (ParamKind::Number { min, max, .. }, ParamValue::Number(v)) => {
                         let span = max - min;
-                        let up = v + 0.25 * span;
-                        let x = if up <= *max { up } else { v - 0.25 * span };
+                        let down = v - 0.02 * span;
+                        let x = if down >= *min { down } else { v + 0.02 * span };
                         vec![format!("{x}")]
                     }
                     (ParamKind::Choice(c), _) => c.iter().skip(1).map(|s| s.to_string()).collect(),
