@@ -99,6 +99,58 @@ fn the_real_lessons_pass() {
     assert!(n_lessons >= 2, "{n_lessons} lessons");
 }
 
+/// Acceptance (issue 6): the union of the `equations` keys of `lessons/`
+/// covers the paper's equations 1–24, and the lessons are the 17 of the
+/// issue, in order.
+#[test]
+fn the_real_lessons_cover_every_equation() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let mut covered = BTreeSet::new();
+    let mut orders = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        if slug_of(&name).is_none() {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let fm = text
+            .strip_prefix("+++\n")
+            .and_then(|rest| rest.split_once("\n+++"))
+            .map(|(fm, _)| fm)
+            .unwrap();
+        let parsed: FrontMatter = toml::from_str(fm).unwrap();
+        covered.extend(parsed.equations.unwrap().iter().map(|e| *e.get_ref()));
+        orders.push(*parsed.order.unwrap().get_ref());
+    }
+    let missing: Vec<i64> = EQUATIONS.filter(|e| !covered.contains(e)).collect();
+    assert!(missing.is_empty(), "no lesson covers equations {missing:?}");
+    orders.sort_unstable();
+    assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
+}
+
+#[test]
+fn a_widget_that_cannot_compute_is_reported() {
+    // Every value in range, but the points make the best quadratic dip near
+    // 0 %, which the core's thrust fit refuses (the mixer could not invert it).
+    let dir = std::env::temp_dir().join(format!("quadlab-widget-fails-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lesson = "+++\ntitle = \"x\"\nsummary = \"x\"\norder = 1\nprerequisites = []\nequations = []\ncode = []\n+++\n\n```widget throttle-fit\nt60 = 1.234\n```\n";
+    std::fs::write(dir.join("01-x.md"), lesson).unwrap();
+    let diagnostics = check_dir(&dir).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let shown: Vec<String> = diagnostics
+        .iter()
+        .map(|d| format!("{}:{}: {}", d.line, d.col, d.message))
+        .collect();
+    assert_eq!(
+        shown,
+        [
+            "11:1: widget `throttle-fit` failed: thrust fit: the fitted curve is not increasing near command 0.25 %"
+        ]
+    );
+}
+
 #[test]
 fn slugs_come_from_nn_slug_names() {
     assert_eq!(
