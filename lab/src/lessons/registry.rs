@@ -542,6 +542,13 @@ pub fn widget(name: &str) -> Option<&'static Widget> {
     WIDGETS.iter().find(|w| w.name == name)
 }
 
+/// Why a run stopped early (`None`: it ran to the end).
+type Stopped = Option<String>;
+/// Three sampled series: time and two traces, or three traces.
+type Trace3 = (Vec<f64>, Vec<f64>, Vec<f64>);
+/// Three sampled series and why the run stopped early.
+type Traces3 = (Vec<f64>, Vec<f64>, Vec<f64>, Stopped);
+
 // ---------------------------------------------------------------------------
 // View helpers (arranging core results; no physics here).
 
@@ -1491,7 +1498,7 @@ fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, String> {
     let printed_model = lagrange::LagrangePrinted { params: p };
     let (mm, l) = (printed_model.motor_mass_kg(), p.arm_length_m());
     let inertia = p.inertia_kg_m2();
-    let run = |kind: ModelKind| -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Option<String>), String> {
+    let run = |kind: ModelKind| -> Result<Traces3, String> {
         let mut sim =
             Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0).map_err(|e| e.to_string())?;
         let energy = |s: &Simulator| {
@@ -1930,7 +1937,7 @@ fn roll_step(
     f: &Flight,
     controller: ControllerConfig,
     step_rad: f64,
-) -> Result<(Vec<f64>, Vec<f64>, StepMetrics, Option<String>), String> {
+) -> Result<(Vec<f64>, Vec<f64>, StepMetrics, Stopped), String> {
     let mut reference = hover_reference(f);
     reference.add_step(ReferenceStep {
         t_s: 0.5,
@@ -2032,7 +2039,7 @@ fn disturbed_hover(
     controller: ControllerConfig,
     torque_n_m: f64,
     pulse_s: Option<f64>,
-) -> Result<(Vec<f64>, Vec<f64>, Option<String>), String> {
+) -> Result<(Vec<f64>, Vec<f64>, Stopped), String> {
     let mut disturbances = Disturbances::none();
     disturbances.add(Disturbance {
         profile: match pulse_s {
@@ -2191,7 +2198,7 @@ fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, String> {
     };
     let rig = rig_params(0.1, 5e-3)?;
     let duration = 6.0;
-    let estimate_of = |a: f64| -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
+    let estimate_of = |a: f64| -> Result<Trace3, String> {
         let sim = rig_run(5.0, rig, imu, a)?;
         let (mut t, mut truth, mut est) = (vec![], vec![], vec![]);
         if let Some(why) = fly(sim, duration, |s| {
@@ -2242,7 +2249,7 @@ fn rig_record(
     rig: RigParams,
     rate: bool,
     duration_s: f64,
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
+) -> Result<Trace3, String> {
     let sim = rig_run(
         amplitude_pct,
         rig,
@@ -2628,9 +2635,9 @@ const THRUST_POINTS_IN: &[Quantity] = &[
 
 fn layout_from_code(code: f64) -> Result<VehicleParams, String> {
     let name = match code {
-        c if c == 1.0 => "paper-eq9",
-        c if c == 2.0 => "plus",
-        c if c == 3.0 => "x",
+        1.0 => "paper-eq9",
+        2.0 => "plus",
+        3.0 => "x",
         _ => {
             return Err(format!(
                 "layout must be 1 (paper-eq9), 2 (plus) or 3 (x), got {code}"
@@ -2815,7 +2822,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         outputs: &[q("ax", "m/s²"), q("ay", "m/s²"), q("az", "m/s²")],
         eval: |x| match x {
             [mass, gravity, angles @ .., thrust] if angles.len() == 3 => {
-                if !(*mass > 0.0) {
+                if mass.is_nan() || *mass <= 0.0 {
                     return Err("mass must be > 0".into());
                 }
                 let r = newton_euler::world_from_body_eq1(&trig(angles)?);
@@ -3019,8 +3026,8 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [integrator, dt, duration, rate] => {
                 let integrator = match *integrator {
-                    i if i == 1.0 => Integrator::Euler,
-                    i if i == 4.0 => Integrator::Rk4,
+                    1.0 => Integrator::Euler,
+                    4.0 => Integrator::Rk4,
                     _ => return Err("integrator must be 1 (explicit Euler) or 4 (RK4)".into()),
                 };
                 if !(*dt >= 1e-4 && *dt <= 0.1 && *duration > 0.0 && *duration <= 10.0) {

@@ -90,13 +90,13 @@ fn the_real_lessons_pass() {
     let diagnostics = check_dir(&dir).unwrap();
     let shown: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
     assert!(shown.is_empty(), "{}", shown.join("\n"));
-    // Guard against checking an empty folder: lessons 1 and 2 are there.
+    // Guard against checking an empty folder: the 17 lessons are there.
     let n_lessons = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| slug_of(n).is_some())
         .count();
-    assert!(n_lessons >= 2, "{n_lessons} lessons");
+    assert!(n_lessons >= 17, "{n_lessons} lessons");
 }
 
 /// Acceptance (issue 6): the union of the `equations` keys of `lessons/`
