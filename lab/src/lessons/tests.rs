@@ -49,6 +49,7 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         "01-widgets.md:16:1: unknown parameter `gamma` of widget `rotation-matrix` (known: phi, theta, psi, show)",
         "01-widgets.md:17:9: `theta` must be a number in -90..=90 [deg]",
         "01-widgets.md:18:8: `show` must be one of: corrected, printed, both",
+        "01-widgets.md:24:1: widget `throttle-fit` failed: thrust fit: the fitted curve is not increasing near command 0.25 %",
         "02-math-and-links.md:5:18: unknown prerequisite lesson `no-such-lesson`",
         "02-math-and-links.md:6:14: equation 0 is outside 1–24",
         "02-math-and-links.md:6:20: equation 25 is outside 1–24",
@@ -127,28 +128,6 @@ fn the_real_lessons_cover_every_equation() {
     assert!(missing.is_empty(), "no lesson covers equations {missing:?}");
     orders.sort_unstable();
     assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
-}
-
-#[test]
-fn a_widget_that_cannot_compute_is_reported() {
-    // Every value in range, but the points make the best quadratic dip near
-    // 0 %, which the core's thrust fit refuses (the mixer could not invert it).
-    let dir = std::env::temp_dir().join(format!("quadlab-widget-fails-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let lesson = "+++\ntitle = \"x\"\nsummary = \"x\"\norder = 1\nprerequisites = []\nequations = []\ncode = []\n+++\n\n```widget throttle-fit\nt60 = 1.234\n```\n";
-    std::fs::write(dir.join("01-x.md"), lesson).unwrap();
-    let diagnostics = check_dir(&dir).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
-    let shown: Vec<String> = diagnostics
-        .iter()
-        .map(|d| format!("{}:{}: {}", d.line, d.col, d.message))
-        .collect();
-    assert_eq!(
-        shown,
-        [
-            "11:1: widget `throttle-fit` failed: thrust fit: the fitted curve is not increasing near command 0.25 %"
-        ]
-    );
 }
 
 #[test]
