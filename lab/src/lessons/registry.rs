@@ -403,6 +403,17 @@ pub const WIDGETS: &[Widget] = &[
         compute: integrator_accuracy,
     },
     Widget {
+        name: "yawing-hover",
+        doc: "a level vehicle hovering while it yaws, simulated with eq. (24) corrected and as \
+              printed (printed R, η̇ = W ω, torque of eq. 9): how far each drifts \
+              (sim::Simulator::step)",
+        params: &[
+            num("yaw_rate", 0.0, 360.0, "deg/s", 57.3, "initial yaw rate r"),
+            num("duration", 0.5, 5.0, "s", 2.0, "simulated time"),
+        ],
+        compute: yawing_hover,
+    },
+    Widget {
         name: "throttle-fit",
         doc: "six editable thrust-stand points and a polynomial degree → the Throttle2AV least \
               squares fit, its residuals and the hover command (actuator::ThrustCurve::fit_csv)",
@@ -1682,6 +1693,66 @@ fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, String> {
             ],
         ),
     ];
+    Ok(WidgetView { items })
+}
+
+fn yawing_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
+    let p = default_params()?;
+    let yaw_rate = i.number("yaw_rate")?.to_radians();
+    let duration = i.number("duration")?;
+    let mut s0 = hover_state(&p, Vector3::zeros());
+    s0.body_rates = Vector3::new(0.0, 0.0, yaw_rate);
+    let run = |kind: ModelKind| -> Result<Traces3, String> {
+        let mut sim =
+            Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0).map_err(|e| e.to_string())?;
+        let (mut t, mut drift, mut height) = (vec![], vec![], vec![]);
+        let stopped = run_sim(&mut sim, duration, 20, |s| {
+            let st = s.state();
+            t.push(s.time_s());
+            drift.push(st.position.xy().norm());
+            height.push(st.position.z);
+        });
+        Ok((t, drift, height, stopped))
+    };
+    let (t, drift, height, stop_a) = run(ModelKind::NewtonEuler)?;
+    let (_, drift_p, height_p, stop_b) = run(ModelKind::NewtonEulerPrinted)?;
+    let last = |v: &[f64]| v.last().copied().unwrap_or(0.0);
+    let mut items = vec![
+        value("horizontal drift, corrected eq. (24)", last(&drift), "m"),
+        value("horizontal drift, eq. (24) as printed", last(&drift_p), "m"),
+        value("height change, corrected", last(&height), "m"),
+        value("height change, as printed", last(&height_p), "m"),
+        check(
+            "corrected: the yawing hover stays in place (drift < 1 mm)",
+            last(&drift) < 1e-3,
+            format!("drift {:.3e} m", last(&drift)),
+        ),
+        check(
+            "printed: the yawing hover stays in place (drift < 1 mm)",
+            last(&drift_p) < 1e-3,
+            format!("drift {:.3e} m", last(&drift_p)),
+        ),
+        plot(
+            "horizontal distance from the start of a level, yawing hover",
+            "time",
+            "s",
+            "m",
+            t,
+            vec![
+                series("corrected eq. (24)", drift),
+                series("eq. (24) as printed", drift_p),
+            ],
+        ),
+    ];
+    for why in [
+        stop_a.map(|w| format!("corrected: {w}")),
+        stop_b.map(|w| format!("printed: {w}")),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        items.push(text(why));
+    }
     Ok(WidgetView { items })
 }
 
