@@ -998,6 +998,11 @@ fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
     let end = sim.state();
     let weight = p.mass_kg() * p.gravity_m_s2();
     let mut items = vec![
+        ViewItem::Scene3d {
+            label: "the vehicle at its tilt (rotor speeds at hover)".into(),
+            euler_rad: [e.x, e.y, e.z],
+            frames: vec![frame("body", &r, [0.0; 3])],
+        },
         ViewItem::Diagram {
             label: "thrust R T_B decomposed in the world x–z plane, and the weight".into(),
             unit: "N",
@@ -1136,6 +1141,15 @@ fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
     let cd = rad_vec_to_deg(&corrected);
     let pd = rad_vec_to_deg(&printed);
     let items = vec![
+        ViewItem::Scene3d {
+            label: "the vehicle at this roll and pitch".into(),
+            euler_rad: [e.x, e.y, e.z],
+            frames: vec![frame(
+                "body",
+                &newton_euler::world_from_body_eq1(&t),
+                [0.0; 3],
+            )],
+        },
         value("φ̇ corrected (W⁻¹ ω)", cd.x, "deg/s"),
         value("θ̇ corrected", cd.y, "deg/s"),
         value("ψ̇ corrected", cd.z, "deg/s"),

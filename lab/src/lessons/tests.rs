@@ -130,6 +130,44 @@ fn the_real_lessons_cover_every_equation() {
     assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
 }
 
+/// The shape of `shared/LESSONS.md` in every real lesson: a question first,
+/// a widget to play with before the equations, at least one exercise, a
+/// summary, and a link back to lesson 1's conventions (from lesson 2 on).
+#[test]
+fn the_real_lessons_have_the_shape_of_a_good_lesson() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let mut problems = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        let Some(slug) = slug_of(&name) else { continue };
+        let text = std::fs::read_to_string(&path).unwrap();
+        let at = |needle: &str| text.find(needle);
+        let question = at("**The question.**");
+        let widget = at("```widget ");
+        let equations = at("$$");
+        for (what, ok) in [
+            ("a question", question.is_some()),
+            ("a widget", widget.is_some()),
+            ("an exercise", at("```exercise").is_some()),
+            ("a summary", at("## Summary").is_some()),
+            (
+                "the widget before the first display equation",
+                matches!((widget, equations), (Some(w), Some(e)) if w < e) || equations.is_none(),
+            ),
+            (
+                "a link to lesson 1",
+                slug == "frames-and-rotation" || text.contains("(lesson:frames-and-rotation)"),
+            ),
+        ] {
+            if !ok {
+                problems.push(format!("{name}: no {what}"));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
 #[test]
 fn slugs_come_from_nn_slug_names() {
     assert_eq!(
