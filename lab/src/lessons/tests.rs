@@ -36,11 +36,20 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
     let unknown_fn = format!(
         "04-exercises.md:11:12: unknown exercise function `newton_euler::no_such_function` (known: {known_fns})"
     );
+    let known_widgets = registry::WIDGETS
+        .iter()
+        .map(|w| w.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    assert!(known_widgets.starts_with("rotation-matrix, rotor-thrust, hover-speed, linear-drag, "));
+    let unknown_widget =
+        format!("01-widgets.md:10:11: unknown widget `spinning-top` (known: {known_widgets})");
     let expected = [
-        "01-widgets.md:10:11: unknown widget `spinning-top` (known: rotation-matrix, rotor-thrust, hover-speed, linear-drag)",
+        unknown_widget.as_str(),
         "01-widgets.md:16:1: unknown parameter `gamma` of widget `rotation-matrix` (known: phi, theta, psi, show)",
         "01-widgets.md:17:9: `theta` must be a number in -90..=90 [deg]",
         "01-widgets.md:18:8: `show` must be one of: corrected, printed, both",
+        "01-widgets.md:24:1: widget `throttle-fit` failed: thrust fit: the fitted curve is not increasing near command 0.25 %",
         "02-math-and-links.md:5:18: unknown prerequisite lesson `no-such-lesson`",
         "02-math-and-links.md:6:14: equation 0 is outside 1–24",
         "02-math-and-links.md:6:20: equation 25 is outside 1–24",
@@ -82,13 +91,81 @@ fn the_real_lessons_pass() {
     let diagnostics = check_dir(&dir).unwrap();
     let shown: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
     assert!(shown.is_empty(), "{}", shown.join("\n"));
-    // Guard against checking an empty folder: lessons 1 and 2 are there.
+    // Guard against checking an empty folder: the 17 lessons are there.
     let n_lessons = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| slug_of(n).is_some())
         .count();
-    assert!(n_lessons >= 2, "{n_lessons} lessons");
+    assert!(n_lessons >= 17, "{n_lessons} lessons");
+}
+
+/// Acceptance (issue 6): the union of the `equations` keys of `lessons/`
+/// covers the paper's equations 1–24, and the lessons are the 17 of the
+/// issue, in order.
+#[test]
+fn the_real_lessons_cover_every_equation() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let mut covered = BTreeSet::new();
+    let mut orders = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        if slug_of(&name).is_none() {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let fm = text
+            .strip_prefix("+++\n")
+            .and_then(|rest| rest.split_once("\n+++"))
+            .map(|(fm, _)| fm)
+            .unwrap();
+        let parsed: FrontMatter = toml::from_str(fm).unwrap();
+        covered.extend(parsed.equations.unwrap().iter().map(|e| *e.get_ref()));
+        orders.push(*parsed.order.unwrap().get_ref());
+    }
+    let missing: Vec<i64> = EQUATIONS.filter(|e| !covered.contains(e)).collect();
+    assert!(missing.is_empty(), "no lesson covers equations {missing:?}");
+    orders.sort_unstable();
+    assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
+}
+
+/// The shape of `shared/LESSONS.md` in every real lesson: a question first,
+/// a widget to play with before the equations, at least one exercise, a
+/// summary, and a link back to lesson 1's conventions (from lesson 2 on).
+#[test]
+fn the_real_lessons_have_the_shape_of_a_good_lesson() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
+    let mut problems = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        let Some(slug) = slug_of(&name) else { continue };
+        let text = std::fs::read_to_string(&path).unwrap();
+        let at = |needle: &str| text.find(needle);
+        let question = at("**The question.**");
+        let widget = at("```widget ");
+        let equations = at("$$");
+        for (what, ok) in [
+            ("a question", question.is_some()),
+            ("a widget", widget.is_some()),
+            ("an exercise", at("```exercise").is_some()),
+            ("a summary", at("## Summary").is_some()),
+            (
+                "the widget before the first display equation",
+                matches!((widget, equations), (Some(w), Some(e)) if w < e) || equations.is_none(),
+            ),
+            (
+                "a link to lesson 1",
+                slug == "frames-and-rotation" || text.contains("(lesson:frames-and-rotation)"),
+            ),
+        ] {
+            if !ok {
+                problems.push(format!("{name}: no {what}"));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
 #[test]
