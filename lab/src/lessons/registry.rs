@@ -10,6 +10,8 @@ use nalgebra::{Matrix3, Vector3};
 use quadlab_core::newton_euler::{self, EulerTrig};
 use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
 
+use super::view::{ParamValue, ViewItem, WidgetInputs, WidgetView};
+
 /// What values a widget parameter accepts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamKind {
@@ -27,7 +29,7 @@ pub enum ParamKind {
 }
 
 /// One parameter of a widget.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct WidgetParam {
     /// The key written in the widget block.
     pub name: &'static str,
@@ -35,10 +37,12 @@ pub struct WidgetParam {
     pub kind: ParamKind,
     /// What the parameter sets (its initial value in the widget).
     pub doc: &'static str,
+    /// The value used when a widget block does not set the parameter.
+    pub default: ParamValue,
 }
 
 /// A widget a lesson can embed with a ```` ```widget NAME ```` block.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Widget {
     /// The name after `widget` in the fence's info string.
     pub name: &'static str,
@@ -46,6 +50,76 @@ pub struct Widget {
     pub doc: &'static str,
     /// Its parameters; every one is optional and has a default in the widget.
     pub params: &'static [WidgetParam],
+    /// Computes what the widget shows for a full set of inputs (see
+    /// [`Widget::inputs`]), through `quadlab-core`.
+    pub compute: fn(&WidgetInputs) -> Result<WidgetView, String>,
+}
+
+impl Widget {
+    /// Parses and validates `(key, value)` pairs as written in a widget
+    /// block (or typed into a widget's controls) and fills in the defaults:
+    /// every parameter present, in `params` order. `Err((i, message))` names
+    /// the offending pair `given[i]`.
+    pub fn inputs(&self, given: &[(&str, &str)]) -> Result<WidgetInputs, (usize, String)> {
+        let mut values: Vec<(&'static str, ParamValue)> = self
+            .params
+            .iter()
+            .map(|p| (p.name, p.default.clone()))
+            .collect();
+        for (i, (key, value)) in given.iter().enumerate() {
+            let Some(slot) = self.params.iter().position(|p| p.name == *key) else {
+                return Err((
+                    i,
+                    format!("unknown parameter `{key}` of widget `{}`", self.name),
+                ));
+            };
+            let value = value.trim();
+            let parsed = match self.params[slot].kind {
+                ParamKind::Number { min, max, unit } => match value.parse::<f64>() {
+                    Ok(v) if (min..=max).contains(&v) => ParamValue::Number(v),
+                    _ => {
+                        return Err((
+                            i,
+                            format!("`{key}` must be a number in {min}..={max} [{unit}]"),
+                        ));
+                    }
+                },
+                ParamKind::Choice(choices) => {
+                    let unquoted = value.trim_matches('"');
+                    match choices.iter().find(|c| **c == unquoted) {
+                        Some(c) => ParamValue::Choice(c),
+                        None => {
+                            return Err((
+                                i,
+                                format!("`{key}` must be one of: {}", choices.join(", ")),
+                            ));
+                        }
+                    }
+                }
+            };
+            if let Some(v) = values.get_mut(slot) {
+                v.1 = parsed;
+            }
+        }
+        Ok(WidgetInputs { values })
+    }
+}
+
+/// Placeholder `compute` until each widget has its own: shows the inputs.
+fn show_inputs(inputs: &WidgetInputs) -> Result<WidgetView, String> {
+    let items = inputs
+        .values
+        .iter()
+        .map(|(name, value)| match value {
+            ParamValue::Number(x) => ViewItem::Value {
+                label: (*name).to_owned(),
+                value: *x,
+                unit: "1",
+            },
+            ParamValue::Choice(c) => ViewItem::Text(format!("{name}: {c}")),
+        })
+        .collect();
+    Ok(WidgetView { items })
 }
 
 const DEG: f64 = 180.0;
@@ -66,6 +140,7 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "deg",
                 },
                 doc: "roll φ",
+                default: ParamValue::Number(0.0),
             },
             WidgetParam {
                 name: "theta",
@@ -75,6 +150,7 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "deg",
                 },
                 doc: "pitch θ",
+                default: ParamValue::Number(0.0),
             },
             WidgetParam {
                 name: "psi",
@@ -84,13 +160,16 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "deg",
                 },
                 doc: "yaw ψ",
+                default: ParamValue::Number(0.0),
             },
             WidgetParam {
                 name: "show",
                 kind: ParamKind::Choice(&["corrected", "printed", "both"]),
                 doc: "which version(s) of eq. (1) to show",
+                default: ParamValue::Choice("corrected"),
             },
         ],
+        compute: show_inputs,
     },
     Widget {
         name: "rotor-thrust",
@@ -105,13 +184,16 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "rad/s",
                 },
                 doc: "rotor speed ω",
+                default: ParamValue::Number(620.0),
             },
             WidgetParam {
                 name: "vehicle",
                 kind: ParamKind::Choice(VEHICLES),
                 doc: "the vehicle preset whose k, m and g are used",
+                default: ParamValue::Choice("paper-eq9"),
             },
         ],
+        compute: show_inputs,
     },
     Widget {
         name: "hover-speed",
@@ -126,6 +208,7 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "kg",
                 },
                 doc: "vehicle mass m",
+                default: ParamValue::Number(0.468),
             },
             WidgetParam {
                 name: "k",
@@ -135,8 +218,10 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "N s²",
                 },
                 doc: "thrust coefficient k",
+                default: ParamValue::Number(2.98e-6),
             },
         ],
+        compute: show_inputs,
     },
     Widget {
         name: "linear-drag",
@@ -151,6 +236,7 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "kg/s",
                 },
                 doc: "linear drag coefficient k_d",
+                default: ParamValue::Number(0.25),
             },
             WidgetParam {
                 name: "speed",
@@ -160,8 +246,10 @@ pub const WIDGETS: &[Widget] = &[
                     unit: "m/s",
                 },
                 doc: "initial speed |v|",
+                default: ParamValue::Number(5.0),
             },
         ],
+        compute: show_inputs,
     },
 ];
 
