@@ -18,6 +18,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 pub mod registry;
+pub mod render;
 pub mod view;
 
 /// The paper's equations are numbered 1 to 24.
@@ -68,13 +69,13 @@ struct FrontMatter {
 /// An exercise block's body (TOML).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ExerciseBlock {
-    function: Spanned<String>,
-    inputs: BTreeMap<Spanned<String>, Spanned<f64>>,
-    answer: Spanned<String>,
-    tolerance: Spanned<f64>,
-    prompt: Option<String>,
-    hint: Option<String>,
+pub(crate) struct ExerciseBlock {
+    pub(crate) function: Spanned<String>,
+    pub(crate) inputs: BTreeMap<Spanned<String>, Spanned<f64>>,
+    pub(crate) answer: Spanned<String>,
+    pub(crate) tolerance: Spanned<f64>,
+    pub(crate) prompt: Option<String>,
+    pub(crate) hint: Option<String>,
 }
 
 /// Pieces of a fenced block's text, each with its offset in the body.
@@ -183,6 +184,93 @@ pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>> {
     }
     out.sort();
     Ok(out)
+}
+
+/// Checks one lesson text on its own, as [`check_dir`] checks each file
+/// (without the folder-wide duplicate slug and `order` checks): `file_name`
+/// is its name (`NN-slug.md`), `slugs` the lessons its links and
+/// prerequisites may name. The lesson preview shows exactly these.
+pub fn check_text(file_name: &str, text: &str, slugs: &BTreeSet<String>) -> Vec<Diagnostic> {
+    let path = PathBuf::from(file_name);
+    let mut report = Report {
+        path: &path,
+        text,
+        out: Vec::new(),
+    };
+    match LatexToMathML::new(MathCoreConfig::default()) {
+        Ok(converter) => {
+            check_lesson(&mut report, slugs, &converter);
+        }
+        Err((e, _, _)) => report.at(0, format!("math-core: {e}")),
+    }
+    let mut out = report.out;
+    out.sort();
+    out
+}
+
+/// A lesson's front matter, with what is missing or malformed left empty
+/// (the checker reports it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LessonMeta {
+    /// The slug from the file name (`NN-slug.md`), or the file name's stem.
+    pub slug: String,
+    /// `title`.
+    pub title: String,
+    /// `summary`.
+    pub summary: String,
+    /// `order`.
+    pub order: u32,
+    /// `prerequisites`: slugs.
+    pub prerequisites: Vec<String>,
+    /// `equations`: the paper's equation numbers.
+    pub equations: Vec<i64>,
+    /// `code`: core function paths.
+    pub code: Vec<String>,
+}
+
+/// Splits a lesson into its front matter text and the byte offset where the
+/// body starts; `None` without a well-formed `+++` front matter.
+pub fn split_front_matter(text: &str) -> Option<(&str, usize)> {
+    let rest = text.strip_prefix("+++\n")?;
+    let fm_len = rest.match_indices("+++").map(|(i, _)| i).find(|&i| {
+        (i == 0 || rest.as_bytes().get(i - 1) == Some(&b'\n')) && line_is_fence(rest, i)
+    })?;
+    let fm_text = rest.get(..fm_len)?;
+    Some((fm_text, 4 + fm_len + rest.get(fm_len..).map_or(0, line_len)))
+}
+
+/// The front matter of a lesson named `file_name`, as far as it parses.
+pub fn lesson_meta(file_name: &str, text: &str) -> LessonMeta {
+    let slug = slug_of(file_name)
+        .unwrap_or_else(|| file_name.strip_suffix(".md").unwrap_or(file_name))
+        .to_owned();
+    let mut meta = LessonMeta {
+        slug,
+        ..LessonMeta::default()
+    };
+    let Some(parsed) =
+        split_front_matter(text).and_then(|(fm, _)| toml::from_str::<FrontMatter>(fm).ok())
+    else {
+        return meta;
+    };
+    meta.title = parsed.title.map(Spanned::into_inner).unwrap_or_default();
+    meta.summary = parsed.summary.map(Spanned::into_inner).unwrap_or_default();
+    meta.order = parsed.order.map_or(0, Spanned::into_inner);
+    let plain = |v: Option<Vec<Spanned<String>>>| {
+        v.unwrap_or_default()
+            .into_iter()
+            .map(Spanned::into_inner)
+            .collect()
+    };
+    meta.prerequisites = plain(parsed.prerequisites);
+    meta.code = plain(parsed.code);
+    meta.equations = parsed
+        .equations
+        .unwrap_or_default()
+        .into_iter()
+        .map(Spanned::into_inner)
+        .collect();
+    meta
 }
 
 /// Checks one lesson; returns its `order` and the offset of that value.
