@@ -393,16 +393,9 @@ impl<'a> Writer<'a> {
                 escape_into(&mut self.out, &raw);
                 self.out.push_str("</code>");
             }
-            Event::SoftBreak => {
-                if !std::mem::take(&mut self.strip_break) {
-                    self.out.push('\n');
-                }
-            }
-            Event::HardBreak => {
-                if !std::mem::take(&mut self.strip_break) {
-                    self.out.push_str("<br>");
-                }
-            }
+            Event::SoftBreak | Event::HardBreak if std::mem::take(&mut self.strip_break) => {}
+            Event::SoftBreak => self.out.push('\n'),
+            Event::HardBreak => self.out.push_str("<br>"),
             Event::Rule => self.out.push_str("<hr>\n"),
             _ => {}
         }
