@@ -112,7 +112,7 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
-    /// Lessons: check the lesson files (see lessons/README.md).
+    /// Lessons: check the lesson files, or build their static HTML pages (see lessons/README.md).
     Lessons {
         #[command(subcommand)]
         action: LessonsAction,
@@ -127,6 +127,22 @@ enum LessonsAction {
         #[arg(default_value = "lessons")]
         dir: PathBuf,
     },
+    /// Write one standalone HTML page per lesson in DIR, plus an index, to OUT
+    /// (readable and printable without the app's wasm).
+    Build {
+        /// The lessons folder.
+        #[arg(default_value = "lessons")]
+        dir: PathBuf,
+        /// Where to write the pages (e.g. dist/lessons).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// The lessons stylesheet of the app, inlined into the static pages; its font
+/// address is rewritten for pages one folder below the app (`dist/lessons/`).
+fn static_lessons_css() -> String {
+    include_str!("../../web/style/lessons.css").replace("url(\"fonts/", "url(\"../fonts/")
 }
 
 /// Runs `quadlab` with `args` (without the program name), writing results to
@@ -196,6 +212,13 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
         Some(Command::Lessons {
             action: LessonsAction::Check { dir },
         }) => lessons::check_command(&dir, out),
+        Some(Command::Lessons {
+            action: LessonsAction::Build { dir, out: out_dir },
+        }) => {
+            let written = lessons::render::build_static(&dir, &out_dir, &static_lessons_css(), out)?;
+            writeln!(out, "wrote {} page(s) to {}", written.len(), out_dir.display())?;
+            Ok(())
+        }
     }
 }
 
@@ -439,6 +462,26 @@ mod tests {
                 msg
             }
         }
+    }
+
+    #[test]
+    fn lessons_build_writes_static_pages() {
+        let out_dir = std::env::temp_dir().join(format!("quadlab-lessons-static-{}", std::process::id()));
+        let lessons = repo_root().join("lessons");
+        let said = check_ok(&["lessons", "build", lessons.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert!(said.starts_with("wrote "), "{said}");
+        let index = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
+        assert!(index.contains("href=\"frames-and-rotation.html\""), "{index}");
+        let page = std::fs::read_to_string(out_dir.join("frames-and-rotation.html")).unwrap();
+        assert!(page.contains("<math"), "no MathML");
+        assert!(page.contains("@media print"), "no print stylesheet");
+        assert!(page.contains("url(\"../fonts/latinmodern-math.otf\")"), "font address");
+        assert!(page.contains("class=\"widget\""), "no widget fallback");
+        assert!(!page.contains("<script"), "a static page needs no script");
+        let broken = repo_root().join("lab/tests/fixtures/lessons-broken");
+        let err = check_err(&["lessons", "build", broken.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert!(err.contains("no pages written"), "{err}");
+        let _ = std::fs::remove_dir_all(&out_dir);
     }
 
     fn temp_file(name: &str, text: &str) -> PathBuf {

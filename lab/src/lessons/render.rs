@@ -805,6 +805,58 @@ pub fn static_index(lessons: &[RenderedLesson], css: &str) -> String {
     )
 }
 
+/// `quadlab lessons build DIR --out OUT`: checks the lessons in `dir` (any
+/// problem fails the build, listed as `file:line:col: message` on `out`),
+/// then writes `OUT/<slug>.html` per lesson and `OUT/index.html`, with `css`
+/// inlined. Returns the files written.
+pub fn build_static(
+    dir: &std::path::Path,
+    out_dir: &std::path::Path,
+    css: &str,
+    out: &mut dyn std::io::Write,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    use anyhow::Context as _;
+    let diagnostics = super::check_dir(dir)?;
+    if !diagnostics.is_empty() {
+        for d in &diagnostics {
+            writeln!(out, "{d}")?;
+        }
+        anyhow::bail!(
+            "{} problem(s) in the lessons in {}; no pages written",
+            diagnostics.len(),
+            dir.display()
+        );
+    }
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+        let path = entry.with_context(|| format!("cannot read {}", dir.display()))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("").to_owned();
+        if name.ends_with(".md") && name != "README.md" {
+            files.push((name, crate::read(&path)?));
+        }
+    }
+    files.sort();
+    let index = LessonIndex::from_texts(&files, LinkStyle::Static);
+    let mut rendered: Vec<RenderedLesson> = files
+        .iter()
+        .map(|(name, text)| render_lesson(name, text, &index))
+        .collect();
+    rendered.sort_by_key(|r| r.meta.order);
+    std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    let mut written = Vec::new();
+    for lesson in &rendered {
+        let path = out_dir.join(format!("{}.html", lesson.meta.slug));
+        std::fs::write(&path, static_page(lesson, css))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        written.push(path);
+    }
+    let path = out_dir.join("index.html");
+    std::fs::write(&path, static_index(&rendered, css))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    written.push(path);
+    Ok(written)
+}
+
 /// "Eq. (1)" / "Eqs. (2), (3), (4)" / "".
 pub fn equations_text(equations: &[i64]) -> String {
     let list: Vec<String> = equations.iter().map(|n| format!("({n})")).collect();

@@ -4,6 +4,8 @@
 
 mod bench;
 mod dom;
+mod lessons;
+mod lessons_widget;
 mod router;
 mod view3d;
 
@@ -28,6 +30,7 @@ pub fn start() {
         &format!("QuadLab v{}", quadlab_core::VERSION),
     );
     router::install(&document);
+    lessons::install(&document);
     view3d::start(&document);
 }
 

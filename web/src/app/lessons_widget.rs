@@ -1,0 +1,771 @@
+//! Live lesson widgets, mounted generically from the registry: one control
+//! per parameter (slider + number field with its unit, or a select), and on
+//! every change the widget's `compute` (which calls `quadlab-core`) and a
+//! redraw of each `ViewItem`. All text goes in as text.
+
+use super::dom;
+use super::lessons::{append, el, query};
+use crate::widget_format::{
+    format_number, parse_number, position_of, slider_steps, value_at, with_unit,
+};
+use nalgebra::Vector3;
+use quadlab_core::newton_euler::{EulerTrig, world_from_body_eq1};
+use quadlab_lab::lessons::registry::{self, ParamKind, Widget};
+use quadlab_lab::lessons::render::parse_pairs;
+use quadlab_lab::lessons::view::{Arrow2d, Frame3d, Marker2d, ParamValue, Series, ViewItem};
+use std::rc::Rc;
+use wasm_bindgen::JsCast;
+use web_sys::{
+    CanvasRenderingContext2d, Document, Element, Event, HtmlCanvasElement, HtmlInputElement,
+    HtmlSelectElement,
+};
+
+const SVG: &str = "http://www.w3.org/2000/svg";
+
+/// One control: the parameter name and how to read its current value.
+enum Control {
+    Number(HtmlInputElement),
+    Choice(HtmlSelectElement),
+}
+
+struct Mounted {
+    widget: &'static Widget,
+    controls: Vec<(&'static str, Control)>,
+    output: Element,
+    error: Element,
+    document: Document,
+}
+
+/// Replace the static fallback of a `.widget` holder with live controls.
+pub fn mount(document: &Document, holder: &Element) {
+    let name = holder.get_attribute("data-widget").unwrap_or_default();
+    let Some(widget) = registry::widget(&name) else {
+        return;
+    };
+    let given = parse_pairs(&holder.get_attribute("data-params").unwrap_or_default());
+    let refs: Vec<(&str, &str)> = given
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    let (start, start_error) = match widget.inputs(&refs) {
+        Ok(inputs) => (inputs, None),
+        Err((_, e)) => (widget.inputs(&[]).unwrap_or_default(), Some(e)),
+    };
+    // The static fallback stays for print; CSS hides it on screen once mounted.
+    let _ = query;
+    let id = holder.id();
+    let Some(controls_box) = el(document, "div", "widget-controls", "") else {
+        return;
+    };
+    let mut controls = Vec::new();
+    for (i, param) in widget.params.iter().enumerate() {
+        let value = start
+            .values
+            .iter()
+            .find(|(n, _)| *n == param.name)
+            .map_or(param.default.clone(), |(_, v)| v.clone());
+        let field_id = format!("{id}-{}", param.name);
+        let Some(row) = el(document, "div", "widget-param", "") else {
+            continue;
+        };
+        match (param.kind, value) {
+            (ParamKind::Number { min, max, unit }, value) => {
+                let x = match value {
+                    ParamValue::Number(x) => x,
+                    ParamValue::Choice(_) => min,
+                };
+                let label = el(
+                    document,
+                    "label",
+                    "",
+                    &format!("{} ({}) [{unit}]", param.doc, param.name),
+                );
+                if let Some(l) = &label {
+                    let _ = l.set_attribute("for", &field_id);
+                }
+                append(&row, &label);
+                let slider = number_input(document, "range", &format!("{field_id}-slider"));
+                let field = number_input(document, "number", &field_id);
+                let (Some(slider), Some(field)) = (slider, field) else {
+                    continue;
+                };
+                let steps = slider_steps(min, max);
+                let _ = slider.set_attribute("min", "0");
+                let _ = slider.set_attribute("max", &steps.to_string());
+                let _ = slider.set_attribute("step", "1");
+                let _ =
+                    slider.set_attribute("aria-label", &format!("{} slider [{unit}]", param.doc));
+                slider.set_value(&position_of(min, max, x).to_string());
+                let _ = slider.set_attribute("aria-valuetext", &with_unit(x, unit));
+                let _ = field.set_attribute("min", &format!("{min}"));
+                let _ = field.set_attribute("max", &format!("{max}"));
+                let _ = field.set_attribute("step", "any");
+                field.set_value(&format!("{x}"));
+                let _ = row.append_child(&slider);
+                let _ = row.append_child(&field);
+                append(&row, &el(document, "span", "unit", unit));
+                // Slider → field (the field holds the value read by compute).
+                let (s, f) = (slider.clone(), field.clone());
+                dom::listen(&slider, "input", move |_: Event| {
+                    let pos = s.value().parse::<u32>().unwrap_or(0);
+                    let v = value_at(min, max, pos);
+                    f.set_value(&format_number(v));
+                    let _ = s.set_attribute("aria-valuetext", &with_unit(v, unit));
+                });
+                let (s, f) = (slider.clone(), field.clone());
+                dom::listen(&field, "input", move |_: Event| {
+                    if let Some(v) = parse_number(&f.value()) {
+                        s.set_value(&position_of(min, max, v).to_string());
+                        let _ = s.set_attribute("aria-valuetext", &with_unit(v, unit));
+                    }
+                });
+                controls.push((param.name, Control::Number(field)));
+                controls.push((param.name, Control::Number(slider)));
+            }
+            (ParamKind::Choice(choices), value) => {
+                let label = el(
+                    document,
+                    "label",
+                    "",
+                    &format!("{} ({})", param.doc, param.name),
+                );
+                if let Some(l) = &label {
+                    let _ = l.set_attribute("for", &field_id);
+                }
+                append(&row, &label);
+                let Some(select) = document
+                    .create_element("select")
+                    .ok()
+                    .and_then(|s| s.dyn_into::<HtmlSelectElement>().ok())
+                else {
+                    continue;
+                };
+                select.set_id(&field_id);
+                let current = match value {
+                    ParamValue::Choice(c) => c,
+                    ParamValue::Number(_) => choices.first().copied().unwrap_or(""),
+                };
+                for choice in choices {
+                    if let Some(o) = el(document, "option", "", choice) {
+                        let _ = o.set_attribute("value", choice);
+                        if *choice == current {
+                            let _ = o.set_attribute("selected", "");
+                        }
+                        append(&select, &Some(o));
+                    }
+                }
+                let _ = row.append_child(&select);
+                controls.push((param.name, Control::Choice(select)));
+            }
+        }
+        let _ = i;
+        let _ = controls_box.append_child(&row);
+    }
+    let (Some(output), Some(error)) = (
+        el(document, "div", "widget-output", ""),
+        el(document, "p", "widget-error", ""),
+    ) else {
+        return;
+    };
+    let _ = output.set_attribute("aria-live", "polite");
+    let _ = error.set_attribute("role", "alert");
+    let _ = holder.append_child(&controls_box);
+    let _ = holder.append_child(&error);
+    let _ = holder.append_child(&output);
+    let mounted = Rc::new(Mounted {
+        widget,
+        controls,
+        output,
+        error,
+        document: document.clone(),
+    });
+    for (_, control) in &mounted.controls {
+        let m = mounted.clone();
+        let target: &web_sys::EventTarget = match control {
+            Control::Number(i) => i,
+            Control::Choice(s) => s,
+        };
+        dom::listen(target, "input", move |_: Event| recompute(&m));
+        let m = mounted.clone();
+        dom::listen(target, "change", move |_: Event| recompute(&m));
+    }
+    let _ = holder.class_list().add_1("mounted");
+    recompute(&mounted);
+    if let Some(e) = start_error {
+        mounted.error.set_text_content(Some(&format!(
+            "The lesson's starting values were not accepted: {e}"
+        )));
+    }
+}
+
+fn number_input(document: &Document, kind: &str, id: &str) -> Option<HtmlInputElement> {
+    let input = document
+        .create_element("input")
+        .ok()?
+        .dyn_into::<HtmlInputElement>()
+        .ok()?;
+    input.set_type(kind);
+    input.set_id(id);
+    Some(input)
+}
+
+fn recompute(m: &Mounted) {
+    // Sliders only mirror their number field; read the fields and selects.
+    let values: Vec<(&str, String)> = m
+        .controls
+        .iter()
+        .filter_map(|(name, c)| match c {
+            Control::Number(i) if i.type_() == "number" => {
+                Some((*name, i.value().replace('−', "-")))
+            }
+            Control::Number(_) => None,
+            Control::Choice(s) => Some((*name, s.value())),
+        })
+        .collect();
+    let refs: Vec<(&str, &str)> = values.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    let view = m
+        .widget
+        .inputs(&refs)
+        .map_err(|(_, e)| e)
+        .and_then(|inputs| (m.widget.compute)(&inputs));
+    match view {
+        Ok(view) => {
+            m.error.set_text_content(None);
+            m.output.set_text_content(None);
+            for item in &view.items {
+                draw_item(&m.document, &m.output, item);
+            }
+        }
+        Err(e) => {
+            // The last good output stays; the error says why it is stale.
+            m.error
+                .set_text_content(Some(&format!("Cannot compute: {e}")));
+        }
+    }
+}
+
+fn draw_item(document: &Document, out: &Element, item: &ViewItem) {
+    match item {
+        ViewItem::Value { label, value, unit } => {
+            if let Some(p) = el(document, "p", "view-value", "") {
+                append(
+                    &p,
+                    &el(document, "span", "view-label", &format!("{label}: ")),
+                );
+                append(&p, &el(document, "output", "", &with_unit(*value, unit)));
+                append(out, &Some(p));
+            }
+        }
+        ViewItem::Matrix {
+            label,
+            rows,
+            cols,
+            values,
+            flagged,
+            unit,
+        } => draw_matrix(document, out, label, *rows, *cols, values, flagged, unit),
+        ViewItem::Check { label, ok, detail } => {
+            let (class, word) = if *ok {
+                ("view-check ok", "✓ holds")
+            } else {
+                ("view-check fail", "✗ fails")
+            };
+            append(
+                out,
+                &el(document, "p", class, &format!("{word}: {label} ({detail})")),
+            );
+        }
+        ViewItem::Plot {
+            label,
+            x_label,
+            x_unit,
+            y_unit,
+            x,
+            series,
+        } => draw_plot(document, out, label, x_label, x_unit, y_unit, x, series),
+        ViewItem::Diagram {
+            label,
+            unit,
+            arrows,
+            markers,
+        } => draw_diagram(document, out, label, unit, arrows, markers),
+        ViewItem::Scene3d {
+            label,
+            euler_rad,
+            frames,
+        } => draw_scene(document, out, label, euler_rad, frames),
+        ViewItem::Text(text) => append(out, &el(document, "p", "view-text", text)),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_matrix(
+    document: &Document,
+    out: &Element,
+    label: &str,
+    rows: usize,
+    cols: usize,
+    values: &[f64],
+    flagged: &[bool],
+    unit: &str,
+) {
+    let Some(table) = el(document, "table", "view-matrix", "") else {
+        return;
+    };
+    let unit_text = if unit == "1" {
+        "dimensionless".to_owned()
+    } else {
+        unit.to_owned()
+    };
+    append(
+        &table,
+        &el(document, "caption", "", &format!("{label} [{unit_text}]")),
+    );
+    let mut any_flag = false;
+    for r in 0..rows {
+        let Some(tr) = el(document, "tr", "", "") else {
+            continue;
+        };
+        for c in 0..cols {
+            let k = r * cols + c;
+            let v = values.get(k).copied().unwrap_or(f64::NAN);
+            let flag = flagged.get(k).copied().unwrap_or(false);
+            any_flag |= flag;
+            let text = if flag {
+                format!("{} ‡", format_number(v))
+            } else {
+                format_number(v)
+            };
+            let td = el(document, "td", if flag { "flagged" } else { "" }, &text);
+            if let (Some(td), true) = (&td, flag) {
+                let _ = td.set_attribute("title", "differs from the corrected equation");
+                append(td, &el(document, "span", "visually-hidden", " (differs)"));
+            }
+            append(&tr, &td);
+        }
+        append(&table, &Some(tr));
+    }
+    append(out, &Some(table));
+    if any_flag {
+        append(
+            out,
+            &el(
+                document,
+                "p",
+                "view-note",
+                "‡ marks the entries that differ from the corrected equation.",
+            ),
+        );
+    }
+}
+
+fn canvas(
+    document: &Document,
+    out: &Element,
+    label: &str,
+    width: u32,
+    height: u32,
+) -> Option<CanvasRenderingContext2d> {
+    let figure = el(document, "figure", "view-figure", "")?;
+    let canvas = document
+        .create_element("canvas")
+        .ok()?
+        .dyn_into::<HtmlCanvasElement>()
+        .ok()?;
+    canvas.set_width(width);
+    canvas.set_height(height);
+    let _ = canvas.set_attribute("role", "img");
+    let _ = canvas.set_attribute("aria-label", label);
+    let _ = figure.append_child(&canvas);
+    append(&figure, &el(document, "figcaption", "", label));
+    let _ = out.append_child(&figure);
+    canvas
+        .get_context("2d")
+        .ok()??
+        .dyn_into::<CanvasRenderingContext2d>()
+        .ok()
+}
+
+const INK: &str = "#e6e9ee";
+const COLOURS: [&str; 4] = ["#f0a030", "#4aa3ff", "#e6e9ee", "#c678dd"];
+const DASHES: [&[f64]; 4] = [&[], &[6.0, 4.0], &[2.0, 3.0], &[10.0, 3.0, 2.0, 3.0]];
+
+#[allow(clippy::too_many_arguments)]
+fn draw_plot(
+    document: &Document,
+    out: &Element,
+    label: &str,
+    x_label: &str,
+    x_unit: &str,
+    y_unit: &str,
+    x: &[f64],
+    series: &[Series],
+) {
+    let last: Vec<String> = series
+        .iter()
+        .map(|s| {
+            format!(
+                "{} ends at {}",
+                s.label,
+                with_unit(s.y.last().copied().unwrap_or(f64::NAN), y_unit)
+            )
+        })
+        .collect();
+    let description = format!(
+        "{label}: {x_label} [{x_unit}] against [{y_unit}]; {}",
+        last.join("; ")
+    );
+    let (w, h) = (520.0, 260.0);
+    let Some(ctx) = canvas(document, out, &description, w as u32, h as u32) else {
+        return;
+    };
+    let finite = |v: &&f64| v.is_finite();
+    let (x0, x1) = min_max(x.iter().filter(finite).copied());
+    let (y0, y1) = min_max(
+        series
+            .iter()
+            .flat_map(|s| s.y.iter())
+            .filter(finite)
+            .copied(),
+    );
+    let (left, right, top, bottom) = (64.0, w - 12.0, 12.0, h - 40.0);
+    let px = |v: f64| left + (v - x0) / (x1 - x0).max(f64::MIN_POSITIVE) * (right - left);
+    let py = |v: f64| bottom - (v - y0) / (y1 - y0).max(f64::MIN_POSITIVE) * (bottom - top);
+    ctx.set_fill_style_str("#1b2028");
+    ctx.fill_rect(0.0, 0.0, w, h);
+    ctx.set_stroke_style_str(INK);
+    ctx.set_fill_style_str(INK);
+    ctx.set_line_width(1.0);
+    ctx.set_font("12px system-ui, sans-serif");
+    ctx.begin_path();
+    ctx.move_to(left, top);
+    ctx.line_to(left, bottom);
+    ctx.line_to(right, bottom);
+    ctx.stroke();
+    let _ = ctx.fill_text(&format_number(y1), 4.0, top + 10.0);
+    let _ = ctx.fill_text(&format_number(y0), 4.0, bottom);
+    let _ = ctx.fill_text(&format!("[{y_unit}]"), 4.0, (top + bottom) / 2.0);
+    let _ = ctx.fill_text(&format_number(x0), left, bottom + 14.0);
+    let _ = ctx.fill_text(&format_number(x1), right - 40.0, bottom + 14.0);
+    let _ = ctx.fill_text(
+        &format!("{x_label} [{x_unit}]"),
+        (left + right) / 2.0 - 40.0,
+        bottom + 30.0,
+    );
+    for (k, s) in series.iter().enumerate() {
+        let dash = js_sys::Array::new();
+        for d in DASHES[k % DASHES.len()] {
+            dash.push(&(*d).into());
+        }
+        let _ = ctx.set_line_dash(&dash);
+        ctx.set_stroke_style_str(COLOURS[k % COLOURS.len()]);
+        ctx.set_line_width(2.0);
+        ctx.begin_path();
+        let mut started = false;
+        for (xv, yv) in x.iter().zip(&s.y) {
+            if !(xv.is_finite() && yv.is_finite()) {
+                started = false;
+                continue;
+            }
+            if started {
+                ctx.line_to(px(*xv), py(*yv));
+            } else {
+                ctx.move_to(px(*xv), py(*yv));
+                started = true;
+            }
+        }
+        ctx.stroke();
+        // Legend: the same dash pattern, and the name in text.
+        let ly = top + 14.0 + 16.0 * k as f64;
+        ctx.begin_path();
+        ctx.move_to(right - 150.0, ly - 4.0);
+        ctx.line_to(right - 120.0, ly - 4.0);
+        ctx.stroke();
+        ctx.set_fill_style_str(INK);
+        let _ = ctx.fill_text(&s.label, right - 114.0, ly);
+    }
+    let _ = ctx.set_line_dash(&js_sys::Array::new());
+}
+
+fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !(lo.is_finite() && hi.is_finite()) {
+        (0.0, 1.0)
+    } else if hi - lo < 1e-12 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    }
+}
+
+fn svg(document: &Document, tag: &str, attrs: &[(&str, String)]) -> Option<Element> {
+    let e = document.create_element_ns(Some(SVG), tag).ok()?;
+    for (k, v) in attrs {
+        let _ = e.set_attribute(k, v);
+    }
+    Some(e)
+}
+
+fn draw_diagram(
+    document: &Document,
+    out: &Element,
+    label: &str,
+    unit: &str,
+    arrows: &[Arrow2d],
+    markers: &[Marker2d],
+) {
+    let points = arrows
+        .iter()
+        .flat_map(|a| [a.from, a.to])
+        .chain(markers.iter().map(|m| m.at));
+    let extent = points
+        .flat_map(|p| [p[0].abs(), p[1].abs()])
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max)
+        .max(1e-9)
+        * 1.25;
+    let size = 280.0;
+    let map = |p: [f64; 2]| {
+        (
+            size / 2.0 + p[0] / extent * size / 2.0,
+            size / 2.0 - p[1] / extent * size / 2.0,
+        )
+    };
+    let description: Vec<String> = arrows
+        .iter()
+        .map(|a| {
+            format!(
+                "{} from ({}, {}) to ({}, {}) {unit}",
+                a.label,
+                format_number(a.from[0]),
+                format_number(a.from[1]),
+                format_number(a.to[0]),
+                format_number(a.to[1])
+            )
+        })
+        .collect();
+    let Some(figure) = el(document, "figure", "view-figure", "") else {
+        return;
+    };
+    let Some(root) = svg(
+        document,
+        "svg",
+        &[
+            ("viewBox", format!("0 0 {size} {size}")),
+            ("width", format!("{size}")),
+            ("height", format!("{size}")),
+            ("role", "img".to_owned()),
+            ("aria-label", format!("{label}: {}", description.join("; "))),
+        ],
+    ) else {
+        return;
+    };
+    append(
+        &root,
+        &svg(
+            document,
+            "rect",
+            &[
+                ("width", format!("{size}")),
+                ("height", format!("{size}")),
+                ("fill", "#1b2028".to_owned()),
+            ],
+        ),
+    );
+    for (k, a) in arrows.iter().enumerate() {
+        let ((x0, y0), (x1, y1)) = (map(a.from), map(a.to));
+        let colour = COLOURS[k % COLOURS.len()];
+        append(
+            &root,
+            &svg(
+                document,
+                "line",
+                &[
+                    ("x1", format!("{x0}")),
+                    ("y1", format!("{y0}")),
+                    ("x2", format!("{x1}")),
+                    ("y2", format!("{y1}")),
+                    ("stroke", colour.to_owned()),
+                    ("stroke-width", "2".to_owned()),
+                ],
+            ),
+        );
+        // Arrow head: a small circle at the tip (shape, not colour, marks it).
+        append(
+            &root,
+            &svg(
+                document,
+                "circle",
+                &[
+                    ("cx", format!("{x1}")),
+                    ("cy", format!("{y1}")),
+                    ("r", "4".to_owned()),
+                    ("fill", colour.to_owned()),
+                ],
+            ),
+        );
+        if let Some(t) = svg(
+            document,
+            "text",
+            &[
+                ("x", format!("{}", x1 + 6.0)),
+                ("y", format!("{}", y1 - 6.0)),
+                ("fill", INK.to_owned()),
+                ("font-size", "12".to_owned()),
+            ],
+        ) {
+            t.set_text_content(Some(&a.label));
+            append(&root, &Some(t));
+        }
+    }
+    for m in markers {
+        let (x, y) = map(m.at);
+        append(
+            &root,
+            &svg(
+                document,
+                "circle",
+                &[
+                    ("cx", format!("{x}")),
+                    ("cy", format!("{y}")),
+                    ("r", "10".to_owned()),
+                    ("fill", "none".to_owned()),
+                    ("stroke", INK.to_owned()),
+                ],
+            ),
+        );
+        let spin = match m.ccw {
+            Some(true) => " ↺",
+            Some(false) => " ↻",
+            None => "",
+        };
+        if let Some(t) = svg(
+            document,
+            "text",
+            &[
+                ("x", format!("{}", x + 12.0)),
+                ("y", format!("{}", y + 4.0)),
+                ("fill", INK.to_owned()),
+                ("font-size", "12".to_owned()),
+            ],
+        ) {
+            t.set_text_content(Some(&format!("{}{spin}", m.label)));
+            append(&root, &Some(t));
+        }
+    }
+    append(&figure, &Some(root));
+    append(
+        &figure,
+        &el(
+            document,
+            "figcaption",
+            "",
+            &format!(
+                "{label} (coordinates in {unit}; ↺ counter-clockwise, ↻ clockwise seen from above)"
+            ),
+        ),
+    );
+    append(out, &Some(figure));
+}
+
+/// A fixed oblique view of a 3D point [m] onto the canvas (x right-down,
+/// y right-up, z up).
+fn project(p: [f64; 3], scale: f64, cx: f64, cy: f64) -> (f64, f64) {
+    (
+        cx + scale * (p[0] * 0.8 - p[1] * 0.8),
+        cy - scale * (p[2] + 0.35 * (p[0] + p[1])),
+    )
+}
+
+fn draw_scene(
+    document: &Document,
+    out: &Element,
+    label: &str,
+    euler_rad: &[f64; 3],
+    frames: &[Frame3d],
+) {
+    let r = world_from_body_eq1(&EulerTrig::new(&Vector3::new(
+        euler_rad[0],
+        euler_rad[1],
+        euler_rad[2],
+    )));
+    let body = Frame3d {
+        label: "body".to_owned(),
+        rotation: [
+            r[(0, 0)],
+            r[(0, 1)],
+            r[(0, 2)],
+            r[(1, 0)],
+            r[(1, 1)],
+            r[(1, 2)],
+            r[(2, 0)],
+            r[(2, 1)],
+            r[(2, 2)],
+        ],
+        origin_m: [0.0; 3],
+    };
+    let deg = |x: f64| format_number(x.to_degrees());
+    let description = format!(
+        "{label} — a 2D projection of the 3D pose: roll {}°, pitch {}°, yaw {}°; body x axis points to ({}, {}, {})",
+        deg(euler_rad[0]),
+        deg(euler_rad[1]),
+        deg(euler_rad[2]),
+        format_number(r[(0, 0)]),
+        format_number(r[(1, 0)]),
+        format_number(r[(2, 0)])
+    );
+    let (w, h) = (320.0, 260.0);
+    let Some(ctx) = canvas(document, out, &description, w as u32, h as u32) else {
+        return;
+    };
+    ctx.set_fill_style_str("#1b2028");
+    ctx.fill_rect(0.0, 0.0, w, h);
+    ctx.set_font("12px system-ui, sans-serif");
+    let extent = frames
+        .iter()
+        .flat_map(|f| f.origin_m)
+        .map(f64::abs)
+        .fold(1.0f64, f64::max);
+    let scale = 70.0 / extent;
+    let (cx, cy) = (w / 2.0, h * 0.62);
+    let axes = ["x", "y", "z"];
+    let dash = [&[][..], &[6.0, 3.0][..], &[2.0, 2.0][..]];
+    for (k, f) in std::iter::once(&body).chain(frames).enumerate() {
+        for (a, name) in axes.iter().enumerate() {
+            let dir = [f.rotation[a], f.rotation[3 + a], f.rotation[6 + a]];
+            let tip = [
+                f.origin_m[0] + dir[0] * extent * 0.6,
+                f.origin_m[1] + dir[1] * extent * 0.6,
+                f.origin_m[2] + dir[2] * extent * 0.6,
+            ];
+            let (x0, y0) = project(f.origin_m, scale, cx, cy);
+            let (x1, y1) = project(tip, scale, cx, cy);
+            let segments = js_sys::Array::new();
+            for d in dash[a] {
+                segments.push(&(*d).into());
+            }
+            let _ = ctx.set_line_dash(&segments);
+            ctx.set_stroke_style_str(["#ff6b6b", "#7bd88f", "#4aa3ff"][a]);
+            ctx.set_line_width(if k == 0 { 3.0 } else { 1.5 });
+            ctx.begin_path();
+            ctx.move_to(x0, y0);
+            ctx.line_to(x1, y1);
+            ctx.stroke();
+            ctx.set_fill_style_str(INK);
+            let _ = ctx.fill_text(
+                &format!("{}{name}", if k == 0 { "" } else { &f.label }),
+                x1 + 3.0,
+                y1 - 3.0,
+            );
+        }
+    }
+    let _ = ctx.set_line_dash(&js_sys::Array::new());
+    ctx.set_fill_style_str(INK);
+    let _ = ctx.fill_text(
+        "2D projection of the 3D pose (x solid, y dashed, z dotted)",
+        6.0,
+        h - 8.0,
+    );
+}
