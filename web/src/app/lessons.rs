@@ -493,7 +493,14 @@ fn download(document: &Document, file_name: &str, text: &str) -> Result<(), Stri
     a.set_href(&url);
     a.set_download(file_name);
     a.click();
-    let _ = web_sys::Url::revoke_object_url(&url);
+    // Revoke the address once the download has surely started.
+    if let Some(window) = dom::window() {
+        let revoke = Closure::once_into_js(move || {
+            let _ = web_sys::Url::revoke_object_url(&url);
+        });
+        let _ = window
+            .set_timeout_with_callback_and_timeout_and_arguments_0(revoke.unchecked_ref(), 10_000);
+    }
     Ok(())
 }
 
