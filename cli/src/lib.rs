@@ -215,8 +215,14 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
         Some(Command::Lessons {
             action: LessonsAction::Build { dir, out: out_dir },
         }) => {
-            let written = lessons::render::build_static(&dir, &out_dir, &static_lessons_css(), out)?;
-            writeln!(out, "wrote {} page(s) to {}", written.len(), out_dir.display())?;
+            let written =
+                lessons::render::build_static(&dir, &out_dir, &static_lessons_css(), out)?;
+            writeln!(
+                out,
+                "wrote {} page(s) to {}",
+                written.len(),
+                out_dir.display()
+            )?;
             Ok(())
         }
     }
@@ -466,20 +472,39 @@ mod tests {
 
     #[test]
     fn lessons_build_writes_static_pages() {
-        let out_dir = std::env::temp_dir().join(format!("quadlab-lessons-static-{}", std::process::id()));
+        let out_dir =
+            std::env::temp_dir().join(format!("quadlab-lessons-static-{}", std::process::id()));
         let lessons = repo_root().join("lessons");
-        let said = check_ok(&["lessons", "build", lessons.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let said = check_ok(&[
+            "lessons",
+            "build",
+            lessons.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
         assert!(said.starts_with("wrote "), "{said}");
         let index = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
-        assert!(index.contains("href=\"frames-and-rotation.html\""), "{index}");
+        assert!(
+            index.contains("href=\"frames-and-rotation.html\""),
+            "{index}"
+        );
         let page = std::fs::read_to_string(out_dir.join("frames-and-rotation.html")).unwrap();
         assert!(page.contains("<math"), "no MathML");
         assert!(page.contains("@media print"), "no print stylesheet");
-        assert!(page.contains("url(\"../fonts/latinmodern-math.otf\")"), "font address");
+        assert!(
+            page.contains("url(\"../fonts/latinmodern-math.otf\")"),
+            "font address"
+        );
         assert!(page.contains("class=\"widget\""), "no widget fallback");
         assert!(!page.contains("<script"), "a static page needs no script");
         let broken = repo_root().join("lab/tests/fixtures/lessons-broken");
-        let err = check_err(&["lessons", "build", broken.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let err = check_err(&[
+            "lessons",
+            "build",
+            broken.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
         assert!(err.contains("no pages written"), "{err}");
         let _ = std::fs::remove_dir_all(&out_dir);
     }

@@ -829,8 +829,14 @@ pub fn build_static(
     }
     let mut files = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry.with_context(|| format!("cannot read {}", dir.display()))?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("").to_owned();
+        let path = entry
+            .with_context(|| format!("cannot read {}", dir.display()))?
+            .path();
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_owned();
         if name.ends_with(".md") && name != "README.md" {
             files.push((name, crate::read(&path)?));
         }
@@ -842,7 +848,8 @@ pub fn build_static(
         .map(|(name, text)| render_lesson(name, text, &index))
         .collect();
     rendered.sort_by_key(|r| r.meta.order);
-    std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create {}", out_dir.display()))?;
     let mut written = Vec::new();
     for lesson in &rendered {
         let path = out_dir.join(format!("{}.html", lesson.meta.slug));
