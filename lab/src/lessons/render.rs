@@ -50,6 +50,32 @@ impl LessonIndex {
         LessonIndex { lessons, links }
     }
 
+    /// The index as one line of text, `slug:1,2;slug:3`, to hand to the
+    /// preview worker.
+    pub fn to_wire(&self) -> String {
+        self.lessons
+            .iter()
+            .map(|(slug, eqs)| {
+                let eqs: Vec<String> = eqs.iter().map(i64::to_string).collect();
+                format!("{slug}:{}", eqs.join(","))
+            })
+            .collect::<Vec<_>>()
+            .join(";")
+    }
+
+    /// Parses [`LessonIndex::to_wire`]; malformed entries are skipped.
+    pub fn from_wire(text: &str, links: LinkStyle) -> LessonIndex {
+        let lessons = text
+            .split(';')
+            .filter_map(|entry| {
+                let (slug, eqs) = entry.split_once(':')?;
+                let eqs = eqs.split(',').filter_map(|n| n.parse().ok()).collect();
+                (!slug.is_empty()).then(|| (slug.to_owned(), eqs))
+            })
+            .collect();
+        LessonIndex { lessons, links }
+    }
+
     fn slugs(&self) -> BTreeSet<String> {
         self.lessons.iter().map(|(s, _)| s.clone()).collect()
     }
@@ -1049,6 +1075,23 @@ mod tests {
         assert!(answer_accepted(0.505, right, ex.tolerance));
         assert!(!answer_accepted(0.52, right, ex.tolerance));
         assert!(!answer_accepted(f64::NAN, right, ex.tolerance));
+    }
+
+    #[test]
+    fn the_index_round_trips_through_the_wire_format() {
+        let wire = index().to_wire();
+        assert_eq!(wire, "frames-and-rotation:1;thrust-and-drag:2,3,4");
+        let back = LessonIndex::from_wire(&wire, LinkStyle::App);
+        assert_eq!(back.lessons, index().lessons);
+        assert!(
+            LessonIndex::from_wire("", LinkStyle::App)
+                .lessons
+                .is_empty()
+        );
+        assert_eq!(
+            LessonIndex::from_wire("a:;:1;b", LinkStyle::App).lessons,
+            vec![("a".to_owned(), vec![])]
+        );
     }
 
     #[test]

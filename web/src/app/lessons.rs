@@ -504,10 +504,84 @@ fn download(document: &Document, file_name: &str, text: &str) -> Result<(), Stri
     Ok(())
 }
 
-/// Preview a local lesson file: its problems listed, then the lesson.
+/// The preview worker's script (trunk `data-type="worker"` with a loader shim).
+const PREVIEW_WORKER: &str = "./quadlab-preview_loader.js";
+
+thread_local! {
+    /// The preview worker, started at the first preview.
+    static WORKER: RefCell<Option<web_sys::Worker>> = const { RefCell::new(None) };
+    /// The name of the file being previewed.
+    static PREVIEW_NAME: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// Preview a local lesson file: the preview worker renders it (so the parser
+/// and math-core load only now), then its problems are listed above it.
 fn preview(document: &Document, name: &str, text: &str) {
     let name: String = name.chars().take(120).collect();
-    let rendered = render::render_lesson(&name, text, &lessons_data::index());
+    let worker = WORKER.with(|w| {
+        let mut w = w.borrow_mut();
+        if w.is_none() {
+            *w = start_worker(document);
+        }
+        w.clone()
+    });
+    let Some(worker) = worker else {
+        message(
+            document,
+            "The preview could not start (no web worker).",
+            true,
+        );
+        return;
+    };
+    PREVIEW_NAME.with(|n| *n.borrow_mut() = name.clone());
+    let request = js_sys::Object::new();
+    let set = |k: &str, v: &str| {
+        let _ = js_sys::Reflect::set(&request, &JsValue::from_str(k), &JsValue::from_str(v));
+    };
+    set("name", &name);
+    set("text", text);
+    set("index", &lessons_data::index().to_wire());
+    message(document, &format!("Rendering {name}…"), false);
+    if worker.post_message(&request).is_err() {
+        message(document, "The preview could not start.", true);
+    }
+}
+
+fn start_worker(document: &Document) -> Option<web_sys::Worker> {
+    let worker = web_sys::Worker::new(PREVIEW_WORKER).ok()?;
+    let doc = document.clone();
+    let on_message =
+        Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
+            let data = e.data();
+            let html = js_sys::Reflect::get(&data, &JsValue::from_str("html"))
+                .ok()
+                .and_then(|v| v.as_string())
+                .unwrap_or_default();
+            let diagnostics: Vec<String> =
+                js_sys::Reflect::get(&data, &JsValue::from_str("diagnostics"))
+                    .ok()
+                    .map(|v| {
+                        js_sys::Array::from(&v)
+                            .iter()
+                            .filter_map(|d| d.as_string())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+            let name = PREVIEW_NAME.with(|n| n.borrow().clone());
+            show_preview(&doc, &name, &html, &diagnostics);
+        });
+    worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+    on_message.forget();
+    let doc = document.clone();
+    let on_error = Closure::<dyn FnMut(Event)>::new(move |_: Event| {
+        message(&doc, "The preview failed to load its renderer.", true);
+    });
+    worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
+    on_error.forget();
+    Some(worker)
+}
+
+fn show_preview(document: &Document, name: &str, html: &str, diagnostics: &[String]) {
     let Some(holder) = document.get_element_by_id("lesson-preview-body") else {
         return;
     };
@@ -516,28 +590,28 @@ fn preview(document: &Document, name: &str, text: &str) {
     }
     if let Some(list) = document.get_element_by_id("lesson-preview-problems") {
         list.set_text_content(None);
-        for d in &rendered.diagnostics {
-            append(&list, &el(document, "li", "", &d.to_string()));
+        for d in diagnostics {
+            append(&list, &el(document, "li", "", d));
         }
         if let Ok(list) = list.dyn_into::<HtmlElement>() {
-            list.set_hidden(rendered.diagnostics.is_empty());
+            list.set_hidden(diagnostics.is_empty());
         }
     }
-    let summary = match rendered.diagnostics.len() {
+    let summary = match diagnostics.len() {
         0 => "No problems: this lesson passes `quadlab lessons check`.".to_owned(),
         1 => "1 problem (the same as `quadlab lessons check` reports):".to_owned(),
         n => format!("{n} problems (the same as `quadlab lessons check` reports):"),
     };
     if let Some(s) = document.get_element_by_id("lesson-preview-summary") {
         s.set_text_content(Some(&summary));
-        s.set_class_name(if rendered.diagnostics.is_empty() {
+        s.set_class_name(if diagnostics.is_empty() {
             "ok"
         } else {
             "error"
         });
     }
-    // Safe: lessons::render escapes every text of the (untrusted) file.
-    holder.set_inner_html(&rendered.html);
+    // Safe: the worker's lessons::render escapes every text of the (untrusted) file.
+    holder.set_inner_html(html);
     mount(document, &holder, None);
     set_hidden(document, "lesson-view", true);
     set_hidden(document, "lesson-list", true);
