@@ -185,6 +185,8 @@ fn clippy() -> Result<()> {
         "quadlab-core",
         "-p",
         "quadlab-web",
+        "-p",
+        "quadlab-preview",
         "--target",
         "wasm32-unknown-unknown",
         "--all-targets",

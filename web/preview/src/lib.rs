@@ -3,7 +3,8 @@
 //! downloaded only when a student previews a lesson file, never with the
 //! simulator's first load.
 //!
-//! Message in: `{ name, text, index }` (`index`: [`LessonIndex::to_wire`] of
+//! Once loaded it posts `{ ready: true }` (messages sent before that are
+//! lost, so the app waits for it). Message in: `{ name, text, index }` (`index`: [`LessonIndex::to_wire`] of
 //! the built-in lessons). Message out: `{ html, diagnostics }`, where `html`
 //! is `lessons::render`'s escaped HTML and `diagnostics` the checker's
 //! `file:line:col: message` lines.
@@ -44,5 +45,8 @@ mod worker {
         });
         scope.set_onmessage(Some(handler.as_ref().unchecked_ref()));
         handler.forget();
+        let ready = Object::new();
+        let _ = Reflect::set(&ready, &"ready".into(), &JsValue::TRUE);
+        let _ = scope.post_message(&ready);
     }
 }

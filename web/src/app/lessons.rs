@@ -512,6 +512,10 @@ thread_local! {
     static WORKER: RefCell<Option<web_sys::Worker>> = const { RefCell::new(None) };
     /// The name of the file being previewed.
     static PREVIEW_NAME: RefCell<String> = const { RefCell::new(String::new()) };
+    /// Whether the worker has said it is ready; until then the latest
+    /// request waits here.
+    static WORKER_READY: RefCell<bool> = const { RefCell::new(false) };
+    static PENDING: RefCell<Option<js_sys::Object>> = const { RefCell::new(None) };
 }
 
 /// Preview a local lesson file: the preview worker renders it (so the parser
@@ -542,8 +546,12 @@ fn preview(document: &Document, name: &str, text: &str) {
     set("text", text);
     set("index", &lessons_data::index().to_wire());
     message(document, &format!("Rendering {name}…"), false);
-    if worker.post_message(&request).is_err() {
-        message(document, "The preview could not start.", true);
+    if WORKER_READY.with(|r| *r.borrow()) {
+        if worker.post_message(&request).is_err() {
+            message(document, "The preview could not start.", true);
+        }
+    } else {
+        PENDING.with(|p| *p.borrow_mut() = Some(request));
     }
 }
 

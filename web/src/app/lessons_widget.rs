@@ -4,7 +4,7 @@
 //! redraw of each `ViewItem`. All text goes in as text.
 
 use super::dom;
-use super::lessons::{append, el, query};
+use super::lessons::{append, el};
 use crate::widget_format::{
     format_number, parse_number, position_of, slider_steps, value_at, with_unit,
 };
@@ -52,13 +52,12 @@ pub fn mount(document: &Document, holder: &Element) {
         Err((_, e)) => (widget.inputs(&[]).unwrap_or_default(), Some(e)),
     };
     // The static fallback stays for print; CSS hides it on screen once mounted.
-    let _ = query;
     let id = holder.id();
     let Some(controls_box) = el(document, "div", "widget-controls", "") else {
         return;
     };
     let mut controls = Vec::new();
-    for (i, param) in widget.params.iter().enumerate() {
+    for param in widget.params {
         let value = start
             .values
             .iter()
@@ -158,7 +157,6 @@ pub fn mount(document: &Document, holder: &Element) {
                 controls.push((param.name, Control::Choice(select)));
             }
         }
-        let _ = i;
         let _ = controls_box.append_child(&row);
     }
     let (Some(output), Some(error)) = (
