@@ -62,14 +62,19 @@ fn figure(name: &str, value: impl Into<Value>, unit: &str) {
 }
 
 /// The bytes a first visit transfers for code and style, gzip-compressed as
-/// a server would send them: every `.wasm`, `.js` and `.css` in `dist/`.
+/// a server would send them: every `.wasm`, `.js` and `.css` in `dist/` that
+/// `index.html` names (not the lesson preview's worker, fetched only when a
+/// lesson file is previewed).
 fn transfer_size(dist: &Path) -> Result<()> {
     let mut total_raw = 0u64;
     let mut total_gz = 0u64;
+    let index = std::fs::read_to_string(dist.join("index.html"))
+        .with_context(|| format!("reading {}/index.html", dist.display()))?;
     for entry in std::fs::read_dir(dist).with_context(|| format!("reading {}", dist.display()))? {
         let path = entry?.path();
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        if !matches!(ext, "wasm" | "js" | "css") {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !matches!(ext, "wasm" | "js" | "css") || !index.contains(name) {
             continue;
         }
         let bytes = std::fs::read(&path)?;

@@ -561,20 +561,30 @@ fn start_worker(document: &Document) -> Option<web_sys::Worker> {
     let on_message =
         Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
             let data = e.data();
-            let html = js_sys::Reflect::get(&data, &JsValue::from_str("html"))
-                .ok()
+            let field = |k: &str| js_sys::Reflect::get(&data, &JsValue::from_str(k)).ok();
+            if field("ready").and_then(|v| v.as_bool()) == Some(true) {
+                WORKER_READY.with(|r| *r.borrow_mut() = true);
+                let pending = PENDING.with(|p| p.borrow_mut().take());
+                let worker = WORKER.with(|w| w.borrow().clone());
+                if let (Some(request), Some(worker)) = (pending, worker)
+                    && worker.post_message(&request).is_err()
+                {
+                    message(&doc, "The preview could not start.", true);
+                }
+                return;
+            }
+            let html = field("html")
                 .and_then(|v| v.as_string())
                 .unwrap_or_default();
-            let diagnostics: Vec<String> =
-                js_sys::Reflect::get(&data, &JsValue::from_str("diagnostics"))
-                    .ok()
-                    .map(|v| {
-                        js_sys::Array::from(&v)
-                            .iter()
-                            .filter_map(|d| d.as_string())
-                            .collect()
-                    })
-                    .unwrap_or_default();
+            let diagnostics: Vec<String> = field("diagnostics")
+                .filter(js_sys::Array::is_array)
+                .map(|v| {
+                    js_sys::Array::from(&v)
+                        .iter()
+                        .filter_map(|d| d.as_string())
+                        .collect()
+                })
+                .unwrap_or_default();
             let name = PREVIEW_NAME.with(|n| n.borrow().clone());
             show_preview(&doc, &name, &html, &diagnostics);
         });
