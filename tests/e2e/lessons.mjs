@@ -190,7 +190,6 @@ await check('a broken lesson file in the preview lists its problems; the page st
   for (const re of expect) assert(listed.some((l) => re.test(l)), `no problem matching ${re} in:\n${listed.join('\n')}`);
   assert(await page.evaluate(() => window.__pwned === undefined), 'raw HTML in the file ran');
   assert(await page.locator('#lesson-preview-body script, #lesson-preview-body img').count() === 0, 'raw HTML injected');
-  assert(await page.locator('#lesson-preview-body math').count() === 0 || true, '');
   // The good widget in the broken file still works.
   const w = page.locator('#lesson-preview-body .widget.mounted').first();
   assert(await w.count() === 1, 'the preview did not mount its valid widget');
