@@ -10,7 +10,7 @@ use super::{dom, lessons_widget};
 use crate::lessons_data::{self, BuiltLesson, LESSONS};
 use crate::progress::{PROGRESS_KEY, Progress};
 use crate::route::LessonsPage;
-use crate::widget_format::{format_number, parse_number};
+use crate::widget_format::{parse_number, with_unit};
 use quadlab_lab::lessons::render::{self, equations_text, parse_pairs};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -303,6 +303,11 @@ fn check_exercise(form: &Element, slug: Option<&'static str>) {
             r.set_class_name(&format!("exercise-result {class}"));
         }
     };
+    let unit = query(form, ".exercise-answer .unit")
+        .into_iter()
+        .next()
+        .and_then(|u| u.text_content())
+        .unwrap_or_else(|| "1".to_owned());
     let Some(given) = parse_number(&given) else {
         say("Enter a number, e.g. 0.25 or 1.2e-3.", "invalid");
         return;
@@ -324,9 +329,9 @@ fn check_exercise(form: &Element, slug: Option<&'static str>) {
         say(
             &format!(
                 "✓ Right: {} is within ±{} of the core's {}.",
-                format_number(given),
-                format_number(tolerance),
-                format_number(right)
+                with_unit(given, &unit),
+                with_unit(tolerance, &unit),
+                with_unit(right, &unit)
             ),
             "right",
         );
@@ -345,8 +350,8 @@ fn check_exercise(form: &Element, slug: Option<&'static str>) {
         say(
             &format!(
                 "✗ Not quite: {} is off by more than ±{}. Try again.",
-                format_number(given),
-                format_number(tolerance)
+                with_unit(given, &unit),
+                with_unit(tolerance, &unit)
             ),
             "wrong",
         );
