@@ -105,8 +105,19 @@ impl Widget {
     }
 }
 
-/// Placeholder `compute` until each widget has its own: shows the inputs.
+/// Placeholder `compute` until each widget has its own: shows the inputs,
+/// each number in its parameter's unit.
 fn show_inputs(inputs: &WidgetInputs) -> Result<WidgetView, String> {
+    let unit_of = |name: &str| {
+        WIDGETS
+            .iter()
+            .flat_map(|w| w.params)
+            .find_map(|p| match p.kind {
+                ParamKind::Number { unit, .. } if p.name == name => Some(unit),
+                _ => None,
+            })
+            .unwrap_or("1")
+    };
     let items = inputs
         .values
         .iter()
@@ -114,7 +125,7 @@ fn show_inputs(inputs: &WidgetInputs) -> Result<WidgetView, String> {
             ParamValue::Number(x) => ViewItem::Value {
                 label: (*name).to_owned(),
                 value: *x,
-                unit: "1",
+                unit: unit_of(name),
             },
             ParamValue::Choice(c) => ViewItem::Text(format!("{name}: {c}")),
         })
