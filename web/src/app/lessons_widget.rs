@@ -767,3 +767,158 @@ fn draw_scene(
         h - 8.0,
     );
 }
+
+#[cfg(test)]
+mod tests {
+    // Test code: a failed set-up or check should stop the test loudly.
+    #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
+    use super::*;
+    use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
+
+    wasm_bindgen_test_configure!(run_in_browser);
+
+    fn document() -> Document {
+        web_sys::window().unwrap().document().unwrap()
+    }
+
+    fn fresh(doc: &Document) -> Element {
+        let out = doc.create_element("div").unwrap();
+        doc.body().unwrap().append_child(&out).unwrap();
+        out
+    }
+
+    #[wasm_bindgen_test]
+    fn every_view_item_is_drawn_with_units_and_text() {
+        let doc = document();
+        let out = fresh(&doc);
+        let items = [
+            ViewItem::Value {
+                label: "T".into(),
+                value: 2.5,
+                unit: "N",
+            },
+            ViewItem::Matrix {
+                label: "R".into(),
+                rows: 2,
+                cols: 2,
+                values: vec![1.0, 0.0, 0.0, -1.0],
+                flagged: vec![false, false, false, true],
+                unit: "1",
+            },
+            ViewItem::Check {
+                label: "RᵀR = I".into(),
+                ok: false,
+                detail: "max 0.3".into(),
+            },
+            ViewItem::Plot {
+                label: "speed".into(),
+                x_label: "t".into(),
+                x_unit: "s",
+                y_unit: "m/s",
+                x: vec![0.0, 1.0, 2.0],
+                series: vec![Series {
+                    label: "v".into(),
+                    y: vec![3.0, 2.0, 1.5],
+                }],
+            },
+            ViewItem::Diagram {
+                label: "layout".into(),
+                unit: "m",
+                arrows: vec![Arrow2d {
+                    label: "τ".into(),
+                    from: [0.0, 0.0],
+                    to: [0.2, 0.1],
+                }],
+                markers: vec![Marker2d {
+                    label: "M1".into(),
+                    at: [0.0, -0.2],
+                    ccw: Some(true),
+                }],
+            },
+            ViewItem::Scene3d {
+                label: "pose".into(),
+                euler_rad: [0.1, 0.2, 0.3],
+                frames: vec![],
+            },
+            ViewItem::Text("hello <b>".into()),
+        ];
+        for item in &items {
+            draw_item(&doc, &out, item);
+        }
+        let text = out.text_content().unwrap();
+        assert!(text.contains("T: 2.5 N"), "{text}");
+        assert!(text.contains("R [dimensionless]"), "{text}");
+        assert_eq!(out.query_selector_all("td.flagged").unwrap().length(), 1);
+        assert!(text.contains("-1 ‡ (differs)"), "{text}");
+        assert!(text.contains("✗ fails: RᵀR = I (max 0.3)"), "{text}");
+        assert!(text.contains("hello <b>"), "text, not HTML: {text}");
+        assert!(out.query_selector("b").unwrap().is_none());
+        let plot = out
+            .query_selector("canvas[aria-label^='speed']")
+            .unwrap()
+            .unwrap();
+        let label = plot.get_attribute("aria-label").unwrap();
+        assert!(label.contains("v ends at 1.5 m/s"), "{label}");
+        let svg = out.query_selector("svg[role='img']").unwrap().unwrap();
+        assert!(svg.text_content().unwrap().contains("M1 ↺"));
+        let scene = out
+            .query_selector("canvas[aria-label^='pose']")
+            .unwrap()
+            .unwrap();
+        assert!(
+            scene
+                .get_attribute("aria-label")
+                .unwrap()
+                .contains("2D projection")
+        );
+        out.remove();
+    }
+
+    #[wasm_bindgen_test]
+    fn a_mounted_widget_recomputes_on_input_and_reports_bad_values() {
+        let doc = document();
+        let holder = fresh(&doc);
+        holder.set_id("widget-test-0");
+        holder
+            .set_attribute("data-widget", "rotation-matrix")
+            .unwrap();
+        holder.set_attribute("data-params", "theta=20").unwrap();
+        mount(&doc, &holder);
+        assert!(holder.class_list().contains("mounted"));
+        let output = || {
+            holder
+                .query_selector(".widget-output")
+                .unwrap()
+                .unwrap()
+                .text_content()
+                .unwrap()
+        };
+        let before = output();
+        assert!(!before.is_empty());
+        let field: HtmlInputElement = doc
+            .get_element_by_id("widget-test-0-theta")
+            .unwrap()
+            .dyn_into()
+            .unwrap();
+        assert_eq!(field.value(), "20");
+        field.set_value("-45");
+        field.dispatch_event(&Event::new("input").unwrap()).unwrap();
+        let after = output();
+        assert_ne!(after, before, "the output did not follow the input");
+        let error = || {
+            holder
+                .query_selector(".widget-error")
+                .unwrap()
+                .unwrap()
+                .text_content()
+                .unwrap_or_default()
+        };
+        assert_eq!(error(), "");
+        field.set_value("400");
+        field.dispatch_event(&Event::new("input").unwrap()).unwrap();
+        assert!(error().contains("theta"), "{}", error());
+        assert_eq!(output(), after, "the last good output stays");
+        holder.remove();
+    }
+}
