@@ -6,7 +6,9 @@
 //! renderer and the pure parts of the shell compile everywhere so that they
 //! are tested natively too.
 
+pub mod live;
 pub mod persist;
+pub mod plotview;
 pub mod render;
 pub mod route;
 

@@ -1,0 +1,227 @@
+//! The geometry of the simulator's live plots: the time window and its zoom,
+//! "nice" axis ticks, the value range of the decimated columns, and the
+//! pixel mapping. Pure and tested natively; `app::sim::plots` draws with it.
+
+/// The shortest time window a plot zooms to [s] (default 0.2).
+pub const MIN_SPAN_S: f64 = 0.2;
+/// The longest time window a plot zooms to [s] (default 30, the ring's length).
+pub const MAX_SPAN_S: f64 = 30.0;
+
+/// The time axis of every plot: a span ending at the newest sample while
+/// running; paused, the same span stays still for inspection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeWindow {
+    span_s: f64,
+}
+
+impl Default for TimeWindow {
+    /// A 5 s window.
+    fn default() -> Self {
+        Self { span_s: 5.0 }
+    }
+}
+
+impl TimeWindow {
+    /// The window's length [s].
+    pub fn span_s(&self) -> f64 {
+        self.span_s
+    }
+
+    /// Multiply the span by `factor` (> 1 zooms out), within
+    /// [`MIN_SPAN_S`]–[`MAX_SPAN_S`]; a non-finite or non-positive factor is
+    /// ignored.
+    pub fn zoom(&mut self, factor: f64) {
+        if factor.is_finite() && factor > 0.0 {
+            self.span_s = (self.span_s * factor).clamp(MIN_SPAN_S, MAX_SPAN_S);
+        }
+    }
+
+    /// The shown interval `(t0_s, t1_s)` when the newest sample is at
+    /// `newest_s` [s]: the span ending there, but never before t = 0.
+    pub fn range(&self, newest_s: f64) -> (f64, f64) {
+        let t1 = if newest_s.is_finite() {
+            newest_s.max(self.span_s)
+        } else {
+            self.span_s
+        };
+        (t1 - self.span_s, t1)
+    }
+}
+
+/// Ticks at 1, 2 or 5 × 10^k covering `[lo, hi]`, at most about `max_ticks`.
+/// Empty for a non-finite or empty range.
+pub fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo || max_ticks == 0 {
+        return Vec::new();
+    }
+    let step = nice_step((hi - lo) / max_ticks as f64);
+    // A relative tolerance so that 0.3 / 0.1 = 2.999… still ends at 0.3.
+    let first = (lo / step - 1e-9).ceil() as i64;
+    let last = (hi / step + 1e-9).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// The 1-2-5 step at or above `raw` (> 0).
+pub fn nice_step(raw: f64) -> f64 {
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1.0;
+    }
+    let mag = 10f64.powf(raw.log10().floor());
+    let norm = raw / mag;
+    let m = if norm <= 1.0 {
+        1.0
+    } else if norm <= 2.0 {
+        2.0
+    } else if norm <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    m * mag
+}
+
+/// A tick label with as many decimals as the tick step needs.
+pub fn tick_label(value: f64, step: f64) -> String {
+    let decimals = if step.is_finite() && step > 0.0 && step < 1.0 {
+        (-step.log10()).ceil().clamp(0.0, 6.0) as usize
+    } else {
+        0
+    };
+    let v = if value.abs() < step * 1e-6 {
+        0.0
+    } else {
+        value
+    };
+    format!("{v:.decimals$}")
+}
+
+/// The value range covering every column's (min, max), padded by 5 % and at
+/// least `min_span` wide (so a flat line sits mid-plot); `None` if no
+/// column holds data.
+pub fn value_range<'a>(
+    columns: impl IntoIterator<Item = &'a Option<(f64, f64)>>,
+    min_span: f64,
+) -> Option<(f64, f64)> {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for (a, b) in columns.into_iter().flatten() {
+        if a.is_finite() && b.is_finite() {
+            lo = lo.min(*a);
+            hi = hi.max(*b);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let min_span = if min_span.is_finite() && min_span > 0.0 {
+        min_span
+    } else {
+        1e-9
+    };
+    if hi - lo < min_span {
+        let mid = 0.5 * (hi + lo);
+        lo = mid - 0.5 * min_span;
+        hi = mid + 0.5 * min_span;
+    }
+    let pad = 0.05 * (hi - lo);
+    Some((lo - pad, hi + pad))
+}
+
+/// A linear map from data values to pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis {
+    /// Data value at `px0`.
+    pub v0: f64,
+    /// Data value at `px1`.
+    pub v1: f64,
+    /// Pixel of `v0`.
+    pub px0: f64,
+    /// Pixel of `v1`.
+    pub px1: f64,
+}
+
+impl Axis {
+    /// The pixel of `v`.
+    pub fn to_px(&self, v: f64) -> f64 {
+        let span = self.v1 - self.v0;
+        if span == 0.0 {
+            return self.px0;
+        }
+        self.px0 + (v - self.v0) / span * (self.px1 - self.px0)
+    }
+
+    /// The value at pixel `px`.
+    pub fn to_value(&self, px: f64) -> f64 {
+        let span = self.px1 - self.px0;
+        if span == 0.0 {
+            return self.v0;
+        }
+        self.v0 + (px - self.px0) / span * (self.v1 - self.v0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_1_2_5() {
+        assert_eq!(nice_ticks(0.0, 5.0, 5), vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(nice_ticks(-9.0, 11.0, 4), vec![-5.0, 0.0, 5.0, 10.0]);
+        let t = nice_ticks(0.0, 0.3, 3);
+        assert_eq!(t.len(), 4);
+        assert!((t[1] - 0.1).abs() < 1e-12);
+        assert!(nice_ticks(1.0, 1.0, 5).is_empty());
+        assert!(nice_ticks(f64::NAN, 1.0, 5).is_empty());
+        assert_eq!(nice_step(0.0), 1.0);
+        assert_eq!(nice_step(3.0), 5.0);
+        assert_eq!(nice_step(0.011), 0.02);
+    }
+
+    #[test]
+    fn tick_labels_have_the_needed_decimals() {
+        assert_eq!(tick_label(2.0, 1.0), "2");
+        assert_eq!(tick_label(0.2, 0.1), "0.2");
+        assert_eq!(tick_label(0.05, 0.05), "0.05");
+        assert_eq!(tick_label(-1e-17, 0.1), "0.0");
+    }
+
+    #[test]
+    fn value_range_pads_and_skips_gaps() {
+        let cols = vec![None, Some((1.0, 2.0)), Some((0.0, 3.0)), None];
+        let (lo, hi) = value_range(&cols, 0.1).expect("data");
+        assert!((lo + 0.15).abs() < 1e-12 && (hi - 3.15).abs() < 1e-12);
+        let flat = vec![Some((5.0, 5.0))];
+        let (lo, hi) = value_range(&flat, 2.0).expect("data");
+        assert!((lo - 3.9).abs() < 1e-12 && (hi - 6.1).abs() < 1e-12);
+        assert_eq!(value_range(&[None, None], 1.0), None);
+        assert_eq!(value_range(&[Some((f64::NAN, 1.0))], 1.0), None);
+    }
+
+    #[test]
+    fn window_zooms_within_limits_and_starts_at_zero() {
+        let mut w = TimeWindow::default();
+        assert_eq!(w.range(1.0), (0.0, 5.0));
+        assert_eq!(w.range(12.0), (7.0, 12.0));
+        w.zoom(0.5);
+        assert_eq!(w.span_s(), 2.5);
+        w.zoom(1e6);
+        assert_eq!(w.span_s(), MAX_SPAN_S);
+        w.zoom(1e-9);
+        assert_eq!(w.span_s(), MIN_SPAN_S);
+        w.zoom(f64::NAN);
+        assert_eq!(w.span_s(), MIN_SPAN_S);
+    }
+
+    #[test]
+    fn axis_maps_both_ways() {
+        let a = Axis {
+            v0: 0.0,
+            v1: 10.0,
+            px0: 100.0,
+            px1: 0.0,
+        };
+        assert_eq!(a.to_px(5.0), 50.0);
+        assert_eq!(a.to_value(25.0), 7.5);
+    }
+}
