@@ -11,6 +11,7 @@ pub mod persist;
 pub mod plotview;
 pub mod render;
 pub mod route;
+pub mod simview;
 
 #[cfg(target_arch = "wasm32")]
 mod app;
