@@ -1,10 +1,11 @@
 //! The browser app: a thin shell that wires the DOM of `index.html` to the
-//! router, the status line and the 3D view. Nothing here may panic on input:
+//! router, the status line, the Simulator page and the 3D view. Nothing here may panic on input:
 //! missing elements and failed APIs degrade to a message.
 
 mod bench;
 mod dom;
 mod router;
+mod sim;
 mod view3d;
 
 use wasm_bindgen::prelude::*;
@@ -28,6 +29,7 @@ pub fn start() {
         &format!("QuadLab v{}", quadlab_core::VERSION),
     );
     router::install(&document);
+    sim::start(&document);
     view3d::start(&document);
 }
 

@@ -1,6 +1,11 @@
 //! The Simulator's 3D view: GPU start-up with a clear message when it cannot
 //! start, a continuous render loop, canvas sizing (CSS size × device-pixel
 //! ratio), and camera input from mouse, touch and keyboard.
+//!
+//! The view draws the scene the simulator page last handed to [`show`]
+//! (the live session's state and motor layout); until then, a hover. The
+//! simulation runs in its own frame loop (`sim`), so it also runs when no
+//! graphics backend starts.
 
 use super::{dom, router};
 use crate::persist;
@@ -73,6 +78,15 @@ fn shown_state() -> State {
 thread_local! {
     /// The running view, for [`view3d_read_back`].
     static CURRENT: RefCell<Option<Rc<RefCell<View>>>> = const { RefCell::new(None) };
+    /// The scene the simulator wants drawn next (see [`show`]).
+    static LIVE_SCENE: RefCell<Option<SceneInput>> = const { RefCell::new(None) };
+}
+
+/// Draw `scene` from the next frame on (the simulator calls this once per
+/// animation frame with the live state). Also used by a view that starts
+/// later or restarts after a lost device.
+pub fn show(scene: SceneInput) {
+    LIVE_SCENE.with(|c| *c.borrow_mut() = Some(scene));
 }
 
 /// Render the 3D view's current scene once more, offscreen on the same
@@ -153,7 +167,9 @@ async fn run(
     let view = Rc::new(RefCell::new(View {
         gpu,
         renderer,
-        scene: SceneInput::new(shown_state()),
+        scene: LIVE_SCENE
+            .with(|c| *c.borrow())
+            .unwrap_or_else(|| SceneInput::new(shown_state())),
         last_time_ms: None,
         frames: 0,
         saved_camera: None,
@@ -247,6 +263,9 @@ fn frame(
     if (width, height) != view.gpu.size() {
         view.gpu.resize(width, height);
         view.renderer.resize(&view.gpu.device, width, height);
+    }
+    if let Some(scene) = LIVE_SCENE.with(|c| *c.borrow()) {
+        view.scene = scene;
     }
     let cam = *camera.borrow();
     if view.saved_camera != Some(cam) {

@@ -1,0 +1,818 @@
+//! The Simulator page (`#/sim`): the live loop that steps a
+//! `quadlab_lab::session::Session` at its fixed dt (through
+//! [`crate::live::LiveClock`]), feeds the 3D view and the live plots, and
+//! wires the toolbar, the set-up panels, the permalink in the hash, the
+//! keyboard and the exports. Nothing is computed here: the set-up, the run
+//! and its CSV come from `quadlab-lab`, the physics from `quadlab-core`.
+
+mod diagram;
+mod panels;
+mod plots;
+
+use super::{dom, router, view3d};
+use crate::live::LiveClock;
+use crate::plotview::TimeWindow;
+use crate::render::{RotorLayout, SceneInput};
+use crate::route::Route;
+use crate::simview::{self, KeyAction};
+use quadlab_lab::session::Session;
+use quadlab_lab::setup::Setup;
+use std::cell::RefCell;
+use std::rc::Rc;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::*;
+use web_sys::{
+    Document, Element, HtmlDialogElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
+    KeyboardEvent,
+};
+
+/// Wall-time budget of the physics steps in one frame [ms]: beyond it the
+/// frame stops stepping (the clock drops the rest) so the page stays responsive.
+const STEP_BUDGET_MS: f64 = 8.0;
+
+/// How often the text readouts are refreshed [ms].
+const TEXT_PERIOD_MS: f64 = 100.0;
+
+/// The page's state, shared by the frame loop, the listeners and the test hooks.
+pub(super) struct Page {
+    doc: Document,
+    setup: Setup,
+    /// The running session; `None` when the set-up could not start (the
+    /// banner says why).
+    session: Option<Session>,
+    /// Why the last start failed.
+    start_error: Option<String>,
+    clock: LiveClock,
+    window: TimeWindow,
+    plots: Vec<plots::Plot>,
+    fields: Vec<panels::FieldView>,
+    last_frame_ms: Option<f64>,
+    last_text_ms: f64,
+    /// The plots need a redraw.
+    dirty: bool,
+    /// Simulated time the catch-up cap dropped in the last second [s].
+    dropped_s: f64,
+    /// Frames drawn (for the tests and the benchmark).
+    frames: u64,
+}
+
+thread_local! {
+    /// The page, for the test hooks.
+    static PAGE: RefCell<Option<Rc<RefCell<Page>>>> = const { RefCell::new(None) };
+}
+
+/// Start the Simulator page, if the document has it.
+pub fn start(document: &Document) {
+    let (Some(plots_box), Some(panels_box)) = (
+        document.get_element_by_id("sim-plots"),
+        document.get_element_by_id("sim-panels"),
+    ) else {
+        return;
+    };
+    let (setup, messages) = initial_setup();
+    let page = Rc::new(RefCell::new(Page {
+        doc: document.clone(),
+        setup,
+        session: None,
+        start_error: None,
+        clock: LiveClock::default(),
+        window: TimeWindow::default(),
+        plots: plots::build(document, &plots_box),
+        fields: panels::build(document, &panels_box),
+        last_frame_ms: None,
+        last_text_ms: f64::NEG_INFINITY,
+        dirty: true,
+        dropped_s: 0.0,
+        frames: 0,
+    }));
+    PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
+    {
+        let mut p = page.borrow_mut();
+        p.restart();
+        p.refresh_fields();
+        if router::current() == Route::Sim {
+            p.write_hash();
+        }
+        p.show_link_messages(&messages);
+    }
+    plots::install_input(&page);
+    panels::install_input(&page);
+    install_toolbar(&page);
+    install_keys(&page);
+    install_hash(&page);
+    run_loop(page);
+}
+
+/// The set-up of the page's hash, and what it rejected.
+fn initial_setup() -> (Setup, Vec<String>) {
+    let hash = dom::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
+    match simview::hash_query(&hash) {
+        Some(query) => Setup::from_query(query),
+        None => (Setup::default(), Vec::new()),
+    }
+}
+
+impl Page {
+    /// Start the set-up's run from t = 0 (reset, or after a change).
+    fn restart(&mut self) {
+        match Session::start(&self.setup) {
+            Ok(session) => self.install(session),
+            Err(e) => {
+                self.session = None;
+                self.start_error = Some(e);
+                self.update_text(true);
+            }
+        }
+    }
+
+    /// Make `session` the live run.
+    fn install(&mut self, session: Session) {
+        self.session = Some(session);
+        self.start_error = None;
+        self.clock.clear();
+        for plot in &mut self.plots {
+            plot.clear();
+        }
+        self.record();
+        if let Some(s) = &self.session {
+            diagram::draw(&self.doc, s.layout());
+            panels::show_tuning(&self.doc, s);
+            for plot in &mut self.plots {
+                plot.set_available(s.compared_model().is_some());
+            }
+        }
+        self.dirty = true;
+        self.update_text(true);
+        self.show_scene();
+    }
+
+    /// Try setting field `key` to `text`: the set-up and a session must both
+    /// accept it; otherwise nothing changes and the error is returned.
+    fn apply(&mut self, key: &str, text: &str) -> Result<(), String> {
+        let mut next = self.setup.clone();
+        next.set(key, text)?;
+        let session = Session::start(&next)?;
+        self.setup = next;
+        self.install(session);
+        self.write_hash();
+        self.refresh_fields();
+        Ok(())
+    }
+
+    /// Replace the set-up as a whole (a loaded file or a pasted link).
+    fn replace_setup(&mut self, setup: Setup) -> Result<(), String> {
+        let session = Session::start(&setup)?;
+        self.setup = setup;
+        self.install(session);
+        self.write_hash();
+        self.refresh_fields();
+        Ok(())
+    }
+
+    fn refresh_fields(&self) {
+        panels::refresh(&self.fields, &self.setup);
+    }
+
+    /// Put the set-up into the hash (`#/sim?…`) without a history entry.
+    fn write_hash(&self) {
+        let Some(window) = dom::window() else {
+            return;
+        };
+        let hash = simview::sim_hash(&self.setup.to_query());
+        if let Ok(history) = window.history() {
+            let _ = history.replace_state_with_url(&JsValue::NULL, "", Some(&hash));
+        }
+    }
+
+    /// Report what a permalink's loading rejected.
+    fn show_link_messages(&self, messages: &[String]) {
+        if messages.is_empty() {
+            return;
+        }
+        let mut text = String::from("This link's set-up could not be loaded as it stands:");
+        for m in messages {
+            text.push_str("\n• ");
+            text.push_str(m);
+        }
+        text.push_str("\nEverything else in the link was applied.");
+        notice(&self.doc, &text);
+    }
+
+    /// Record the session's current sample into the plots.
+    fn record(&mut self) {
+        let Some(session) = &self.session else {
+            return;
+        };
+        let sample = session.sample();
+        for plot in &mut self.plots {
+            plot.push(&sample);
+        }
+    }
+
+    /// Run up to `steps` physics steps within the wall-time budget; returns
+    /// how many ran.
+    fn step(&mut self, steps: u32, budget_ms: f64) -> u32 {
+        let perf = dom::window().and_then(|w| w.performance());
+        let t0 = perf.as_ref().map(|p| p.now()).unwrap_or(0.0);
+        let mut ran = 0;
+        while ran < steps {
+            let Some(session) = &mut self.session else {
+                break;
+            };
+            if !session.step() {
+                break;
+            }
+            ran += 1;
+            self.record();
+            if ran % 32 == 0
+                && let Some(p) = &perf
+                && p.now() - t0 > budget_ms
+            {
+                break;
+            }
+        }
+        if ran > 0 {
+            self.dirty = true;
+        }
+        ran
+    }
+
+    /// Hand the live state to the 3D view.
+    fn show_scene(&self) {
+        if let Some(s) = &self.session {
+            let mut scene = SceneInput::new(s.state());
+            scene.layout = RotorLayout::from(s.layout());
+            view3d::show(scene);
+        }
+    }
+
+    /// One animation frame.
+    fn frame(&mut self, time_ms: f64) {
+        let frame_dt_s = self
+            .last_frame_ms
+            .map(|last| (time_ms - last) / 1000.0)
+            .unwrap_or(0.0);
+        self.last_frame_ms = Some(time_ms);
+        if let Some(dt_s) = self.session.as_ref().map(Session::dt_s) {
+            let wanted = self.clock.advance(frame_dt_s, dt_s);
+            let ran = self.step(wanted.steps, STEP_BUDGET_MS);
+            let behind = f64::from(wanted.steps - ran) * dt_s + wanted.dropped_s;
+            // A leaky sum: "slowed" shows while the page drops time.
+            self.dropped_s = self.dropped_s * (1.0 - frame_dt_s.clamp(0.0, 1.0)) + behind;
+        }
+        self.show_scene();
+        if self.dirty {
+            let span = self.window;
+            for plot in &mut self.plots {
+                plot.draw(&span);
+            }
+            self.dirty = false;
+        }
+        self.frames += 1;
+        if time_ms - self.last_text_ms >= TEXT_PERIOD_MS {
+            self.last_text_ms = time_ms;
+            self.update_text(false);
+        }
+    }
+
+    /// The clock, the readout, the banner and the measured step metrics.
+    fn update_text(&mut self, force: bool) {
+        let doc = &self.doc;
+        let Some(session) = &self.session else {
+            dom::set_text(doc, "sim-clock", "t = – s");
+            let why = self.start_error.clone().unwrap_or_default();
+            banner(
+                doc,
+                Some(&format!(
+                    "This set-up cannot run: {why}\nChange the set-up, or pick a scenario."
+                )),
+            );
+            return;
+        };
+        let mut clock = format!(
+            "t = {} / {}",
+            simview::fmt_unit(session.time_s(), 3, "s"),
+            simview::fmt_unit(session.duration_s(), 1, "s")
+        );
+        if session.stop().is_some() {
+            clock.push_str(" (stopped)");
+        } else if session.done() {
+            clock.push_str(" (done)");
+        } else if self.clock.paused() {
+            clock.push_str(" (paused)");
+        } else if self.dropped_s > 0.01 {
+            clock.push_str(" (slowed: this computer cannot keep up at this speed)");
+        }
+        dom::set_text(doc, "sim-clock", &clock);
+        let sample = session.sample();
+        let deg = |x: f64| simview::fmt_unit(x.to_degrees(), 2, "°");
+        let e = sample.state.euler;
+        let cmp = sample.compare.map(|c| c.euler);
+        for (i, name) in ["phi", "theta", "psi"].iter().enumerate() {
+            dom::set_text(doc, &format!("sim-ro-{name}-true"), &deg(e[i]));
+            dom::set_text(
+                doc,
+                &format!("sim-ro-{name}-est"),
+                &deg(sample.euler_est_rad[i]),
+            );
+            dom::set_text(
+                doc,
+                &format!("sim-ro-{name}-ref"),
+                &deg(sample.euler_ref_rad[i]),
+            );
+            dom::set_text(
+                doc,
+                &format!("sim-ro-{name}-cmp"),
+                &cmp.map(|c| deg(c[i])).unwrap_or_else(|| "–".to_owned()),
+            );
+        }
+        let mut extra = format!(
+            "Model: {}. Altitude {} (reference {}). Thrust per rotor: {}.",
+            simview::model_label(session.model().name()),
+            simview::fmt_unit(sample.state.position.z, 3, "m"),
+            simview::fmt_unit(sample.z_ref_m, 3, "m"),
+            sample
+                .thrust_n
+                .iter()
+                .map(|t| simview::fmt_unit(*t, 2, "N"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if let (Some(kind), Some(r), Some(rm)) = (
+            session.compared_model(),
+            sample.residual_rad,
+            sample.residual_m,
+        ) {
+            extra.push_str(&format!(
+                " Compared with {}: residual {} in attitude, {} in position.",
+                simview::model_label(kind.name()),
+                simview::fmt_unit(r.to_degrees(), 6, "°"),
+                simview::fmt_unit(rm, 6, "m")
+            ));
+        }
+        dom::set_text(doc, "sim-readout-extra", &extra);
+        let mut stop = None;
+        if let Some(why) = session.stop() {
+            stop = Some(format!(
+                "The run stopped at t = {}: {why}\nThe plots keep the data up to that moment. Change the set-up, or press Reset (R).",
+                simview::fmt_unit(session.time_s(), 3, "s")
+            ));
+        }
+        if let Some(why) = session.compare_stop() {
+            let line = format!(
+                "The compared model ({}) stopped: {why}. The primary run goes on.",
+                simview::model_label(session.compared_model().map(|k| k.name()).unwrap_or(""))
+            );
+            stop = Some(match stop {
+                Some(s) => format!("{s}\n{line}"),
+                None => line,
+            });
+        }
+        banner(doc, stop.as_deref());
+        if force || session.measured().is_some() {
+            panels::show_measured(doc, session);
+        }
+    }
+
+    fn set_paused(&mut self, paused: bool) {
+        self.clock.set_paused(paused);
+        if let Some(b) = self.doc.get_element_by_id("sim-pause") {
+            b.set_text_content(Some(if paused { "Resume" } else { "Pause" }));
+            let _ = b.set_attribute("aria-pressed", if paused { "true" } else { "false" });
+        }
+        self.update_text(false);
+    }
+
+    fn reset(&mut self) {
+        self.restart();
+    }
+
+    fn nudge(&mut self, droll_rad: f64, dpitch_rad: f64) {
+        if let Some(s) = &mut self.session
+            && let Err(e) = s.nudge_reference(droll_rad, dpitch_rad)
+        {
+            notice(&self.doc, &e);
+        }
+    }
+
+    fn push(&mut self) {
+        let (torque_nm, duration_s) = self.setup.push();
+        let result = match &mut self.session {
+            Some(s) => s.push([torque_nm, 0.0, 0.0], duration_s),
+            None => Err("push: no run to push".to_owned()),
+        };
+        dom::set_text(
+            &self.doc,
+            "sim-push-error",
+            result.as_ref().err().map(String::as_str).unwrap_or(""),
+        );
+    }
+
+    fn auto_tune(&mut self) {
+        let mut next = self.setup.clone();
+        let mut result = Ok(());
+        for axis in ["roll", "pitch", "yaw", "altitude"] {
+            if let Err(e) = next.set(&format!("{axis}_kp"), "") {
+                result = Err(e);
+                break;
+            }
+        }
+        let result = result.and_then(|()| self.replace_setup(next));
+        dom::set_text(
+            &self.doc,
+            "sim-tune-error",
+            result.as_ref().err().map(String::as_str).unwrap_or(""),
+        );
+    }
+}
+
+/// Show (`Some`) or hide the notice line (link messages, load errors, …).
+fn notice(doc: &Document, text: &str) {
+    if let Some(el) = dom::by_id::<HtmlElement>(doc, "sim-notice") {
+        el.set_text_content(Some(text));
+        el.set_hidden(text.is_empty());
+    }
+}
+
+/// Show (`Some`) or hide the divergence banner; only touches the DOM on change.
+fn banner(doc: &Document, text: Option<&str>) {
+    let Some(el) = dom::by_id::<HtmlElement>(doc, "sim-banner") else {
+        return;
+    };
+    let text = text.unwrap_or("");
+    if el.text_content().as_deref() != Some(text) {
+        el.set_text_content(Some(text));
+    }
+    if el.hidden() != text.is_empty() {
+        el.set_hidden(text.is_empty());
+    }
+}
+
+/// The frame loop: one [`Page::frame`] per animation frame while the
+/// simulator is shown.
+fn run_loop(page: Rc<RefCell<Page>>) {
+    type FrameCallback = Closure<dyn FnMut(f64)>;
+    let slot: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
+    let slot2 = slot.clone();
+    *slot.borrow_mut() = Some(Closure::new(move |time_ms: f64| {
+        if let Ok(mut p) = page.try_borrow_mut() {
+            if router::current() == Route::Sim {
+                p.frame(time_ms);
+            } else {
+                p.last_frame_ms = None;
+            }
+        }
+        if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
+            let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
+        }
+    }));
+    if let (Some(window), Some(cb)) = (dom::window(), slot.borrow().as_ref()) {
+        let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
+    }
+}
+
+/// Call `f` on the page when the element `id` is clicked.
+fn on_click(page: &Rc<RefCell<Page>>, id: &str, f: impl Fn(&mut Page) + 'static) {
+    let Some(el) = page.borrow().doc.get_element_by_id(id) else {
+        return;
+    };
+    let page = page.clone();
+    dom::listen(&el, "click", move |_: web_sys::Event| {
+        if let Ok(mut p) = page.try_borrow_mut() {
+            f(&mut p);
+        }
+    });
+}
+
+fn install_toolbar(page: &Rc<RefCell<Page>>) {
+    on_click(page, "sim-pause", |p| {
+        let paused = !p.clock.paused();
+        p.set_paused(paused);
+    });
+    on_click(page, "sim-step", |p| {
+        p.set_paused(true);
+        p.clock.single_step();
+    });
+    on_click(page, "sim-reset", Page::reset);
+    on_click(page, "sim-push", Page::push);
+    on_click(page, "sim-tune", Page::auto_tune);
+    on_click(page, "sim-zoom-in", |p| {
+        p.window.zoom(0.5);
+        p.dirty = true;
+        show_span(p);
+    });
+    on_click(page, "sim-zoom-out", |p| {
+        p.window.zoom(2.0);
+        p.dirty = true;
+        show_span(p);
+    });
+    on_click(page, "sim-csv", |p| {
+        let Some(s) = &p.session else {
+            notice(&p.doc, "There is no run to export.");
+            return;
+        };
+        let name = format!("{}.csv", simview::file_stem(p.setup.scenario()));
+        if let Err(e) = download_text(&p.doc, &name, "text/csv", s.csv()) {
+            notice(&p.doc, &format!("The CSV could not be saved: {e}"));
+        }
+    });
+    on_click(page, "sim-save", |p| match p.setup.scenario_toml() {
+        Ok(text) => {
+            let name = format!("{}.toml", simview::file_stem(p.setup.scenario()));
+            if let Err(e) = download_text(&p.doc, &name, "application/toml", &text) {
+                notice(&p.doc, &format!("The scenario could not be saved: {e}"));
+            }
+        }
+        Err(e) => notice(&p.doc, &format!("The set-up is not a valid scenario: {e}")),
+    });
+    on_click(page, "sim-copy-link", |p| copy_link(&p.doc));
+    on_click(page, "sim-keys", |p| show_keys(&p.doc));
+    if let Some(select) = dom::by_id::<HtmlSelectElement>(&page.borrow().doc, "sim-speed") {
+        let page = page.clone();
+        let s2 = select.clone();
+        dom::listen(&select, "change", move |_: web_sys::Event| {
+            let speed: f64 = s2.value().parse().unwrap_or(1.0);
+            if let Ok(mut p) = page.try_borrow_mut() {
+                p.clock.set_speed(speed);
+            }
+        });
+    }
+    if let Some(input) = dom::by_id::<HtmlInputElement>(&page.borrow().doc, "sim-load") {
+        let page = page.clone();
+        let i2 = input.clone();
+        dom::listen(&input, "change", move |_: web_sys::Event| {
+            let Some(file) = i2.files().and_then(|f| f.get(0)) else {
+                return;
+            };
+            let name = file.name();
+            let page = page.clone();
+            let i3 = i2.clone();
+            wasm_bindgen_futures::spawn_local(async move {
+                let text = wasm_bindgen_futures::JsFuture::from(file.text()).await;
+                i3.set_value(""); // loading the same file again fires `change` again
+                let Ok(mut p) = page.try_borrow_mut() else {
+                    return;
+                };
+                let text = match text.ok().and_then(|t| t.as_string()) {
+                    Some(t) => t,
+                    None => {
+                        notice(&p.doc, "The file could not be read as text.");
+                        return;
+                    }
+                };
+                let mut next = p.setup.clone();
+                let result = next
+                    .load_scenario_file(&name, &text)
+                    .and_then(|()| p.replace_setup(next));
+                match result {
+                    Ok(()) => notice(&p.doc, &format!("Loaded the scenario file “{name}”.")),
+                    Err(e) => notice(
+                        &p.doc,
+                        &format!("The scenario file was not loaded (the set-up is unchanged): {e}"),
+                    ),
+                }
+            });
+        });
+    }
+}
+
+fn show_span(p: &Page) {
+    dom::set_text(
+        &p.doc,
+        "sim-span",
+        &format!("window {}", simview::fmt_unit(p.window.span_s(), 1, "s")),
+    );
+}
+
+fn show_keys(doc: &Document) {
+    if let Some(dialog) = dom::by_id::<HtmlDialogElement>(doc, "sim-keys-dialog")
+        && !dialog.open()
+    {
+        let _ = dialog.show_modal();
+    }
+}
+
+/// Whether a key event belongs to a control (typing, choosing, pressing).
+fn in_control(e: &KeyboardEvent) -> bool {
+    let Some(target) = e.target().and_then(|t| t.dyn_into::<Element>().ok()) else {
+        return false;
+    };
+    matches!(
+        target.tag_name().to_ascii_lowercase().as_str(),
+        "input" | "select" | "textarea" | "button" | "a" | "summary" | "canvas" | "dialog"
+    )
+}
+
+fn install_keys(page: &Rc<RefCell<Page>>) {
+    let doc = page.borrow().doc.clone();
+    let page = page.clone();
+    dom::listen(&doc, "keydown", move |e: KeyboardEvent| {
+        if e.ctrl_key() || e.meta_key() || e.alt_key() || e.default_prevented() {
+            return;
+        }
+        if router::current() != Route::Sim || in_control(&e) {
+            return;
+        }
+        let Some(action) = simview::key_action(&e.key()) else {
+            return;
+        };
+        let Ok(mut p) = page.try_borrow_mut() else {
+            return;
+        };
+        e.prevent_default();
+        match action {
+            KeyAction::TogglePause => {
+                let paused = !p.clock.paused();
+                p.set_paused(paused);
+            }
+            KeyAction::Reset => p.reset(),
+            KeyAction::Nudge {
+                droll_rad,
+                dpitch_rad,
+            } => p.nudge(droll_rad, dpitch_rad),
+            KeyAction::ShowKeys => show_keys(&p.doc),
+        }
+    });
+}
+
+/// Follow hash changes: a pasted link loads its set-up; the plain `#/sim`
+/// (the header link) gets the current set-up's query back.
+fn install_hash(page: &Rc<RefCell<Page>>) {
+    let Some(window) = dom::window() else {
+        return;
+    };
+    let page = page.clone();
+    dom::listen(&window, "hashchange", move |_: web_sys::HashChangeEvent| {
+        if router::current() != Route::Sim {
+            return;
+        }
+        let hash = dom::window()
+            .and_then(|w| w.location().hash().ok())
+            .unwrap_or_default();
+        let Ok(mut p) = page.try_borrow_mut() else {
+            return;
+        };
+        match simview::hash_query(&hash) {
+            Some(query) if query != p.setup.to_query() => {
+                let (setup, messages) = Setup::from_query(query);
+                if let Err(e) = p.replace_setup(setup) {
+                    notice(&p.doc, &format!("This link's set-up cannot run: {e}"));
+                    p.write_hash();
+                } else {
+                    notice(&p.doc, "");
+                    p.show_link_messages(&messages);
+                }
+            }
+            Some(_) => {}
+            None => p.write_hash(),
+        }
+    });
+}
+
+/// Offer `text` as a file download named `name`.
+fn download_text(doc: &Document, name: &str, mime: &str, text: &str) -> Result<(), String> {
+    let parts = js_sys::Array::of1(&JsValue::from_str(text));
+    let bag = web_sys::BlobPropertyBag::new();
+    bag.set_type(mime);
+    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &bag)
+        .map_err(|_| "the browser refused to create the file".to_owned())?;
+    download_blob(doc, name, &blob)
+}
+
+/// Offer `blob` as a file download named `name`.
+pub(super) fn download_blob(
+    doc: &Document,
+    name: &str,
+    blob: &web_sys::Blob,
+) -> Result<(), String> {
+    let url = web_sys::Url::create_object_url_with_blob(blob)
+        .map_err(|_| "the browser refused a download URL".to_owned())?;
+    let a = doc
+        .create_element("a")
+        .ok()
+        .and_then(|a| a.dyn_into::<web_sys::HtmlAnchorElement>().ok())
+        .ok_or_else(|| "no link element".to_owned())?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    // The download has its own reference to the blob by now.
+    let _ = web_sys::Url::revoke_object_url(&url);
+    Ok(())
+}
+
+/// Copy the page's address (with the set-up in the hash) to the clipboard;
+/// where that fails, show it in a text field to copy by hand.
+fn copy_link(doc: &Document) {
+    let Some(window) = dom::window() else {
+        return;
+    };
+    let url = window.location().href().unwrap_or_default();
+    if let Some(input) = dom::by_id::<HtmlInputElement>(doc, "sim-link-text") {
+        input.set_value(&url);
+    }
+    let show_fallback = |doc: &Document| {
+        if let Some(p) = dom::by_id::<HtmlElement>(doc, "sim-link-fallback") {
+            p.set_hidden(false);
+        }
+        if let Some(input) = dom::by_id::<HtmlInputElement>(doc, "sim-link-text") {
+            let _ = input.focus();
+            input.select();
+        }
+    };
+    let clipboard = window.navigator().clipboard();
+    // `navigator.clipboard` is undefined outside secure contexts.
+    if JsValue::from(clipboard.clone()).is_undefined() {
+        show_fallback(doc);
+        notice(doc, "The clipboard is not available: copy the link below.");
+        return;
+    }
+    let promise = clipboard.write_text(&url);
+    let doc = doc.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        match wasm_bindgen_futures::JsFuture::from(promise).await {
+            Ok(_) => notice(&doc, "Link copied: it opens this exact set-up."),
+            Err(_) => {
+                show_fallback(&doc);
+                notice(
+                    &doc,
+                    "The browser refused the clipboard: copy the link below.",
+                );
+            }
+        }
+    });
+}
+
+/// The page, for a test hook.
+fn page() -> Result<Rc<RefCell<Page>>, JsValue> {
+    PAGE.with(|p| p.borrow().clone())
+        .ok_or_else(|| JsValue::from_str("the simulator page is not running"))
+}
+
+/// Test and benchmark hook: pause and run the session synchronously until
+/// its time reaches `t_s` [s] (or it ends or stops); returns the time [s].
+#[wasm_bindgen]
+pub fn sim_run_until(t_s: f64) -> Result<f64, JsValue> {
+    let page = page()?;
+    let mut p = page
+        .try_borrow_mut()
+        .map_err(|_| JsValue::from_str("the simulator is busy"))?;
+    p.set_paused(true);
+    while let Some(s) = &p.session {
+        if s.time_s() >= t_s - 1e-12 || s.done() || s.stop().is_some() {
+            break;
+        }
+        let left = ((t_s - s.time_s()) / s.dt_s()).ceil().clamp(1.0, 10_000.0);
+        if p.step(left as u32, f64::INFINITY) == 0 {
+            break;
+        }
+    }
+    p.show_scene();
+    p.update_text(true);
+    Ok(p.session.as_ref().map(Session::time_s).unwrap_or(0.0))
+}
+
+/// Test hook: the simulator's state, `{t_s, paused, done, stopped,
+/// compare_stopped, query, frames, speed}`.
+#[wasm_bindgen]
+pub fn sim_status() -> Result<js_sys::Object, JsValue> {
+    let page = page()?;
+    let p = page
+        .try_borrow()
+        .map_err(|_| JsValue::from_str("the simulator is busy"))?;
+    let out = js_sys::Object::new();
+    let set = |k: &str, v: JsValue| js_sys::Reflect::set(&out, &JsValue::from_str(k), &v);
+    let s = p.session.as_ref();
+    set(
+        "t_s",
+        s.map(|s| JsValue::from_f64(s.time_s()))
+            .unwrap_or(JsValue::NULL),
+    )?;
+    set("paused", JsValue::from_bool(p.clock.paused()))?;
+    set("done", JsValue::from_bool(s.is_some_and(Session::done)))?;
+    set(
+        "stopped",
+        s.and_then(|s| s.stop().map(JsValue::from_str))
+            .unwrap_or(JsValue::NULL),
+    )?;
+    set(
+        "compare_stopped",
+        s.and_then(|s| s.compare_stop().map(JsValue::from_str))
+            .unwrap_or(JsValue::NULL),
+    )?;
+    set("query", JsValue::from_str(&p.setup.to_query()))?;
+    set("frames", JsValue::from_f64(p.frames as f64))?;
+    set("speed", JsValue::from_f64(p.clock.speed()))?;
+    Ok(out)
+}
+
+/// Test hook: the set-up's value of field `key`, as the panel shows it.
+#[wasm_bindgen]
+pub fn sim_get(key: &str) -> Result<String, JsValue> {
+    let page = page()?;
+    let p = page
+        .try_borrow()
+        .map_err(|_| JsValue::from_str("the simulator is busy"))?;
+    Ok(p.setup.get(key))
+}

@@ -1,0 +1,380 @@
+//! The live plots: one canvas per `simview::PlotKind`, fed from a
+//! `quadlab_lab::plot::Ring` and drawn with min/max decimation per pixel
+//! column, axes with units, a hover readout, time-axis zoom (wheel) and PNG
+//! export (`canvas.toBlob`).
+
+use super::{Page, dom};
+use crate::plotview::{self, Axis, TimeWindow};
+use crate::simview::{PlotKind, fmt_unit};
+use quadlab_lab::plot::Ring;
+use quadlab_lab::session::Sample;
+use std::cell::RefCell;
+use std::rc::Rc;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::*;
+use web_sys::{
+    CanvasRenderingContext2d, Document, Element, HtmlCanvasElement, HtmlElement, MouseEvent,
+    WheelEvent,
+};
+
+/// Samples each plot keeps: 30 s at dt = 1 ms ([`plotview::MAX_SPAN_S`]).
+const RING_CAPACITY: usize = 30_000;
+
+/// Plot margins [CSS px]: left (y labels), right, top, bottom (t labels).
+const MARGIN: (f64, f64, f64, f64) = (52.0, 8.0, 8.0, 20.0);
+
+const BACKGROUND: &str = "#10151b";
+const GRID: &str = "#26303b";
+const LABEL: &str = "#9aa5b1";
+
+/// One live plot.
+pub struct Plot {
+    kind: PlotKind,
+    figure: HtmlElement,
+    canvas: HtmlCanvasElement,
+    ctx: Option<CanvasRenderingContext2d>,
+    readout: Element,
+    ring: Ring,
+    /// Whether the plot applies to the current run (the residual needs a
+    /// compared model).
+    available: bool,
+    /// The pointer's x over the canvas [CSS px], while it hovers.
+    hover_x_css: Option<f64>,
+    /// The time axis of the last drawing, for the hover readout.
+    time_axis: Option<Axis>,
+}
+
+fn el(doc: &Document, tag: &str) -> Option<Element> {
+    doc.create_element(tag).ok()
+}
+
+/// Build every plot into `container`.
+pub fn build(doc: &Document, container: &Element) -> Vec<Plot> {
+    PlotKind::ALL
+        .iter()
+        .filter_map(|kind| build_one(doc, container, *kind))
+        .collect()
+}
+
+fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot> {
+    let figure = el(doc, "figure")?.dyn_into::<HtmlElement>().ok()?;
+    figure.set_id(&format!("sim-plot-{}", kind.id()));
+    let _ = figure.set_attribute("class", "sim-plot");
+    let caption = el(doc, "figcaption")?;
+    let title = el(doc, "strong")?;
+    title.set_text_content(Some(&format!("{} [{}]", kind.title(), kind.unit())));
+    let _ = caption.append_child(&title);
+    let legend = el(doc, "span")?;
+    let _ = legend.set_attribute("class", "sim-legend");
+    for s in kind.series() {
+        let item = el(doc, "span")?;
+        let _ = item.set_attribute("style", &format!("color: {}", s.colour));
+        item.set_text_content(Some(&format!(
+            "{} {}",
+            if s.dashed { "┄" } else { "━" },
+            s.name
+        )));
+        let _ = legend.append_child(&item);
+    }
+    let _ = caption.append_child(&legend);
+    let png = el(doc, "button")?;
+    let _ = png.set_attribute("type", "button");
+    let _ = png.set_attribute("class", "sim-png");
+    let _ = png.set_attribute(
+        "aria-label",
+        &format!("Save the {} plot as PNG", kind.title()),
+    );
+    png.set_text_content(Some("PNG"));
+    let _ = caption.append_child(&png);
+    let canvas = el(doc, "canvas")?.dyn_into::<HtmlCanvasElement>().ok()?;
+    canvas.set_id(&format!("sim-canvas-{}", kind.id()));
+    let _ = canvas.set_attribute(
+        "aria-label",
+        &format!("{} plot; its values are read out below it", kind.title()),
+    );
+    let _ = canvas.set_attribute("role", "img");
+    let readout = el(doc, "output")?;
+    readout.set_id(&format!("sim-readout-{}", kind.id()));
+    let _ = figure.append_child(&caption);
+    let _ = figure.append_child(&canvas);
+    let _ = figure.append_child(&readout);
+    let _ = container.append_child(&figure);
+    let ctx = canvas
+        .get_context("2d")
+        .ok()
+        .flatten()
+        .and_then(|c| c.dyn_into::<CanvasRenderingContext2d>().ok());
+    if ctx.is_none() {
+        readout.set_text_content(Some("This browser cannot draw plots (no 2D canvas)."));
+    }
+    Some(Plot {
+        kind,
+        figure,
+        canvas,
+        ctx,
+        readout,
+        ring: Ring::new(RING_CAPACITY, kind.series().len()),
+        available: true,
+        hover_x_css: None,
+        time_axis: None,
+    })
+}
+
+impl Plot {
+    /// Forget the data (a new run).
+    pub fn clear(&mut self) {
+        self.ring.clear();
+    }
+
+    /// Record the plot's values at `sample` (non-finite values become gaps).
+    pub fn push(&mut self, sample: &Sample) {
+        if !self.available {
+            return;
+        }
+        if let Some(values) = self.kind.values(sample) {
+            self.ring.push(sample.t_s, &values);
+        }
+    }
+
+    /// Show or hide a plot that needs a compared model.
+    pub fn set_available(&mut self, compare: bool) {
+        self.available = self.kind != PlotKind::Residual || compare;
+        self.figure.set_hidden(!self.available);
+    }
+
+    /// Draw the window `window` ending at the newest sample, and the readout.
+    pub fn draw(&mut self, window: &TimeWindow) {
+        if !self.available {
+            return;
+        }
+        let Some(ctx) = &self.ctx else {
+            return;
+        };
+        let dpr = dom::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0);
+        let w_css = f64::from(self.canvas.client_width()).max(1.0);
+        let h_css = f64::from(self.canvas.client_height()).max(1.0);
+        let (w_px, h_px) = ((w_css * dpr).round() as u32, (h_css * dpr).round() as u32);
+        if self.canvas.width() != w_px || self.canvas.height() != h_px {
+            self.canvas.set_width(w_px);
+            self.canvas.set_height(h_px);
+        }
+        let _ = ctx.set_transform(dpr, 0.0, 0.0, dpr, 0.0, 0.0);
+        ctx.set_fill_style_str(BACKGROUND);
+        ctx.fill_rect(0.0, 0.0, w_css, h_css);
+        let (ml, mr, mt, mb) = MARGIN;
+        let (x0, x1, y0, y1) = (
+            ml,
+            (w_css - mr).max(ml + 1.0),
+            mt,
+            (h_css - mb).max(mt + 1.0),
+        );
+        let newest = self.ring.time_range().map(|(_, t1)| t1).unwrap_or(0.0);
+        let (t0, t1) = window.range(newest);
+        let width = (x1 - x0).round().max(1.0) as usize;
+        let columns = self.ring.columns(t0, t1, width);
+        let (v0, v1) = self
+            .kind
+            .fixed_range()
+            .or_else(|| plotview::value_range(columns.iter().flatten(), self.kind.min_span()))
+            .unwrap_or((-1.0, 1.0));
+        let tx = Axis {
+            v0: t0,
+            v1: t1,
+            px0: x0,
+            px1: x1,
+        };
+        let vy = Axis {
+            v0,
+            v1,
+            px0: y1,
+            px1: y0,
+        };
+        self.time_axis = Some(tx);
+
+        // Grid and tick labels.
+        ctx.set_line_width(1.0);
+        ctx.set_font("11px system-ui, sans-serif");
+        ctx.set_fill_style_str(LABEL);
+        ctx.set_stroke_style_str(GRID);
+        let _ = ctx.set_line_dash(&js_sys::Array::new());
+        let v_ticks = plotview::nice_ticks(v0, v1, 4);
+        let v_step = plotview::nice_step((v1 - v0) / 4.0);
+        ctx.set_text_align("right");
+        ctx.set_text_baseline("middle");
+        for v in &v_ticks {
+            let y = vy.to_px(*v).round() + 0.5;
+            ctx.begin_path();
+            ctx.move_to(x0, y);
+            ctx.line_to(x1, y);
+            ctx.stroke();
+            let _ = ctx.fill_text(&plotview::tick_label(*v, v_step), x0 - 4.0, y);
+        }
+        let t_ticks = plotview::nice_ticks(t0, t1, 6);
+        let t_step = plotview::nice_step((t1 - t0) / 6.0);
+        ctx.set_text_align("center");
+        ctx.set_text_baseline("top");
+        for t in &t_ticks {
+            let x = tx.to_px(*t).round() + 0.5;
+            ctx.begin_path();
+            ctx.move_to(x, y0);
+            ctx.line_to(x, y1);
+            ctx.stroke();
+            let _ = ctx.fill_text(&plotview::tick_label(*t, t_step), x, y1 + 3.0);
+        }
+        ctx.set_text_align("left");
+        ctx.set_text_baseline("top");
+        let _ = ctx.fill_text(&format!("[{}]", self.kind.unit()), 4.0, 2.0);
+        ctx.set_text_align("right");
+        let _ = ctx.fill_text("t [s]", w_css - 2.0, y1 + 3.0);
+
+        // The series: one vertical min–max stroke per column, joined.
+        ctx.save();
+        ctx.begin_path();
+        ctx.rect(x0, y0, x1 - x0, y1 - y0);
+        ctx.clip();
+        ctx.set_line_width(1.5);
+        let dash = js_sys::Array::of2(&JsValue::from_f64(5.0), &JsValue::from_f64(4.0));
+        for (series, cols) in self.kind.series().iter().zip(&columns) {
+            ctx.set_stroke_style_str(series.colour);
+            let _ = if series.dashed {
+                ctx.set_line_dash(&dash)
+            } else {
+                ctx.set_line_dash(&js_sys::Array::new())
+            };
+            ctx.begin_path();
+            let mut drawing = false;
+            for (c, span) in cols.iter().enumerate() {
+                let Some((lo, hi)) = span else {
+                    drawing = false;
+                    continue;
+                };
+                let x = x0 + c as f64 + 0.5;
+                let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
+                if drawing {
+                    ctx.line_to(x, ylo);
+                } else {
+                    ctx.move_to(x, ylo);
+                    drawing = true;
+                }
+                if yhi != ylo {
+                    ctx.line_to(x, yhi);
+                }
+            }
+            ctx.stroke();
+        }
+        ctx.restore();
+
+        // Hover cursor and readout.
+        let hover_t = self
+            .hover_x_css
+            .filter(|x| *x >= x0 && *x <= x1)
+            .map(|x| tx.to_value(x));
+        if let Some(t) = hover_t {
+            let x = tx.to_px(t).round() + 0.5;
+            ctx.set_stroke_style_str("#e6e9ee");
+            ctx.set_line_width(1.0);
+            let _ = ctx.set_line_dash(&js_sys::Array::new());
+            ctx.begin_path();
+            ctx.move_to(x, y0);
+            ctx.line_to(x, y1);
+            ctx.stroke();
+        }
+        self.update_readout(hover_t);
+    }
+
+    /// "t = 1.234 s · φ 9.87° · …" at the hovered time, else at the newest sample.
+    fn update_readout(&self, hover_t: Option<f64>) {
+        let (prefix, found) = match hover_t {
+            Some(t) => ("at", self.ring.at(t)),
+            None => ("now", self.ring.last()),
+        };
+        let text = match found {
+            Some((t, values)) => {
+                let mut s = format!("{prefix} t = {}", fmt_unit(t, 3, "s"));
+                for (series, v) in self.kind.series().iter().zip(values) {
+                    s.push_str(&format!(
+                        " · {} {}",
+                        series.name,
+                        fmt_unit(v, self.kind.decimals(), self.kind.unit())
+                    ));
+                }
+                s
+            }
+            None => "no data yet".to_owned(),
+        };
+        if self.readout.text_content().as_deref() != Some(text.as_str()) {
+            self.readout.set_text_content(Some(&text));
+        }
+    }
+
+    /// Save the plot as a PNG file.
+    fn save_png(&self, doc: &Document) {
+        let name = format!("quadlab-{}.png", self.kind.id());
+        let doc = doc.clone();
+        let callback = Closure::once_into_js(move |blob: JsValue| {
+            let result = blob
+                .dyn_into::<web_sys::Blob>()
+                .map_err(|_| "the browser produced no image".to_owned())
+                .and_then(|b| super::download_blob(&doc, &name, &b));
+            if let Err(e) = result {
+                super::notice(&doc, &format!("The plot could not be saved: {e}"));
+            }
+        });
+        if let Ok(f) = callback.dyn_into::<js_sys::Function>()
+            && self.canvas.to_blob(&f).is_err()
+        {
+            dom::warn("QuadLab: canvas.toBlob failed");
+        }
+    }
+}
+
+/// Hover, zoom and PNG export on every plot.
+pub fn install_input(page: &Rc<RefCell<Page>>) {
+    let targets: Vec<(usize, HtmlCanvasElement, HtmlElement)> = page
+        .borrow()
+        .plots
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (i, p.canvas.clone(), p.figure.clone()))
+        .collect();
+    for (i, canvas, figure) in targets {
+        {
+            let page = page.clone();
+            dom::listen(&canvas, "mousemove", move |e: MouseEvent| {
+                if let Ok(mut p) = page.try_borrow_mut() {
+                    p.plots[i].hover_x_css = Some(e.offset_x());
+                    p.dirty = true;
+                }
+            });
+        }
+        {
+            let page = page.clone();
+            dom::listen(&canvas, "mouseleave", move |_: MouseEvent| {
+                if let Ok(mut p) = page.try_borrow_mut() {
+                    p.plots[i].hover_x_css = None;
+                    p.dirty = true;
+                }
+            });
+        }
+        {
+            let page = page.clone();
+            dom::listen(&canvas, "wheel", move |e: WheelEvent| {
+                e.prevent_default();
+                if let Ok(mut p) = page.try_borrow_mut() {
+                    // One notch (~100 px) zooms the time axis by about 20 %.
+                    p.window.zoom((e.delta_y() * 0.002).exp());
+                    p.dirty = true;
+                    super::show_span(&p);
+                }
+            });
+        }
+        if let Ok(Some(button)) = figure.query_selector(".sim-png") {
+            let page = page.clone();
+            dom::listen(&button, "click", move |_: web_sys::Event| {
+                if let Ok(p) = page.try_borrow() {
+                    p.plots[i].save_png(&p.doc);
+                }
+            });
+        }
+    }
+}
