@@ -1,5 +1,6 @@
 // Browser benchmarks: navigation → first 3D frame, per backend, the median
-// of 3 cold loads. Prints one JSON line per figure. Usage: node bench.mjs BASE_URL
+// of 3 cold loads; the core's speed in wasm; and the live simulator's frame
+// time. Prints one JSON line per figure. Usage: node bench.mjs BASE_URL
 import { BACKENDS, launch, newPage } from './lib.mjs';
 
 const base = process.argv[2];
@@ -39,6 +40,58 @@ for (const backend of BACKENDS) {
   }
   const tune = await page.evaluate(() => window.wasmBindings.bench_autotune_ms(5));
   console.log(JSON.stringify({ name: 'autotune-4-axes-wasm', value: Math.round(tune * 10) / 10, unit: 'ms' }));
+  await context.close();
+  await browser.close();
+}
+
+// The live simulator at 1280×720: physics at dt = 1 ms in real time, the 3D
+// view and the five live plots of a run without a compared model (the fig8
+// scenario, lengthened so it runs through the whole measurement). The p95 of
+// the intervals between animation frames over 5 s, after 1 s of warm-up.
+for (const backend of BACKENDS) {
+  const browser = await launch(backend.args);
+  const { page, context } = await newPage(browser, { width: 1280, height: 720 });
+  await page.goto(`${base}/#/sim?v=1&scenario=fig8-roll-step&duration=60`);
+  await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+  await page.waitForFunction(() => window.wasmBindings?.sim_status !== undefined, null, { timeout: 60_000 });
+  const status = await page.locator('#status-backend').textContent();
+  if (!status.includes(backend.expect)) throw new Error(`expected ${backend.expect}, got '${status}'`);
+  const r = await page.evaluate(() => new Promise((resolve) => {
+    const times = [];
+    let t0Sim = null, t0Wall = null;
+    const start = performance.now();
+    const tick = (now) => {
+      if (now - start > 1000) {
+        if (t0Sim === null) {
+          t0Sim = window.wasmBindings.sim_status().t_s;
+          t0Wall = now;
+        }
+        times.push(now);
+      }
+      if (now - start < 6000) requestAnimationFrame(tick);
+      else {
+        const st = window.wasmBindings.sim_status();
+        const d = [];
+        for (let i = 1; i < times.length; i++) d.push(times[i] - times[i - 1]);
+        d.sort((a, b) => a - b);
+        const plots = [...document.querySelectorAll('.sim-plot')].filter((f) => !f.hidden).length;
+        resolve({
+          p95: d[Math.min(d.length - 1, Math.floor(d.length * 0.95))],
+          frames: d.length,
+          simPerWall: (st.t_s - t0Sim) / ((now - t0Wall) / 1000),
+          plots,
+        });
+      }
+    };
+    requestAnimationFrame(tick);
+  }));
+  console.log(JSON.stringify({
+    name: `sim-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
+    frames: r.frames, plots: r.plots,
+  }));
+  console.log(JSON.stringify({
+    name: `sim-physics-rate-${backend.name}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',
+  }));
   await context.close();
   await browser.close();
 }

@@ -59,7 +59,11 @@ const ANGLES: [Series; 6] = [
     s("θ ref", SKY, true),
     s("φ est", PURPLE, false),
 ];
-const RATES: [Series; 3] = [s("p", ORANGE, false), s("q", SKY, false), s("r", GREEN, false)];
+const RATES: [Series; 3] = [
+    s("p", ORANGE, false),
+    s("q", SKY, false),
+    s("r", GREEN, false),
+];
 const MOTORS: [Series; 4] = [
     s("1", ORANGE, false),
     s("2", SKY, false),
@@ -204,7 +208,11 @@ pub fn fmt_unit(value: f64, decimals: usize, unit: &str) -> String {
     }
     let v = if value == 0.0 { 0.0 } else { value }; // no "-0.00"
     let text = format!("{v:.decimals$}");
-    let text = if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    let text = if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         text.trim_start_matches('-').to_owned()
     } else {
         text
@@ -348,7 +356,10 @@ mod tests {
 
     #[test]
     fn hash_queries() {
-        assert_eq!(hash_query("#/sim?v=1&model=lagrange"), Some("v=1&model=lagrange"));
+        assert_eq!(
+            hash_query("#/sim?v=1&model=lagrange"),
+            Some("v=1&model=lagrange")
+        );
         assert_eq!(hash_query("#/sim"), None);
         assert_eq!(hash_query("#/sim?"), None);
         assert_eq!(hash_query("#/lessons?v=1"), None);
@@ -358,7 +369,10 @@ mod tests {
 
     #[test]
     fn labels_and_file_names() {
-        assert_eq!(model_label("lagrange-printed"), "Lagrange as printed in the paper");
+        assert_eq!(
+            model_label("lagrange-printed"),
+            "Lagrange as printed in the paper"
+        );
         assert_eq!(file_stem("fig8-roll-step"), "fig8-roll-step");
         assert_eq!(file_stem("../<x>"), "----x-");
         assert_eq!(file_stem(""), "quadlab");

@@ -196,7 +196,9 @@ impl Page {
             text.push_str("\n• ");
             text.push_str(m);
         }
-        text.push_str("\nEverything else in the link was applied.");
+        text.push_str(
+            "\nThe rest comes from the link where it could be read, else from the defaults.",
+        );
         notice(&self.doc, &text);
     }
 
@@ -594,15 +596,21 @@ fn show_keys(doc: &Document) {
     }
 }
 
-/// Whether a key event belongs to a control (typing, choosing, pressing).
+/// Whether a key event belongs to a control rather than to the page: any key
+/// while typing or choosing (or in the key list), and Space or Enter on a
+/// button or link (which they activate).
 fn in_control(e: &KeyboardEvent) -> bool {
     let Some(target) = e.target().and_then(|t| t.dyn_into::<Element>().ok()) else {
         return false;
     };
-    matches!(
-        target.tag_name().to_ascii_lowercase().as_str(),
-        "input" | "select" | "textarea" | "button" | "a" | "summary" | "canvas" | "dialog"
-    )
+    if target.closest("dialog").ok().flatten().is_some() {
+        return true;
+    }
+    match target.tag_name().to_ascii_lowercase().as_str() {
+        "input" | "select" | "textarea" => true,
+        "button" | "a" | "summary" => matches!(e.key().as_str(), " " | "Enter"),
+        _ => false,
+    }
 }
 
 fn install_keys(page: &Rc<RefCell<Page>>) {
