@@ -123,7 +123,6 @@ for (const backend of BACKENDS) {
     assert((await page.locator('#sim-motor-diagram svg text').count()) >= 4, 'motor diagram has no numbers');
     const tune = await page.locator('#sim-tune-report').textContent();
     assert(/rad\/s/.test(tune) && /roll/.test(tune), `tune report '${tune}'`);
-    assert(page.url().includes('#/sim?v=1'), `URL ${page.url()} has no permalink`);
   });
 
   await check(`${backend.name}: the 3D view tilts during the roll step`, async () => {
@@ -144,6 +143,7 @@ for (const backend of BACKENDS) {
     const roll = await page.locator('#sim-ro-phi-true').textContent();
     assert(parseFloat(roll) > 5, `roll readout '${roll}' after the step`);
     assert(tilt > 0.05 && tilt > 3 * noise, `the view changed by ${tilt.toFixed(3)} (noise ${noise.toFixed(3)})`);
+    if (process.env.VERBOSE) console.log(`     tilt ${tilt.toFixed(3)}, noise ${noise.toFixed(3)}`);
   });
 
   await check(`${backend.name}: exported CSV equals quadlab simulate (1e-9)`, async () => {
@@ -167,6 +167,7 @@ for (const backend of BACKENDS) {
       assert(ink > 0.002, `plot ${id} is blank (${ink})`);
     }
     assert(await page.locator('#sim-plot-residual').isHidden(), 'residual plot shown without a compared model');
+    await page.locator('#sim-canvas-angles').scrollIntoViewIfNeeded();
     const box = await page.locator('#sim-canvas-angles').boundingBox();
     await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5);
     await nextFrames(page, 3);
@@ -204,7 +205,8 @@ for (const backend of BACKENDS) {
     // A valid value clears the error.
     await setField(page, 'mass', String(Number(mass0) * 1.1));
     assert((await page.locator('#sim-err-mass').textContent()) === '', 'error not cleared');
-    assert(/mass=/.test((await status(page)).query), 'valid mass not in the permalink');
+    assert(/mass=/.test((await status(page)).query), 'valid mass not in the set-up');
+    assert(/#\/sim\?v=1&.*mass=/.test(page.url()), `the address ${page.url()} does not hold the change`);
   });
 
   await check(`${backend.name}: permalink round trip through Copy link`, async () => {

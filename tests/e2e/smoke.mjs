@@ -32,6 +32,10 @@ async function waitForBackend(page) {
   return page.locator('#status-backend').textContent();
 }
 
+/** Hold the live simulation at t = 0 (the vehicle hovering), so that views
+ * taken at different times compare like with like. */
+const holdStill = (page) => page.evaluate(() => window.wasmBindings.sim_reset(true));
+
 const nextFrames = (page) =>
   page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 
@@ -57,6 +61,7 @@ for (const backend of BACKENDS) {
     assert(status.includes(`Graphics: ${backend.expect}`), `status line says '${status}', expected ${backend.expect}`);
     assert(/QuadLab v\d+\.\d+\.\d+/.test(await page.locator('#status-version').textContent()), 'version missing');
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    await holdStill(page);
     assertQuadcopter(await canvasStats(page, backend), 'canvas');
     // The read-back renders on the page's own device and renderer, on both backends.
     const rb = await readBackStats(page);
@@ -79,6 +84,8 @@ for (const backend of BACKENDS) {
     // The camera survives a reload (localStorage).
     await page.reload();
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    await holdStill(page);
+    await nextFrames(page);
     const reloaded = await readBackStats(page);
     const dr = signatureDistance(after.signature, reloaded.signature);
     assert(dr < d / 3, `after a reload the view moved by ${dr.toFixed(3)} (orbit moved it ${d.toFixed(3)})`);
@@ -111,6 +118,7 @@ for (const backend of BACKENDS) {
     for (const route of ['lessons', 'device', 'sim']) {
       await page.goto(`${base}/#/${route}`);
       await waitForBackend(page);
+      if (route === 'sim') await holdStill(page);
       const title = await page.title();
       assert(title.endsWith('— QuadLab'), `title '${title}'`);
       assert(await page.locator(`[data-route="${route}"]`).isVisible(), `#/${route} not visible`);

@@ -35,6 +35,13 @@ pub fn start(document: &Document) {
     };
     let camera = Rc::new(RefCell::new(stored_camera().unwrap_or_else(default_camera)));
     install_input(&canvas, &camera);
+    if let Some(follow) = dom::by_id::<web_sys::HtmlInputElement>(document, "view3d-follow") {
+        FOLLOW.with(|f| f.set(follow.checked()));
+        let f2 = follow.clone();
+        dom::listen(&follow, "change", move |_: web_sys::Event| {
+            FOLLOW.with(|f| f.set(f2.checked()));
+        });
+    }
     let document = document.clone();
     wasm_bindgen_futures::spawn_local(async move {
         run(document, canvas, figure, camera, 0).await;
@@ -80,6 +87,20 @@ thread_local! {
     static CURRENT: RefCell<Option<Rc<RefCell<View>>>> = const { RefCell::new(None) };
     /// The scene the simulator wants drawn next (see [`show`]).
     static LIVE_SCENE: RefCell<Option<SceneInput>> = const { RefCell::new(None) };
+    /// Whether the camera follows the vehicle (the "Follow" checkbox).
+    static FOLLOW: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
+}
+
+/// The camera actually used for a frame: the user's camera, its target
+/// moved along with the vehicle while following (so the user's pan stays an
+/// offset from the vehicle). The stored camera is the user's, unmoved.
+fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3) -> OrbitCamera {
+    let mut shown = *camera;
+    if FOLLOW.with(std::cell::Cell::get) {
+        let hover = glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32);
+        shown.set_target(camera.target() + (vehicle_position_m - hover));
+    }
+    shown
 }
 
 /// Draw `scene` from the next frame on (the simulator calls this once per
@@ -272,8 +293,10 @@ fn frame(
         store_camera(&cam);
         view.saved_camera = Some(cam);
     }
+    let p = view.scene.state.position;
+    let shown = shown_camera(&cam, glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32));
     view.renderer
-        .update(&view.gpu.queue, &view.scene, &cam, dt_secs as f32);
+        .update(&view.gpu.queue, &view.scene, &shown, dt_secs as f32);
     if view.gpu.present(&view.renderer) == FrameOutcome::Skipped {
         return; // outdated or timed-out surface: try again next frame
     }

@@ -90,9 +90,6 @@ pub fn start(document: &Document) {
         let mut p = page.borrow_mut();
         p.restart();
         p.refresh_fields();
-        if router::current() == Route::Sim {
-            p.write_hash();
-        }
         p.show_link_messages(&messages);
     }
     plots::install_input(&page);
@@ -529,7 +526,7 @@ fn install_toolbar(page: &Rc<RefCell<Page>>) {
         }
         Err(e) => notice(&p.doc, &format!("The set-up is not a valid scenario: {e}")),
     });
-    on_click(page, "sim-copy-link", |p| copy_link(&p.doc));
+    on_click(page, "sim-copy-link", |p| copy_link(&p.doc, &p.setup));
     on_click(page, "sim-keys", |p| show_keys(&p.doc));
     if let Some(select) = dom::by_id::<HtmlSelectElement>(&page.borrow().doc, "sim-speed") {
         let page = page.clone();
@@ -674,7 +671,9 @@ fn install_hash(page: &Rc<RefCell<Page>>) {
                 }
             }
             Some(_) => {}
-            None => p.write_hash(),
+            // The header link (`#/sim`): keep a changed set-up in the address.
+            None if p.setup != Setup::default() => p.write_hash(),
+            None => {}
         }
     });
 }
@@ -712,11 +711,17 @@ pub(super) fn download_blob(
 
 /// Copy the page's address (with the set-up in the hash) to the clipboard;
 /// where that fails, show it in a text field to copy by hand.
-fn copy_link(doc: &Document) {
+fn copy_link(doc: &Document, setup: &Setup) {
     let Some(window) = dom::window() else {
         return;
     };
-    let url = window.location().href().unwrap_or_default();
+    let location = window.location();
+    let url = format!(
+        "{}{}{}",
+        location.origin().unwrap_or_default(),
+        location.pathname().unwrap_or_default(),
+        simview::sim_hash(&setup.to_query())
+    );
     if let Some(input) = dom::by_id::<HtmlInputElement>(doc, "sim-link-text") {
         input.set_value(&url);
     }
@@ -779,6 +784,18 @@ pub fn sim_run_until(t_s: f64) -> Result<f64, JsValue> {
     p.show_scene();
     p.update_text(true);
     Ok(p.session.as_ref().map(Session::time_s).unwrap_or(0.0))
+}
+
+/// Test hook: restart the run at t = 0, paused (`paused`) or running.
+#[wasm_bindgen]
+pub fn sim_reset(paused: bool) -> Result<(), JsValue> {
+    let page = page()?;
+    let mut p = page
+        .try_borrow_mut()
+        .map_err(|_| JsValue::from_str("the simulator is busy"))?;
+    p.reset();
+    p.set_paused(paused);
+    Ok(())
 }
 
 /// Test hook: the simulator's state, `{t_s, paused, done, stopped,
