@@ -31,15 +31,16 @@ function assert(cond, message) {
   if (!cond) throw new Error(message);
 }
 
-/** `quadlab simulate FILE` from the native build (QUADLAB_BIN, else cargo run). */
-function cliCsv(scenario) {
-  const file = path.join(root, 'examples/scenarios', `${scenario}.toml`);
-  if (process.env.QUADLAB_BIN) {
-    return execFileSync(process.env.QUADLAB_BIN, ['simulate', file], { cwd: root, maxBuffer: 1 << 28, stdio: ['ignore', 'pipe', 'ignore'] }).toString();
-  }
-  return execFileSync('cargo', ['run', '-q', '-p', 'quadlab-cli', '--', 'simulate', file], {
-    cwd: root, maxBuffer: 1 << 28, stdio: ['ignore', 'pipe', 'ignore'],
-  }).toString();
+/** `quadlab simulate` of an example scenario, from the native build
+ * (QUADLAB_BIN, else `cargo run`). */
+const cliCsv = (scenario) => cliCsvOfFile(path.join(root, 'examples/scenarios', `${scenario}.toml`));
+
+/** `quadlab simulate PATH` for a scenario file anywhere. */
+function cliCsvOfFile(file) {
+  const [cmd, args] = process.env.QUADLAB_BIN
+    ? [process.env.QUADLAB_BIN, ['simulate', file]]
+    : ['cargo', ['run', '-q', '-p', 'quadlab-cli', '--', 'simulate', file]];
+  return execFileSync(cmd, args, { cwd: root, maxBuffer: 1 << 28, stdio: ['ignore', 'pipe', 'ignore'] }).toString();
 }
 
 /** Every number of two CSV texts within 1e-9 (relative to max(1, |x|)). */
@@ -234,6 +235,37 @@ for (const backend of BACKENDS) {
     await other.waitForFunction(() => window.wasmBindings?.sim_status !== undefined, null, { timeout: 60_000 });
     assert(JSON.stringify(await fieldValues(other)) === JSON.stringify(shown), 'reload lost the set-up');
     await other.close();
+  });
+
+  await check(`${backend.name}: Save scenario reproduces the changed run in quadlab simulate`, async () => {
+    // The set-up of the permalink check: Lagrange, given roll gains, seed 7, a heavier vehicle.
+    await page.locator('#sim-reset').click();
+    await runUntil(page, Infinity);
+    const [csvDl] = await Promise.all([page.waitForEvent('download'), page.locator('#sim-csv').click()]);
+    const [tomlDl] = await Promise.all([page.waitForEvent('download'), page.locator('#sim-save').click()]);
+    assert(tomlDl.suggestedFilename() === 'fig8-roll-step.toml', tomlDl.suggestedFilename());
+    const { readFileSync } = await import('node:fs');
+    const browserCsv = readFileSync(await csvDl.path(), 'utf8');
+    const toml = readFileSync(await tomlDl.path(), 'utf8');
+    assert(/lagrange/.test(toml) && /2\.5/.test(toml), `saved scenario lacks the changes:\n${toml}`);
+    const cli = cliCsvOfFile(await tomlDl.path());
+    const { rows } = compareCsv(browserCsv, cli);
+    assert(rows > 1000, `${rows} rows`);
+  });
+
+  await check(`${backend.name}: Load scenario… loads a file, and refuses a broken one`, async () => {
+    const q0 = (await status(page)).query;
+    await page.locator('#sim-load').setInputFiles({
+      name: 'broken.toml', mimeType: 'text/plain', buffer: Buffer.from('model = 3\n'),
+    });
+    await page.waitForFunction(() => /not loaded/.test(document.getElementById('sim-notice').textContent), null, { timeout: 5_000 });
+    assert((await status(page)).query === q0, 'a broken file changed the set-up');
+    const { readFileSync } = await import('node:fs');
+    const text = readFileSync(path.join(root, 'examples/scenarios/hover.toml'), 'utf8');
+    await page.locator('#sim-load').setInputFiles({ name: 'mine.toml', mimeType: 'text/plain', buffer: Buffer.from(text) });
+    await page.waitForFunction(() => /Loaded/.test(document.getElementById('sim-notice').textContent), null, { timeout: 5_000 });
+    assert((await page.locator('#sim-f-scenario').inputValue()) === 'custom', 'scenario selector does not show custom');
+    assert(/scenario=custom&file=/.test((await status(page)).query), 'the file is not in the permalink');
   });
 
   await check(`${backend.name}: a diverging run stops with a banner, plots stay finite`, async () => {
