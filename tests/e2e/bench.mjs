@@ -80,6 +80,7 @@ for (const backend of BACKENDS) {
           frames: d.length,
           simPerWall: (st.t_s - t0Sim) / ((now - t0Wall) / 1000),
           plots,
+          work: st.work_p95_ms,
         });
       }
     };
@@ -88,6 +89,9 @@ for (const backend of BACKENDS) {
   console.log(JSON.stringify({
     name: `sim-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
     frames: r.frames, plots: r.plots,
+  }));
+  console.log(JSON.stringify({
+    name: `sim-frame-work-p95-${backend.name}`, value: Math.round(r.work * 100) / 100, unit: 'ms',
   }));
   console.log(JSON.stringify({
     name: `sim-physics-rate-${backend.name}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',

@@ -54,7 +54,13 @@ pub(super) struct Page {
     dropped_s: f64,
     /// Frames drawn (for the tests and the benchmark).
     frames: u64,
+    /// Wall time of the last frames' work (physics, plots, text) [ms], a
+    /// ring of [`WORK_SAMPLES`] for the benchmark.
+    work_ms: Vec<f64>,
 }
+
+/// Frames whose work time [`Page::work_ms`] keeps.
+const WORK_SAMPLES: usize = 600;
 
 thread_local! {
     /// The page, for the test hooks.
@@ -84,6 +90,7 @@ pub fn start(document: &Document) {
         dirty: true,
         dropped_s: 0.0,
         frames: 0,
+        work_ms: Vec::with_capacity(WORK_SAMPLES),
     }));
     PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
     {
@@ -458,7 +465,18 @@ fn run_loop(page: Rc<RefCell<Page>>) {
     *slot.borrow_mut() = Some(Closure::new(move |time_ms: f64| {
         if let Ok(mut p) = page.try_borrow_mut() {
             if router::current() == Route::Sim {
+                let perf = dom::window().and_then(|w| w.performance());
+                let t0 = perf.as_ref().map(|p| p.now()).unwrap_or(0.0);
                 p.frame(time_ms);
+                if let Some(perf) = perf {
+                    let work = perf.now() - t0;
+                    let n = p.frames as usize;
+                    if p.work_ms.len() < WORK_SAMPLES {
+                        p.work_ms.push(work);
+                    } else {
+                        p.work_ms[n % WORK_SAMPLES] = work;
+                    }
+                }
             } else {
                 p.last_frame_ms = None;
             }
@@ -799,7 +817,9 @@ pub fn sim_reset(paused: bool) -> Result<(), JsValue> {
 }
 
 /// Test hook: the simulator's state, `{t_s, paused, done, stopped,
-/// compare_stopped, query, frames, speed}`.
+/// compare_stopped, query, frames, speed, work_p95_ms}` (`work_p95_ms`: the
+/// p95 wall time of the page's own work per frame over the last 600 frames,
+/// physics, plots and text, without the 3D view [ms]).
 #[wasm_bindgen]
 pub fn sim_status() -> Result<js_sys::Object, JsValue> {
     let page = page()?;
@@ -829,6 +849,13 @@ pub fn sim_status() -> Result<js_sys::Object, JsValue> {
     set("query", JsValue::from_str(&p.setup.to_query()))?;
     set("frames", JsValue::from_f64(p.frames as f64))?;
     set("speed", JsValue::from_f64(p.clock.speed()))?;
+    let mut work = p.work_ms.clone();
+    work.sort_by(f64::total_cmp);
+    let p95 = work
+        .get((work.len() * 95 / 100).min(work.len().saturating_sub(1)))
+        .copied()
+        .unwrap_or(0.0);
+    set("work_p95_ms", JsValue::from_f64(p95))?;
     Ok(out)
 }
 
