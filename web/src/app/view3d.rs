@@ -89,6 +89,13 @@ thread_local! {
     static LIVE_SCENE: RefCell<Option<SceneInput>> = const { RefCell::new(None) };
     /// Whether the camera follows the vehicle (the "Follow" checkbox).
     static FOLLOW: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
+    /// The trail is to be forgotten at the next frame (see [`clear_trail`]).
+    static TRAIL_CLEAR: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Forget the vehicle's trail at the next frame (a new run starts).
+pub fn clear_trail() {
+    TRAIL_CLEAR.with(|c| c.set(true));
 }
 
 /// The camera actually used for a frame: the user's camera, its target
@@ -104,8 +111,9 @@ fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3) -> OrbitCa
 }
 
 /// Draw `scene` from the next frame on (the simulator calls this once per
-/// animation frame with the live state). Also used by a view that starts
-/// later or restarts after a lost device.
+/// animation frame with the live state; each frame adds the vehicle's
+/// position to the fading trail). A view that starts later or restarts
+/// after a lost device starts from the last scene handed over.
 pub fn show(scene: SceneInput) {
     LIVE_SCENE.with(|c| *c.borrow_mut() = Some(scene));
 }
@@ -189,7 +197,7 @@ async fn run(
         gpu,
         renderer,
         scene: LIVE_SCENE
-            .with(|c| *c.borrow())
+            .with(|c| c.borrow().clone())
             .unwrap_or_else(|| SceneInput::new(shown_state())),
         last_time_ms: None,
         frames: 0,
@@ -285,9 +293,15 @@ fn frame(
         view.gpu.resize(width, height);
         view.renderer.resize(&view.gpu.device, width, height);
     }
-    if let Some(scene) = LIVE_SCENE.with(|c| *c.borrow()) {
+    if let Some(scene) = LIVE_SCENE.with(|c| c.borrow_mut().take()) {
         view.scene = scene;
     }
+    if TRAIL_CLEAR.with(|c| c.replace(false)) {
+        view.renderer.clear_trail();
+    }
+    // The renderer skips points nearer than its spacing, so a paused
+    // vehicle adds nothing.
+    view.renderer.push_trail(&view.scene.state.position);
     let cam = *camera.borrow();
     if view.saved_camera != Some(cam) {
         store_camera(&cam);
@@ -436,6 +450,18 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
                 ("ArrowDown", true) => CameraStep::PanDown,
                 ("+", _) | ("=", _) => CameraStep::ZoomIn,
                 ("-", _) | ("_", _) => CameraStep::ZoomOut,
+                ("f", _) | ("F", _) => {
+                    let follow = !FOLLOW.with(std::cell::Cell::get);
+                    FOLLOW.with(|f| f.set(follow));
+                    if let Some(doc) = dom::document()
+                        && let Some(b) =
+                            dom::by_id::<web_sys::HtmlInputElement>(&doc, "view3d-follow")
+                    {
+                        b.set_checked(follow);
+                    }
+                    e.prevent_default();
+                    return;
+                }
                 ("Home", _) => {
                     *cam.borrow_mut() = default_camera();
                     e.prevent_default();

@@ -12,7 +12,7 @@ mod plots;
 use super::{dom, router, view3d};
 use crate::live::LiveClock;
 use crate::plotview::TimeWindow;
-use crate::render::{RotorLayout, SceneInput};
+use crate::render::{RotorLayout, SceneInput, thrust_arrow_scale_m_per_n};
 use crate::route::Route;
 use crate::simview::{self, KeyAction};
 use quadlab_lab::session::Session;
@@ -140,6 +140,7 @@ impl Page {
             plot.clear();
         }
         self.record();
+        view3d::clear_trail();
         if let Some(s) = &self.session {
             diagram::draw(&self.doc, s.layout());
             panels::show_tuning(&self.doc, s);
@@ -245,11 +246,22 @@ impl Page {
         ran
     }
 
-    /// Hand the live state to the 3D view.
+    /// Hand the live state to the 3D view: the vehicle, its rotors' thrust
+    /// arrows (scaled so hover thrust is one arm long) and, in closed loop,
+    /// the ghost of the reference attitude.
     fn show_scene(&self) {
         if let Some(s) = &self.session {
-            let mut scene = SceneInput::new(s.state());
+            let sample = s.sample();
+            let mut scene = SceneInput::new(sample.state);
             scene.layout = RotorLayout::from(s.layout());
+            let params = s.params();
+            let hover_thrust_n = params.mass_kg() * params.gravity_m_s2() / 4.0;
+            scene.thrust_arrow_m_per_n =
+                thrust_arrow_scale_m_per_n(params.arm_length_m(), hover_thrust_n);
+            scene.thrust_n = Some(sample.thrust_n);
+            if s.is_closed_loop() {
+                scene.reference_euler_rad = Some(sample.euler_ref_rad);
+            }
             view3d::show(scene);
         }
     }
