@@ -30,6 +30,9 @@ use web_sys::{
 /// frame stops stepping (the clock drops the rest) so the page stays responsive.
 const STEP_BUDGET_MS: f64 = 8.0;
 
+/// The reference ghost shows once the attitude is this far off it [rad] (0.5°).
+const GHOST_MIN_OFFSET_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
 /// How often the text readouts are refreshed [ms].
 const TEXT_PERIOD_MS: f64 = 100.0;
 
@@ -259,7 +262,13 @@ impl Page {
             scene.thrust_arrow_m_per_n =
                 thrust_arrow_scale_m_per_n(params.arm_length_m(), hover_thrust_n);
             scene.thrust_n = Some(sample.thrust_n);
-            if s.is_closed_loop() {
+            // The ghost only where it tells something: coinciding with the
+            // body it would merely tint it.
+            let e = sample.state.euler;
+            let off_rad = (0..3)
+                .map(|i| (e[i] - sample.euler_ref_rad[i]).abs())
+                .fold(0.0, f64::max);
+            if s.is_closed_loop() && off_rad > GHOST_MIN_OFFSET_RAD {
                 scene.reference_euler_rad = Some(sample.euler_ref_rad);
             }
             view3d::show(scene);
