@@ -341,5 +341,24 @@ for (const backend of BACKENDS) {
   await browser.close();
 }
 
+// Without WebGPU and WebGL the simulation, its readouts and plots still run.
+{
+  const browser = await launch(['--disable-3d-apis']);
+  const { page, problems, context } = await newPage(browser);
+  await check('no 3D API: the simulation and the plots still run', async () => {
+    await openSim(page);
+    await page.waitForFunction(() => window.wasmBindings.sim_status().t_s > 0.7, null, { timeout: 20_000 });
+    await nextFrames(page, 2);
+    const ink = await plotInk(page, 'sim-canvas-angles');
+    assert(ink > 0.002, `the angle plot is blank (${ink})`);
+    const roll = await page.locator('#sim-ro-phi-true').textContent();
+    assert(/^-?\d+\.\d{2}°$/.test(roll), `roll readout '${roll}'`);
+    const errors = problems.filter((p) => !p.includes('WebGL'));
+    assert(errors.length === 0, errors.join('\n'));
+  });
+  await context.close();
+  await browser.close();
+}
+
 console.log(`sim e2e: ${passed} passed, ${failed} failed`);
 if (failed > 0) process.exit(1);
