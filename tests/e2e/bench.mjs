@@ -81,6 +81,7 @@ for (const backend of BACKENDS) {
           simPerWall: (st.t_s - t0Sim) / ((now - t0Wall) / 1000),
           plots,
           work: st.work_p95_ms,
+          split: Object.fromEntries(['physics', 'scene', 'plots', 'text'].map((k) => [k, Math.round(st[`work_${k}_mean_ms`] * 100) / 100])),
         });
       }
     };
@@ -92,6 +93,7 @@ for (const backend of BACKENDS) {
   }));
   console.log(JSON.stringify({
     name: `sim-frame-work-p95-${backend.name}`, value: Math.round(r.work * 100) / 100, unit: 'ms',
+    mean_split_ms: r.split,
   }));
   console.log(JSON.stringify({
     name: `sim-physics-rate-${backend.name}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',

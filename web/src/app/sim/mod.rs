@@ -60,6 +60,9 @@ pub(super) struct Page {
     /// Wall time of the last frames' work (physics, plots, text) [ms], a
     /// ring of [`WORK_SAMPLES`] for the benchmark.
     work_ms: Vec<f64>,
+    /// Summed wall time of the frames' physics, scene hand-over, plots and
+    /// text [ms], for the benchmark's breakdown.
+    work_split_ms: [f64; 4],
 }
 
 /// Frames whose work time [`Page::work_ms`] keeps.
@@ -94,6 +97,7 @@ pub fn start(document: &Document) {
         dropped_s: 0.0,
         frames: 0,
         work_ms: Vec::with_capacity(WORK_SAMPLES),
+        work_split_ms: [0.0; 4],
     }));
     PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
     {
@@ -277,11 +281,14 @@ impl Page {
 
     /// One animation frame.
     fn frame(&mut self, time_ms: f64) {
+        let perf = dom::window().and_then(|w| w.performance());
+        let now = || perf.as_ref().map(|p| p.now()).unwrap_or(0.0);
         let frame_dt_s = self
             .last_frame_ms
             .map(|last| (time_ms - last) / 1000.0)
             .unwrap_or(0.0);
         self.last_frame_ms = Some(time_ms);
+        let t0 = now();
         if let Some(dt_s) = self.session.as_ref().map(Session::dt_s) {
             let wanted = self.clock.advance(frame_dt_s, dt_s);
             let ran = self.step(wanted.steps, STEP_BUDGET_MS);
@@ -289,18 +296,43 @@ impl Page {
             // A leaky sum: "slowed" shows while the page drops time.
             self.dropped_s = self.dropped_s * (1.0 - frame_dt_s.clamp(0.0, 1.0)) + behind;
         }
+        let t1 = now();
         self.show_scene();
+        let t2 = now();
+        let text_due = time_ms - self.last_text_ms >= TEXT_PERIOD_MS;
         if self.dirty {
+            // Layout reads first, then canvas work, then DOM writes: no
+            // forced reflow between plots.
+            for plot in &mut self.plots {
+                plot.measure();
+            }
             let span = self.window;
             for plot in &mut self.plots {
                 plot.draw(&span);
             }
+            for plot in self.plots.iter().filter(|p| p.hovered()) {
+                plot.update_readout();
+            }
             self.dirty = false;
         }
+        if text_due {
+            for plot in &self.plots {
+                plot.update_readout();
+            }
+        }
+        let t3 = now();
         self.frames += 1;
-        if time_ms - self.last_text_ms >= TEXT_PERIOD_MS {
+        if text_due {
             self.last_text_ms = time_ms;
             self.update_text(false);
+        }
+        let t4 = now();
+        for (sum, d) in self
+            .work_split_ms
+            .iter_mut()
+            .zip([t1 - t0, t2 - t1, t3 - t2, t4 - t3])
+        {
+            *sum += d;
         }
     }
 
@@ -838,9 +870,11 @@ pub fn sim_reset(paused: bool) -> Result<(), JsValue> {
 }
 
 /// Test hook: the simulator's state, `{t_s, paused, done, stopped,
-/// compare_stopped, query, frames, speed, work_p95_ms}` (`work_p95_ms`: the
-/// p95 wall time of the page's own work per frame over the last 600 frames,
-/// physics, plots and text, without the 3D view [ms]).
+/// compare_stopped, query, frames, speed, work_p95_ms, work_*_mean_ms}`
+/// (`work_p95_ms`: the p95 wall time of the page's own work per frame over
+/// the last 600 frames, physics, plots and text, without the 3D view [ms];
+/// `work_physics_mean_ms`, `…_scene_…`, `…_plots_…`, `…_text_…`: the mean
+/// per frame of each part since the page started [ms]).
 #[wasm_bindgen]
 pub fn sim_status() -> Result<js_sys::Object, JsValue> {
     let page = page()?;
@@ -877,6 +911,16 @@ pub fn sim_status() -> Result<js_sys::Object, JsValue> {
         .copied()
         .unwrap_or(0.0);
     set("work_p95_ms", JsValue::from_f64(p95))?;
+    let frames = (p.frames.max(1)) as f64;
+    for (name, sum) in ["physics", "scene", "plots", "text"]
+        .iter()
+        .zip(p.work_split_ms)
+    {
+        set(
+            &format!("work_{name}_mean_ms"),
+            JsValue::from_f64(sum / frames),
+        )?;
+    }
     Ok(out)
 }
 

@@ -9,6 +9,7 @@ use crate::simview::{PlotKind, fmt_unit};
 use quadlab_lab::plot::Ring;
 use quadlab_lab::session::Sample;
 use std::cell::RefCell;
+use std::fmt::Write as _;
 use std::rc::Rc;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -42,6 +43,12 @@ pub struct Plot {
     hover_x_css: Option<f64>,
     /// The time axis of the last drawing, for the hover readout.
     time_axis: Option<Axis>,
+    /// The canvas's CSS size [CSS px], read by [`Plot::measure`] before any
+    /// plot draws (reading layout between DOM writes would force a reflow
+    /// per plot).
+    css_size: (f64, f64),
+    /// The time under the pointer at the last drawing [s].
+    hover_t: Option<f64>,
 }
 
 fn el(doc: &Document, tag: &str) -> Option<Element> {
@@ -126,6 +133,8 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
         available: true,
         hover_x_css: None,
         time_axis: None,
+        css_size: (1.0, 1.0),
+        hover_t: None,
     })
 }
 
@@ -160,8 +169,7 @@ impl Plot {
             return;
         };
         let dpr = dom::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0);
-        let w_css = f64::from(self.canvas.client_width()).max(1.0);
-        let h_css = f64::from(self.canvas.client_height()).max(1.0);
+        let (w_css, h_css) = self.css_size;
         let (w_px, h_px) = ((w_css * dpr).round() as u32, (h_css * dpr).round() as u32);
         if self.canvas.width() != w_px || self.canvas.height() != h_px {
             self.canvas.set_width(w_px);
@@ -208,26 +216,31 @@ impl Plot {
         let _ = ctx.set_line_dash(&js_sys::Array::new());
         let v_ticks = plotview::nice_ticks(v0, v1, 4);
         let v_step = plotview::nice_step((v1 - v0) / 4.0);
+        let t_ticks = plotview::nice_ticks(t0, t1, 6);
+        let t_step = plotview::nice_step((t1 - t0) / 6.0);
+        // The grid as one path (one call into the canvas, not one per line).
+        let mut grid = String::new();
+        for v in &v_ticks {
+            let y = vy.to_px(*v).round() + 0.5;
+            let _ = write!(grid, "M{x0:.1} {y:.1}H{x1:.1}");
+        }
+        for t in &t_ticks {
+            let x = tx.to_px(*t).round() + 0.5;
+            let _ = write!(grid, "M{x:.1} {y0:.1}V{y1:.1}");
+        }
+        if let Ok(path) = web_sys::Path2d::new_with_path_string(&grid) {
+            ctx.stroke_with_path(&path);
+        }
         ctx.set_text_align("right");
         ctx.set_text_baseline("middle");
         for v in &v_ticks {
             let y = vy.to_px(*v).round() + 0.5;
-            ctx.begin_path();
-            ctx.move_to(x0, y);
-            ctx.line_to(x1, y);
-            ctx.stroke();
             let _ = ctx.fill_text(&plotview::tick_label(*v, v_step), x0 - 4.0, y);
         }
-        let t_ticks = plotview::nice_ticks(t0, t1, 6);
-        let t_step = plotview::nice_step((t1 - t0) / 6.0);
         ctx.set_text_align("center");
         ctx.set_text_baseline("top");
         for t in &t_ticks {
             let x = tx.to_px(*t).round() + 0.5;
-            ctx.begin_path();
-            ctx.move_to(x, y0);
-            ctx.line_to(x, y1);
-            ctx.stroke();
             let _ = ctx.fill_text(&plotview::tick_label(*t, t_step), x, y1 + 3.0);
         }
         ctx.set_text_align("left");
@@ -250,7 +263,9 @@ impl Plot {
             } else {
                 ctx.set_line_dash(&js_sys::Array::new())
             };
-            ctx.begin_path();
+            // One SVG path string per series: one call into the canvas
+            // instead of two per pixel column.
+            let mut d = String::with_capacity(cols.len() * 24);
             let mut drawing = false;
             for (c, span) in cols.iter().enumerate() {
                 let Some((lo, hi)) = span else {
@@ -259,17 +274,15 @@ impl Plot {
                 };
                 let x = x0 + c as f64 + 0.5;
                 let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
-                if drawing {
-                    ctx.line_to(x, ylo);
-                } else {
-                    ctx.move_to(x, ylo);
-                    drawing = true;
-                }
-                if yhi != ylo {
-                    ctx.line_to(x, yhi);
+                let _ = write!(d, "{}{x:.1} {ylo:.1}", if drawing { 'L' } else { 'M' });
+                drawing = true;
+                if (yhi - ylo).abs() >= 0.05 {
+                    let _ = write!(d, "V{yhi:.1}");
                 }
             }
-            ctx.stroke();
+            if let Ok(path) = web_sys::Path2d::new_with_path_string(&d) {
+                ctx.stroke_with_path(&path);
+            }
         }
         ctx.restore();
 
@@ -288,12 +301,28 @@ impl Plot {
             ctx.line_to(x, y1);
             ctx.stroke();
         }
-        self.update_readout(hover_t);
+        self.hover_t = hover_t;
+    }
+
+    /// Read the canvas's layout size (call for every plot before drawing any).
+    pub fn measure(&mut self) {
+        self.css_size = (
+            f64::from(self.canvas.client_width()).max(1.0),
+            f64::from(self.canvas.client_height()).max(1.0),
+        );
+    }
+
+    /// Whether the pointer is over the plot.
+    pub fn hovered(&self) -> bool {
+        self.hover_x_css.is_some()
     }
 
     /// "t = 1.234 s · φ 9.87° · …" at the hovered time, else at the newest sample.
-    fn update_readout(&self, hover_t: Option<f64>) {
-        let (prefix, found) = match hover_t {
+    pub fn update_readout(&self) {
+        if !self.available {
+            return;
+        }
+        let (prefix, found) = match self.hover_t {
             Some(t) => ("at", self.ring.at(t)),
             None => ("now", self.ring.last()),
         };
