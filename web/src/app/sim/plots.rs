@@ -106,17 +106,8 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
     let _ = figure.append_child(&canvas);
     let _ = figure.append_child(&readout);
     let _ = container.append_child(&figure);
-    // A CPU-backed canvas: small line plots redrawn every frame are cheaper
-    // in software than through the GPU's canvas path (measured on
-    // SwiftShader, where the GPU path is itself emulated).
-    let options = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(
-        &options,
-        &JsValue::from_str("willReadFrequently"),
-        &JsValue::TRUE,
-    );
     let ctx = canvas
-        .get_context_with_context_options("2d", &options)
+        .get_context("2d")
         .ok()
         .flatten()
         .and_then(|c| c.dyn_into::<CanvasRenderingContext2d>().ok());
