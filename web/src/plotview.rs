@@ -160,6 +160,23 @@ impl Axis {
     }
 }
 
+/// Append `v` with one decimal (a path coordinate [px]) to `out`, with
+/// integer formatting only: several times faster than `{:.1}` in wasm, and
+/// the plots write one for every pixel column of every series each frame.
+/// Values are clamped to ±10⁶ (far outside any plot, which clips them).
+pub fn push_fixed1(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    let v = if v.is_finite() { v } else { 0.0 };
+    let tenths = (v.clamp(-1e6, 1e6) * 10.0).round() as i64;
+    if tenths < 0 {
+        out.push('-');
+    }
+    let a = tenths.unsigned_abs();
+    let _ = write!(out, "{}", a / 10);
+    out.push('.');
+    out.push(char::from(b'0' + (a % 10) as u8));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,6 +228,27 @@ mod tests {
         assert_eq!(w.span_s(), MIN_SPAN_S);
         w.zoom(f64::NAN);
         assert_eq!(w.span_s(), MIN_SPAN_S);
+    }
+
+    #[test]
+    fn fixed1_matches_the_formatter() {
+        for v in [
+            0.0, 0.04, 0.05, 1.25, 12.34, -0.04, -0.06, -3.45, 123.96, 1e9, -1e9,
+        ] {
+            let mut s = String::new();
+            push_fixed1(&mut s, v);
+            let expected = format!("{:.1}", v.clamp(-1e6, 1e6));
+            // Ties round away from zero here, to even in `{:.1}`: compare as numbers.
+            let (a, b): (f64, f64) = (
+                s.parse().expect("a number"),
+                expected.parse().expect("a number"),
+            );
+            assert!((a - b).abs() <= 0.1 + 1e-9, "{v}: {s} vs {expected}");
+            assert!(!s.starts_with("-0.0") || v < 0.0, "{v}: {s}");
+        }
+        let mut s = String::new();
+        push_fixed1(&mut s, f64::NAN);
+        assert_eq!(s, "0.0");
     }
 
     #[test]

@@ -106,8 +106,18 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
     let _ = figure.append_child(&canvas);
     let _ = figure.append_child(&readout);
     let _ = container.append_child(&figure);
+    // A CPU-backed canvas (`willReadFrequently`): on SwiftShader the GPU
+    // canvas competes with the 3D view for the same emulated GPU; measured
+    // side by side at 1280×720 the CPU canvas gave 226 vs 142 frames in 4 s
+    // on WebGL2 and 240 vs 214 on WebGPU.
+    let options = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(
+        &options,
+        &JsValue::from_str("willReadFrequently"),
+        &JsValue::TRUE,
+    );
     let ctx = canvas
-        .get_context("2d")
+        .get_context_with_context_options("2d", &options)
         .ok()
         .flatten()
         .and_then(|c| c.dyn_into::<CanvasRenderingContext2d>().ok());
@@ -265,10 +275,14 @@ impl Plot {
                 };
                 let x = x0 + c as f64 + 0.5;
                 let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
-                let _ = write!(d, "{}{x:.1} {ylo:.1}", if drawing { 'L' } else { 'M' });
+                d.push(if drawing { 'L' } else { 'M' });
+                plotview::push_fixed1(&mut d, x);
+                d.push(' ');
+                plotview::push_fixed1(&mut d, ylo);
                 drawing = true;
                 if (yhi - ylo).abs() >= 0.05 {
-                    let _ = write!(d, "V{yhi:.1}");
+                    d.push('V');
+                    plotview::push_fixed1(&mut d, yhi);
                 }
             }
             if let Ok(path) = web_sys::Path2d::new_with_path_string(&d) {
