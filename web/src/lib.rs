@@ -7,10 +7,13 @@
 //! are tested natively too.
 
 pub mod lessons_data;
+pub mod live;
 pub mod persist;
+pub mod plotview;
 pub mod progress;
 pub mod render;
 pub mod route;
+pub mod simview;
 pub mod widget_format;
 
 #[cfg(target_arch = "wasm32")]

@@ -1,5 +1,5 @@
 //! The browser app: a thin shell that wires the DOM of `index.html` to the
-//! router, the status line and the 3D view. Nothing here may panic on input:
+//! router, the status line, the Simulator page and the 3D view. Nothing here may panic on input:
 //! missing elements and failed APIs degrade to a message.
 
 mod bench;
@@ -7,6 +7,7 @@ mod dom;
 mod lessons;
 mod lessons_widget;
 mod router;
+mod sim;
 mod view3d;
 
 use wasm_bindgen::prelude::*;
@@ -31,6 +32,7 @@ pub fn start() {
     );
     router::install(&document);
     lessons::install(&document);
+    sim::start(&document);
     view3d::start(&document);
 }
 

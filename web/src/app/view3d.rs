@@ -1,6 +1,11 @@
 //! The Simulator's 3D view: GPU start-up with a clear message when it cannot
 //! start, a continuous render loop, canvas sizing (CSS size × device-pixel
 //! ratio), and camera input from mouse, touch and keyboard.
+//!
+//! The view draws the scene the simulator page last handed to [`show`]
+//! (the live session's state and motor layout); until then, a hover. The
+//! simulation runs in its own frame loop (`sim`), so it also runs when no
+//! graphics backend starts.
 
 use super::{dom, router};
 use crate::persist;
@@ -30,6 +35,13 @@ pub fn start(document: &Document) {
     };
     let camera = Rc::new(RefCell::new(stored_camera().unwrap_or_else(default_camera)));
     install_input(&canvas, &camera);
+    if let Some(follow) = dom::by_id::<web_sys::HtmlInputElement>(document, "view3d-follow") {
+        FOLLOW.with(|f| f.set(follow.checked()));
+        let f2 = follow.clone();
+        dom::listen(&follow, "change", move |_: web_sys::Event| {
+            FOLLOW.with(|f| f.set(f2.checked()));
+        });
+    }
     let document = document.clone();
     wasm_bindgen_futures::spawn_local(async move {
         run(document, canvas, figure, camera, 0).await;
@@ -73,6 +85,37 @@ fn shown_state() -> State {
 thread_local! {
     /// The running view, for [`view3d_read_back`].
     static CURRENT: RefCell<Option<Rc<RefCell<View>>>> = const { RefCell::new(None) };
+    /// The scene the simulator wants drawn next (see [`show`]).
+    static LIVE_SCENE: RefCell<Option<SceneInput>> = const { RefCell::new(None) };
+    /// Whether the camera follows the vehicle (the "Follow" checkbox).
+    static FOLLOW: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
+    /// The trail is to be forgotten at the next frame (see [`clear_trail`]).
+    static TRAIL_CLEAR: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Forget the vehicle's trail at the next frame (a new run starts).
+pub fn clear_trail() {
+    TRAIL_CLEAR.with(|c| c.set(true));
+}
+
+/// The camera actually used for a frame: the user's camera, its target
+/// moved along with the vehicle while following (so the user's pan stays an
+/// offset from the vehicle). The stored camera is the user's, unmoved.
+fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3) -> OrbitCamera {
+    let mut shown = *camera;
+    if FOLLOW.with(std::cell::Cell::get) {
+        let hover = glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32);
+        shown.set_target(camera.target() + (vehicle_position_m - hover));
+    }
+    shown
+}
+
+/// Draw `scene` from the next frame on (the simulator calls this once per
+/// animation frame with the live state; each frame adds the vehicle's
+/// position to the fading trail). A view that starts later or restarts
+/// after a lost device starts from the last scene handed over.
+pub fn show(scene: SceneInput) {
+    LIVE_SCENE.with(|c| *c.borrow_mut() = Some(scene));
 }
 
 /// Render the 3D view's current scene once more, offscreen on the same
@@ -153,7 +196,9 @@ async fn run(
     let view = Rc::new(RefCell::new(View {
         gpu,
         renderer,
-        scene: SceneInput::new(shown_state()),
+        scene: LIVE_SCENE
+            .with(|c| c.borrow().clone())
+            .unwrap_or_else(|| SceneInput::new(shown_state())),
         last_time_ms: None,
         frames: 0,
         saved_camera: None,
@@ -248,13 +293,24 @@ fn frame(
         view.gpu.resize(width, height);
         view.renderer.resize(&view.gpu.device, width, height);
     }
+    if let Some(scene) = LIVE_SCENE.with(|c| c.borrow_mut().take()) {
+        view.scene = scene;
+    }
+    if TRAIL_CLEAR.with(|c| c.replace(false)) {
+        view.renderer.clear_trail();
+    }
+    // The renderer skips points nearer than its spacing, so a paused
+    // vehicle adds nothing.
+    view.renderer.push_trail(&view.scene.state.position);
     let cam = *camera.borrow();
     if view.saved_camera != Some(cam) {
         store_camera(&cam);
         view.saved_camera = Some(cam);
     }
+    let p = view.scene.state.position;
+    let shown = shown_camera(&cam, glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32));
     view.renderer
-        .update(&view.gpu.queue, &view.scene, &cam, dt_secs as f32);
+        .update(&view.gpu.queue, &view.scene, &shown, dt_secs as f32);
     if view.gpu.present(&view.renderer) == FrameOutcome::Skipped {
         return; // outdated or timed-out surface: try again next frame
     }
@@ -394,6 +450,18 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
                 ("ArrowDown", true) => CameraStep::PanDown,
                 ("+", _) | ("=", _) => CameraStep::ZoomIn,
                 ("-", _) | ("_", _) => CameraStep::ZoomOut,
+                ("f", _) | ("F", _) => {
+                    let follow = !FOLLOW.with(std::cell::Cell::get);
+                    FOLLOW.with(|f| f.set(follow));
+                    if let Some(doc) = dom::document()
+                        && let Some(b) =
+                            dom::by_id::<web_sys::HtmlInputElement>(&doc, "view3d-follow")
+                    {
+                        b.set_checked(follow);
+                    }
+                    e.prevent_default();
+                    return;
+                }
                 ("Home", _) => {
                     *cam.borrow_mut() = default_camera();
                     e.prevent_default();
