@@ -37,7 +37,14 @@ pub struct BuiltExercise {
     pub tolerance: f64,
 }
 
-include!(concat!(env!("OUT_DIR"), "/lessons.rs"));
+/// The generated table (by `build.rs`). Lesson inputs are written as the
+/// author typed them, e.g. `3.1416` rad/s, which is not meant as π.
+#[allow(clippy::approx_constant)]
+mod generated {
+    use super::{BuiltExercise, BuiltLesson};
+    include!(concat!(env!("OUT_DIR"), "/lessons.rs"));
+}
+pub use generated::LESSONS;
 
 /// The built-in lesson with this slug.
 pub fn lesson(slug: &str) -> Option<&'static BuiltLesson> {
