@@ -1,5 +1,7 @@
 // End-to-end test of the Lessons area on the release build, in headless
-// Chromium on WebGL2: every lesson page reached from the list (so new lessons
+// Chromium on each backend of BACKENDS: the Lessons module loads only on
+// the first #/lessons route (with a message while it loads, and an error
+// with a retry if it fails); every lesson page reached from the list (so new lessons
 // are covered), its MathML, widgets and exercises; progress across a reload,
 // export → import, a malformed import, the preview of a broken lesson file,
 // and the static pages. Usage: node lessons.mjs BASE_URL.
@@ -12,145 +14,20 @@ if (!base) {
   process.exit(2);
 }
 let passed = 0, failed = 0;
+let where = '';
 async function check(name, fn) {
   try {
     await fn();
-    console.log(`ok   ${name}`);
+    console.log(`ok   ${where}${name}`);
     passed++;
   } catch (e) {
-    fail(`${name}: ${e.message}`);
+    fail(`${where}${name}: ${e.message}`);
     failed++;
   }
 }
 function assert(cond, message) {
   if (!cond) throw new Error(message);
 }
-
-const backend = BACKENDS.find((b) => b.name === 'webgl2');
-const browser = await launch(backend.args);
-const { page, problems, context } = await newPage(browser);
-
-async function openList() {
-  await page.goto(`${base}/#/lessons`);
-  await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0, null, { timeout: 60_000 });
-}
-
-/** What a widget shows: its output's text and its figures' accessible labels. */
-const widgetOutput = (widget) =>
-  widget.evaluate((w) => {
-    const out = w.querySelector('.widget-output');
-    const labels = [...out.querySelectorAll('[aria-label]')].map((e) => e.getAttribute('aria-label'));
-    return `${out.textContent}|${labels.join('|')}|${w.querySelector('.widget-error').textContent}`;
-  });
-
-let slugs = [];
-await check('the list links to every built-in lesson', async () => {
-  await openList();
-  slugs = await page.evaluate(() =>
-    [...document.querySelectorAll('#lesson-list-items li.lesson-item a[href^="#/lessons/"]')]
-      .filter((a) => a.closest('.lesson-item-title'))
-      .map((a) => a.getAttribute('href').replace('#/lessons/', '')));
-  assert(slugs.length >= 2, `only ${slugs.length} lessons listed`);
-  const text = await page.locator('#lesson-list-items').textContent();
-  assert(/Eq\. \(1\)/.test(text), `equations missing from the list: ${text.slice(0, 200)}`);
-  assert(/not read yet/.test(text), 'progress missing from the list');
-});
-
-const exerciseCounts = {};
-for (const slug of slugs) {
-  await check(`#/lessons/${slug}: math, widgets and exercises`, async () => {
-    await page.goto(`${base}/#/lessons/${slug}`);
-    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
-    const maths = await page.locator('#lesson-view math').count();
-    assert(maths > 0, 'no <math> elements');
-    const alt = await page.locator('#lesson-view math').first().getAttribute('alttext');
-    assert(alt && alt.length > 0, 'MathML without alttext');
-    const widgets = page.locator('#lesson-view .widget[data-widget]');
-    const nw = await widgets.count();
-    for (let i = 0; i < nw; i++) {
-      const w = widgets.nth(i);
-      const name = await w.getAttribute('data-widget');
-      await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
-      const before = await widgetOutput(w);
-      assert(before.replace(/\|/g, '').trim().length > 0, `widget ${name} shows nothing`);
-      // Change one input, by keyboard on the first slider if there is one, else the first select.
-      const slider = w.locator('input[type="range"]').first();
-      if (await slider.count()) {
-        await slider.focus();
-        const v0 = await slider.inputValue();
-        await page.keyboard.press(Number(v0) > 0 ? 'ArrowLeft' : 'ArrowRight');
-        for (let k = 0; k < 9; k++) await page.keyboard.press(Number(v0) > 0 ? 'ArrowLeft' : 'ArrowRight');
-      } else {
-        const select = w.locator('select').first();
-        assert(await select.count(), `widget ${name} has no input`);
-        const options = await select.locator('option').evaluateAll((os) => os.map((o) => o.value));
-        const current = await select.inputValue();
-        await select.selectOption(options.find((o) => o !== current));
-      }
-      const after = await widgetOutput(w);
-      assert(after !== before, `widget ${name}: changing an input did not change its output (${before})`);
-      assert(!/Cannot compute/.test(after), `widget ${name}: ${after}`);
-    }
-    const forms = page.locator('#lesson-view form.exercise');
-    const nf = await forms.count();
-    exerciseCounts[slug] = nf;
-    for (let i = 0; i < nf; i++) {
-      const form = forms.nth(i);
-      const index = Number(await form.getAttribute('data-index'));
-      const tolerance = Number(await form.getAttribute('data-tolerance'));
-      const right = await page.evaluate(([s, k]) => window.wasmBindings.lessons_exercise_answer(s, k), [slug, index]);
-      assert(Number.isFinite(right), `exercise ${i}: answer ${right}`);
-      const input = form.locator('input[name="answer"]');
-      const result = form.locator('.exercise-result');
-      await input.fill(String(right + 10 * tolerance + 1));
-      await form.locator('button[type="submit"]').click();
-      await page.waitForFunction((el) => el.classList.contains('wrong'), await result.elementHandle(), { timeout: 5_000 });
-      if (await form.locator('.exercise-hint').count()) {
-        assert(await form.locator('.exercise-hint').isVisible(), `exercise ${i}: no hint after a wrong answer`);
-      }
-      await input.fill(String(right));
-      await input.press('Enter');
-      await page.waitForFunction((el) => el.classList.contains('right'), await result.elementHandle(), { timeout: 5_000 });
-      assert(/Right/.test(await result.textContent()), `exercise ${i}: ${await result.textContent()}`);
-    }
-  });
-}
-
-await check('progress shows in the list and survives a reload', async () => {
-  await openList();
-  await page.reload();
-  await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0);
-  for (const slug of slugs) {
-    const text = await page.locator(`#lesson-list-items li[data-slug="${slug}"] .lesson-progress`).textContent();
-    assert(/✓ read/.test(text), `${slug}: '${text}'`);
-    const n = exerciseCounts[slug];
-    if (n) assert(text.includes(`exercises solved ${n}/${n}`), `${slug}: '${text}'`);
-  }
-});
-
-await check('export → clear → import restores progress; a malformed file changes nothing', async () => {
-  const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#progress-export').click()]);
-  const path = await download.path();
-  const exported = JSON.parse(readFileSync(path, 'utf8'));
-  assert(exported.format === 'quadlab-lessons-progress' && exported.version === 1, JSON.stringify(exported));
-  assert(slugs.every((s) => exported.read.includes(s)), `exported: ${JSON.stringify(exported.read)}`);
-  await page.evaluate(() => localStorage.clear());
-  await page.reload();
-  await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0);
-  const cleared = await page.locator('#lesson-list-items').textContent();
-  assert(!/✓ read/.test(cleared), 'progress not cleared');
-  await page.setInputFiles('#progress-import', path);
-  await page.waitForFunction(() => /Progress imported/.test(document.getElementById('lessons-message').textContent));
-  const restored = await page.locator(`#lesson-list-items li[data-slug="${slugs[0]}"] .lesson-progress`).textContent();
-  assert(/✓ read/.test(restored), `after import: '${restored}'`);
-  await page.setInputFiles('#progress-import', {
-    name: 'bad.json', mimeType: 'application/json', buffer: Buffer.from('{"format":"quadlab-lessons-progress","version":1,"read":["<img src=x onerror=alert(1)>"],"solved":{}}'),
-  });
-  await page.waitForFunction(() => /Import failed, nothing changed/.test(document.getElementById('lessons-message').textContent));
-  const still = await page.locator(`#lesson-list-items li[data-slug="${slugs[0]}"] .lesson-progress`).textContent();
-  assert(/✓ read/.test(still), `a malformed import changed progress: '${still}'`);
-  assert(await page.locator('#lesson-list-items img').count() === 0, 'imported text became HTML');
-});
 
 const BROKEN = `+++
 title = "Broken"
@@ -176,98 +53,277 @@ theta = 30
 \`\`\`
 `;
 
-await check('a broken lesson file in the preview lists its problems; the page stays usable', async () => {
-  await openList();
-  await page.setInputFiles('#lesson-file', { name: '77-broken.md', mimeType: 'text/markdown', buffer: Buffer.from(BROKEN) });
-  await page.waitForFunction(() => !document.getElementById('lesson-preview').hidden, null, { timeout: 10_000 });
-  const listed = await page.locator('#lesson-preview-problems li').allTextContents();
-  const expect = [
-    /^77-broken\.md:5:18: unknown prerequisite lesson `no-such-lesson`$/,
-    /^77-broken\.md:12:11: bad LaTeX/,
-    /^77-broken\.md:12:\d+: broken link: no lesson `nowhere`$/,
-    /^77-broken\.md:16:11: unknown widget `spinning-top`/,
-  ];
-  for (const re of expect) assert(listed.some((l) => re.test(l)), `no problem matching ${re} in:\n${listed.join('\n')}`);
-  assert(await page.evaluate(() => window.__pwned === undefined), 'raw HTML in the file ran');
-  assert(await page.locator('#lesson-preview-body script, #lesson-preview-body img').count() === 0, 'raw HTML injected');
-  // The good widget in the broken file still works.
-  const w = page.locator('#lesson-preview-body .widget.mounted').first();
-  assert(await w.count() === 1, 'the preview did not mount its valid widget');
-  // Navigating away closes the preview; built-in lessons still work.
-  await page.goto(`${base}/#/lessons/${slugs[0]}`);
-  await page.waitForFunction(() => !document.getElementById('lesson-view').hidden && document.getElementById('lesson-preview').hidden);
-  assert(await page.locator('#lesson-view math').count() > 0, 'built-in lesson broken after a preview');
-});
+for (const backend of BACKENDS) {
+  const browser = await launch(backend.args);
+  const { page, problems, context } = await newPage(browser);
 
-await check('drag-and-drop previews a valid lesson with a working exercise', async () => {
-  await openList();
-  const text = readFileSync(new URL('../../lessons/README.md', import.meta.url), 'utf8');
-  const example = text.split('<!-- example-lesson:start -->')[1].split('<!-- example-lesson:end -->')[0]
-    .replace(/^[\s\S]*?`````markdown\n/, '').replace(/`````[\s\S]*$/, '');
-  await page.evaluate((body) => {
-    const dt = new DataTransfer();
-    dt.items.add(new File([body], '99-tilt-and-lift.md', { type: 'text/markdown' }));
-    const zone = document.getElementById('lesson-drop');
-    zone.dispatchEvent(new DragEvent('dragover', { dataTransfer: dt, bubbles: true, cancelable: true }));
-    zone.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
-  }, example);
-  await page.waitForFunction(() => !document.getElementById('lesson-preview').hidden, null, { timeout: 10_000 });
-  const summary = await page.locator('#lesson-preview-summary').textContent();
-  assert(/No problems/.test(summary), `the README example has problems: ${summary} ${await page.locator('#lesson-preview-problems').textContent()}`);
-  assert(await page.locator('#lesson-preview-body math').count() > 0, 'no math in the preview');
-  const form = page.locator('#lesson-preview-body form.exercise').first();
-  await form.locator('input[name="answer"]').fill(String(Math.cos(Math.PI / 6)));
-  await form.locator('button[type="submit"]').click();
-  await page.waitForFunction((el) => el.classList.contains('right'), await form.locator('.exercise-result').elementHandle());
-  await page.locator('#lesson-preview-close').click();
-  assert(await page.locator('#lesson-list').isVisible(), 'closing the preview did not bring the list back');
-});
+  where = `${backend.name}: `;
+  const waitForBackend = (p) => p.waitForFunction(
+    () => /Graphics: (WebGPU|WebGL2|unavailable)/.test(document.getElementById('status-backend')?.textContent ?? ''),
+    null, { timeout: 60_000 });
 
-await check('an unknown lesson says so and shows the list', async () => {
-  await page.goto(`${base}/#/lessons/no-such-lesson`);
-  await page.waitForFunction(() => !document.getElementById('lesson-missing').hidden);
-  assert(/no lesson “no-such-lesson”/.test(await page.locator('#lesson-missing').textContent()), 'message');
-  assert(await page.locator('#lesson-list').isVisible(), 'list hidden');
-});
+  await check('#/sim does not fetch the lessons module; the first #/lessons does', async () => {
+    const ctx = await browser.newContext();
+    const p = await ctx.newPage();
+    const fetched = [];
+    p.on('request', (r) => { if (/quadlab-lessons/.test(r.url())) fetched.push(r.url()); });
+    await p.goto(`${base}/#/sim`);
+    await waitForBackend(p);
+    await p.waitForTimeout(500);
+    assert(fetched.length === 0, `lessons module fetched on #/sim: ${fetched}`);
+    assert(await p.evaluate(() => window.quadlabLessons === undefined && window.wasmBindings.lessons_exercise_answer === undefined),
+      'the lessons code is in the main module');
+    await p.evaluate(() => { location.hash = '#/lessons'; });
+    await p.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0, null, { timeout: 60_000 });
+    assert(fetched.some((u) => /quadlab-lessons\.js$/.test(u)) && fetched.some((u) => /quadlab-lessons_bg\.wasm$/.test(u)),
+      `lessons module not fetched: ${fetched}`);
+    assert(await p.evaluate(() => document.activeElement?.id) === 'lessons-title', 'focus did not move to the Lessons heading');
+    assert(await p.locator('#lessons-loading').isHidden(), 'the loading line stays after the load');
+    await p.evaluate(() => { location.hash = '#/sim'; });
+    await p.evaluate(() => { location.hash = '#/lessons/frames-and-rotation'; });
+    await p.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 10_000 });
+    assert(fetched.filter((u) => /_bg\.wasm$/.test(u)).length === 1, `lessons module fetched again: ${fetched}`);
+    await ctx.close();
+  });
 
-await check('static pages: readable without the wasm, with MathML and print styles', async () => {
-  const ctx = await browser.newContext({ javaScriptEnabled: false });
-  const p = await ctx.newPage();
-  const res = await p.goto(`${base}/lessons/index.html`);
-  assert(res.ok(), `lessons/index.html: HTTP ${res.status()}`);
-  const links = await p.locator('a[href$=".html"]').count();
-  assert(links === slugs.length, `${links} static links for ${slugs.length} lessons`);
-  const page1 = await p.goto(`${base}/lessons/${slugs[0]}.html`);
-  assert(page1.ok(), 'first static page missing');
-  assert(await p.locator('math').count() > 0, 'no MathML in the static page');
-  await p.emulateMedia({ media: 'print' });
-  if (await p.locator('.widget').count()) {
-    assert(await p.locator('.widget .widget-fallback').first().isVisible(), 'print hides the widget fallback');
+  await check('while the lessons load the page says so; a failed load says why and retries', async () => {
+    const ctx = await browser.newContext();
+    const p = await ctx.newPage();
+    let release;
+    const held = new Promise((r) => { release = r; });
+    await p.route('**/quadlab-lessons_bg.wasm', async (route) => { await held; await route.abort(); });
+    await p.goto(`${base}/#/lessons`);
+    await p.waitForFunction(() => /Loading lessons/.test(document.getElementById('lessons-loading').textContent), null, { timeout: 60_000 });
+    assert(await p.locator('#lessons-loading').isVisible(), 'loading line hidden');
+    release();
+    await p.waitForFunction(() => /could not load/.test(document.getElementById('lessons-loading').textContent), null, { timeout: 30_000 });
+    assert(await p.locator('#lessons-retry').isVisible(), 'no retry button after a failed load');
+    assert(await p.locator('#lessons-app').isHidden(), 'an unloaded lessons page is shown');
+    await p.unroute('**/quadlab-lessons_bg.wasm');
+    await p.locator('#lessons-retry').focus();
+    await p.keyboard.press('Enter');
+    await p.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0, null, { timeout: 60_000 });
+    assert(await p.locator('#lessons-retry').isHidden() && await p.locator('#lessons-loading').isHidden(), 'error still shown after the retry');
+    await ctx.close();
+  });
+
+
+  async function openList() {
+    await page.goto(`${base}/#/lessons`);
+    await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0, null, { timeout: 60_000 });
   }
-  await ctx.close();
-});
 
-await check('the simulator page does not load the math font', async () => {
-  const ctx = await browser.newContext();
-  const p = await ctx.newPage();
-  const fonts = [];
-  p.on('request', (r) => { if (/latinmodern/.test(r.url())) fonts.push(r.url()); });
-  await p.goto(`${base}/#/sim`);
-  await p.waitForFunction(() => /Graphics: (WebGPU|WebGL2|unavailable)/.test(document.getElementById('status-backend')?.textContent ?? ''), null, { timeout: 60_000 });
-  await p.waitForTimeout(500);
-  assert(fonts.length === 0, `font requested on the simulator page: ${fonts}`);
-  await p.goto(`${base}/#/lessons/${slugs[0]}`);
-  await p.waitForFunction(() => document.fonts.check('16px "Latin Modern Math"') && !document.getElementById('lesson-view').hidden, null, { timeout: 10_000 }).catch(() => {});
-  await p.waitForTimeout(500);
-  assert(fonts.length > 0, 'the lesson page did not load the math font');
-  await ctx.close();
-});
+  /** What a widget shows: its output's text and its figures' accessible labels. */
+  const widgetOutput = (widget) =>
+    widget.evaluate((w) => {
+      const out = w.querySelector('.widget-output');
+      const labels = [...out.querySelectorAll('[aria-label]')].map((e) => e.getAttribute('aria-label'));
+      return `${out.textContent}|${labels.join('|')}|${w.querySelector('.widget-error').textContent}`;
+    });
 
-await check('no console errors', async () => {
-  assert(problems.length === 0, problems.join('\n'));
-});
+  let slugs = [];
+  await check('the list links to every built-in lesson', async () => {
+    await openList();
+    slugs = await page.evaluate(() =>
+      [...document.querySelectorAll('#lesson-list-items li.lesson-item a[href^="#/lessons/"]')]
+        .filter((a) => a.closest('.lesson-item-title'))
+        .map((a) => a.getAttribute('href').replace('#/lessons/', '')));
+    assert(slugs.length >= 2, `only ${slugs.length} lessons listed`);
+    const text = await page.locator('#lesson-list-items').textContent();
+    assert(/Eq\. \(1\)/.test(text), `equations missing from the list: ${text.slice(0, 200)}`);
+    assert(/not read yet/.test(text), 'progress missing from the list');
+  });
 
-await context.close();
-await browser.close();
+  const exerciseCounts = {};
+  for (const slug of slugs) {
+    await check(`#/lessons/${slug}: math, widgets and exercises`, async () => {
+      await page.goto(`${base}/#/lessons/${slug}`);
+      await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
+      const maths = await page.locator('#lesson-view math').count();
+      assert(maths > 0, 'no <math> elements');
+      const alt = await page.locator('#lesson-view math').first().getAttribute('alttext');
+      assert(alt && alt.length > 0, 'MathML without alttext');
+      const widgets = page.locator('#lesson-view .widget[data-widget]');
+      const nw = await widgets.count();
+      for (let i = 0; i < nw; i++) {
+        const w = widgets.nth(i);
+        const name = await w.getAttribute('data-widget');
+        await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
+        const before = await widgetOutput(w);
+        assert(before.replace(/\|/g, '').trim().length > 0, `widget ${name} shows nothing`);
+        // Change one input, by keyboard on the first slider if there is one, else the first select.
+        const slider = w.locator('input[type="range"]').first();
+        if (await slider.count()) {
+          await slider.focus();
+          const v0 = await slider.inputValue();
+          await page.keyboard.press(Number(v0) > 0 ? 'ArrowLeft' : 'ArrowRight');
+          for (let k = 0; k < 9; k++) await page.keyboard.press(Number(v0) > 0 ? 'ArrowLeft' : 'ArrowRight');
+        } else {
+          const select = w.locator('select').first();
+          assert(await select.count(), `widget ${name} has no input`);
+          const options = await select.locator('option').evaluateAll((os) => os.map((o) => o.value));
+          const current = await select.inputValue();
+          await select.selectOption(options.find((o) => o !== current));
+        }
+        const after = await widgetOutput(w);
+        assert(after !== before, `widget ${name}: changing an input did not change its output (${before})`);
+        assert(!/Cannot compute/.test(after), `widget ${name}: ${after}`);
+      }
+      const forms = page.locator('#lesson-view form.exercise');
+      const nf = await forms.count();
+      exerciseCounts[slug] = nf;
+      for (let i = 0; i < nf; i++) {
+        const form = forms.nth(i);
+        const index = Number(await form.getAttribute('data-index'));
+        const tolerance = Number(await form.getAttribute('data-tolerance'));
+        const right = await page.evaluate(([s, k]) => window.quadlabLessons.lessons_exercise_answer(s, k), [slug, index]);
+        assert(Number.isFinite(right), `exercise ${i}: answer ${right}`);
+        const input = form.locator('input[name="answer"]');
+        const result = form.locator('.exercise-result');
+        await input.fill(String(right + 10 * tolerance + 1));
+        await form.locator('button[type="submit"]').click();
+        await page.waitForFunction((el) => el.classList.contains('wrong'), await result.elementHandle(), { timeout: 5_000 });
+        if (await form.locator('.exercise-hint').count()) {
+          assert(await form.locator('.exercise-hint').isVisible(), `exercise ${i}: no hint after a wrong answer`);
+        }
+        await input.fill(String(right));
+        await input.press('Enter');
+        await page.waitForFunction((el) => el.classList.contains('right'), await result.elementHandle(), { timeout: 5_000 });
+        assert(/Right/.test(await result.textContent()), `exercise ${i}: ${await result.textContent()}`);
+      }
+    });
+  }
+
+  await check('progress shows in the list and survives a reload', async () => {
+    await openList();
+    await page.reload();
+    await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0);
+    for (const slug of slugs) {
+      const text = await page.locator(`#lesson-list-items li[data-slug="${slug}"] .lesson-progress`).textContent();
+      assert(/✓ read/.test(text), `${slug}: '${text}'`);
+      const n = exerciseCounts[slug];
+      if (n) assert(text.includes(`exercises solved ${n}/${n}`), `${slug}: '${text}'`);
+    }
+  });
+
+  await check('export → clear → import restores progress; a malformed file changes nothing', async () => {
+    const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#progress-export').click()]);
+    const path = await download.path();
+    const exported = JSON.parse(readFileSync(path, 'utf8'));
+    assert(exported.format === 'quadlab-lessons-progress' && exported.version === 1, JSON.stringify(exported));
+    assert(slugs.every((s) => exported.read.includes(s)), `exported: ${JSON.stringify(exported.read)}`);
+    await page.evaluate(() => localStorage.clear());
+    await page.reload();
+    await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0);
+    const cleared = await page.locator('#lesson-list-items').textContent();
+    assert(!/✓ read/.test(cleared), 'progress not cleared');
+    await page.setInputFiles('#progress-import', path);
+    await page.waitForFunction(() => /Progress imported/.test(document.getElementById('lessons-message').textContent));
+    const restored = await page.locator(`#lesson-list-items li[data-slug="${slugs[0]}"] .lesson-progress`).textContent();
+    assert(/✓ read/.test(restored), `after import: '${restored}'`);
+    await page.setInputFiles('#progress-import', {
+      name: 'bad.json', mimeType: 'application/json', buffer: Buffer.from('{"format":"quadlab-lessons-progress","version":1,"read":["<img src=x onerror=alert(1)>"],"solved":{}}'),
+    });
+    await page.waitForFunction(() => /Import failed, nothing changed/.test(document.getElementById('lessons-message').textContent));
+    const still = await page.locator(`#lesson-list-items li[data-slug="${slugs[0]}"] .lesson-progress`).textContent();
+    assert(/✓ read/.test(still), `a malformed import changed progress: '${still}'`);
+    assert(await page.locator('#lesson-list-items img').count() === 0, 'imported text became HTML');
+  });
+
+
+  await check('a broken lesson file in the preview lists its problems; the page stays usable', async () => {
+    await openList();
+    await page.setInputFiles('#lesson-file', { name: '77-broken.md', mimeType: 'text/markdown', buffer: Buffer.from(BROKEN) });
+    await page.waitForFunction(() => !document.getElementById('lesson-preview').hidden, null, { timeout: 10_000 });
+    const listed = await page.locator('#lesson-preview-problems li').allTextContents();
+    const expect = [
+      /^77-broken\.md:5:18: unknown prerequisite lesson `no-such-lesson`$/,
+      /^77-broken\.md:12:11: bad LaTeX/,
+      /^77-broken\.md:12:\d+: broken link: no lesson `nowhere`$/,
+      /^77-broken\.md:16:11: unknown widget `spinning-top`/,
+    ];
+    for (const re of expect) assert(listed.some((l) => re.test(l)), `no problem matching ${re} in:\n${listed.join('\n')}`);
+    assert(await page.evaluate(() => window.__pwned === undefined), 'raw HTML in the file ran');
+    assert(await page.locator('#lesson-preview-body script, #lesson-preview-body img').count() === 0, 'raw HTML injected');
+    // The good widget in the broken file still works.
+    const w = page.locator('#lesson-preview-body .widget.mounted').first();
+    assert(await w.count() === 1, 'the preview did not mount its valid widget');
+    // Navigating away closes the preview; built-in lessons still work.
+    await page.goto(`${base}/#/lessons/${slugs[0]}`);
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden && document.getElementById('lesson-preview').hidden);
+    assert(await page.locator('#lesson-view math').count() > 0, 'built-in lesson broken after a preview');
+  });
+
+  await check('drag-and-drop previews a valid lesson with a working exercise', async () => {
+    await openList();
+    const text = readFileSync(new URL('../../lessons/README.md', import.meta.url), 'utf8');
+    const example = text.split('<!-- example-lesson:start -->')[1].split('<!-- example-lesson:end -->')[0]
+      .replace(/^[\s\S]*?`````markdown\n/, '').replace(/`````[\s\S]*$/, '');
+    await page.evaluate((body) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([body], '99-tilt-and-lift.md', { type: 'text/markdown' }));
+      const zone = document.getElementById('lesson-drop');
+      zone.dispatchEvent(new DragEvent('dragover', { dataTransfer: dt, bubbles: true, cancelable: true }));
+      zone.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }, example);
+    await page.waitForFunction(() => !document.getElementById('lesson-preview').hidden, null, { timeout: 10_000 });
+    const summary = await page.locator('#lesson-preview-summary').textContent();
+    assert(/No problems/.test(summary), `the README example has problems: ${summary} ${await page.locator('#lesson-preview-problems').textContent()}`);
+    assert(await page.locator('#lesson-preview-body math').count() > 0, 'no math in the preview');
+    const form = page.locator('#lesson-preview-body form.exercise').first();
+    await form.locator('input[name="answer"]').fill(String(Math.cos(Math.PI / 6)));
+    await form.locator('button[type="submit"]').click();
+    await page.waitForFunction((el) => el.classList.contains('right'), await form.locator('.exercise-result').elementHandle());
+    await page.locator('#lesson-preview-close').click();
+    assert(await page.locator('#lesson-list').isVisible(), 'closing the preview did not bring the list back');
+  });
+
+  await check('an unknown lesson says so and shows the list', async () => {
+    await page.goto(`${base}/#/lessons/no-such-lesson`);
+    await page.waitForFunction(() => !document.getElementById('lesson-missing').hidden);
+    assert(/no lesson “no-such-lesson”/.test(await page.locator('#lesson-missing').textContent()), 'message');
+    assert(await page.locator('#lesson-list').isVisible(), 'list hidden');
+  });
+
+  await check('static pages: readable without the wasm, with MathML and print styles', async () => {
+    const ctx = await browser.newContext({ javaScriptEnabled: false });
+    const p = await ctx.newPage();
+    const res = await p.goto(`${base}/lessons/index.html`);
+    assert(res.ok(), `lessons/index.html: HTTP ${res.status()}`);
+    const links = await p.locator('a[href$=".html"]').count();
+    assert(links === slugs.length, `${links} static links for ${slugs.length} lessons`);
+    const page1 = await p.goto(`${base}/lessons/${slugs[0]}.html`);
+    assert(page1.ok(), 'first static page missing');
+    assert(await p.locator('math').count() > 0, 'no MathML in the static page');
+    await p.emulateMedia({ media: 'print' });
+    if (await p.locator('.widget').count()) {
+      assert(await p.locator('.widget .widget-fallback').first().isVisible(), 'print hides the widget fallback');
+    }
+    await ctx.close();
+  });
+
+  await check('the simulator page does not load the math font', async () => {
+    const ctx = await browser.newContext();
+    const p = await ctx.newPage();
+    const fonts = [];
+    p.on('request', (r) => { if (/latinmodern/.test(r.url())) fonts.push(r.url()); });
+    await p.goto(`${base}/#/sim`);
+    await p.waitForFunction(() => /Graphics: (WebGPU|WebGL2|unavailable)/.test(document.getElementById('status-backend')?.textContent ?? ''), null, { timeout: 60_000 });
+    await p.waitForTimeout(500);
+    assert(fonts.length === 0, `font requested on the simulator page: ${fonts}`);
+    await p.goto(`${base}/#/lessons/${slugs[0]}`);
+    await p.waitForFunction(() => document.fonts.check('16px "Latin Modern Math"') && !document.getElementById('lesson-view').hidden, null, { timeout: 10_000 }).catch(() => {});
+    await p.waitForTimeout(500);
+    assert(fonts.length > 0, 'the lesson page did not load the math font');
+    await ctx.close();
+  });
+
+  await check('no console errors', async () => {
+    assert(problems.length === 0, problems.join('\n'));
+  });
+
+  await context.close();
+  await browser.close();
+}
 console.log(`e2e lessons: ${passed} passed, ${failed} failed`);
 if (failed > 0) process.exit(1);

@@ -6,15 +6,12 @@
 //! renderer and the pure parts of the shell compile everywhere so that they
 //! are tested natively too.
 
-pub mod lessons_data;
 pub mod live;
 pub mod persist;
 pub mod plotview;
-pub mod progress;
 pub mod render;
 pub mod route;
 pub mod simview;
-pub mod widget_format;
 
 #[cfg(target_arch = "wasm32")]
 mod app;

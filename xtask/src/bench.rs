@@ -63,13 +63,14 @@ fn figure(name: &str, value: impl Into<Value>, unit: &str) {
 
 /// The bytes a first visit transfers for code and style, gzip-compressed as
 /// a server would send them: every `.wasm`, `.js` and `.css` in `dist/` that
-/// `index.html` names (not the lesson preview's worker, fetched only when a
-/// lesson file is previewed).
+/// `index.html` names, and the wasm-bindgen JS snippets the main module
+/// imports (`dist/snippets/`). Not the Lessons module nor the lesson
+/// preview's worker, fetched only on `#/lessons` and for a preview; the
+/// Lessons module's own size is reported beside it.
 fn transfer_size(dist: &Path) -> Result<()> {
-    let mut total_raw = 0u64;
-    let mut total_gz = 0u64;
     let index = std::fs::read_to_string(dist.join("index.html"))
         .with_context(|| format!("reading {}/index.html", dist.display()))?;
+    let mut first = Sizes::default();
     for entry in std::fs::read_dir(dist).with_context(|| format!("reading {}", dist.display()))? {
         let path = entry?.path();
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
@@ -77,19 +78,52 @@ fn transfer_size(dist: &Path) -> Result<()> {
         if !matches!(ext, "wasm" | "js" | "css") || !index.contains(name) {
             continue;
         }
-        let bytes = std::fs::read(&path)?;
+        first.add(&path)?;
+    }
+    if first.raw == 0 {
+        bail!("dist/ has no .wasm, .js or .css: did trunk build?");
+    }
+    let mut snippets = vec![dist.join("snippets")];
+    while let Some(dir) = snippets.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry?.path();
+            if path.is_dir() {
+                snippets.push(path);
+            } else if path.extension().and_then(|e| e.to_str()) == Some("js") {
+                first.add(&path)?;
+            }
+        }
+    }
+    figure("first-load-transfer-raw", first.raw, "bytes");
+    figure("first-load-transfer-gzip", first.gzip, "bytes");
+    let mut lessons = Sizes::default();
+    for name in ["quadlab-lessons.js", "quadlab-lessons_bg.wasm"] {
+        lessons.add(&dist.join(name))?;
+    }
+    figure("lessons-module-transfer-gzip", lessons.gzip, "bytes");
+    Ok(())
+}
+
+/// Raw and `gzip -9` byte counts of some files.
+#[derive(Default)]
+struct Sizes {
+    raw: u64,
+    gzip: u64,
+}
+
+impl Sizes {
+    fn add(&mut self, path: &Path) -> Result<()> {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
         let mut gz = GzEncoder::new(Vec::new(), Compression::best());
         gz.write_all(&bytes)?;
         let gz = gz.finish()?;
-        total_raw += bytes.len() as u64;
-        total_gz += gz.len() as u64;
+        self.raw += bytes.len() as u64;
+        self.gzip += gz.len() as u64;
+        Ok(())
     }
-    if total_raw == 0 {
-        bail!("dist/ has no .wasm, .js or .css: did trunk build?");
-    }
-    figure("first-load-transfer-raw", total_raw, "bytes");
-    figure("first-load-transfer-gzip", total_gz, "bytes");
-    Ok(())
 }
 
 /// The core's own benchmarks, from `quadlab bench` (release build):

@@ -186,6 +186,8 @@ fn clippy() -> Result<()> {
         "-p",
         "quadlab-web",
         "-p",
+        "quadlab-lessons",
+        "-p",
         "quadlab-preview",
         "--target",
         "wasm32-unknown-unknown",
@@ -246,6 +248,8 @@ fn wasm(backend: &str) -> Result<()> {
         "test",
         "-p",
         "quadlab-web",
+        "-p",
+        "quadlab-lessons",
         "--target",
         "wasm32-unknown-unknown",
     ])

@@ -4,8 +4,7 @@
 
 mod bench;
 mod dom;
-mod lessons;
-mod lessons_widget;
+mod lessons_loader;
 mod router;
 mod sim;
 mod view3d;
@@ -31,7 +30,7 @@ pub fn start() {
         &format!("QuadLab v{}", quadlab_core::VERSION),
     );
     router::install(&document);
-    lessons::install(&document);
+    lessons_loader::install(&document);
     sim::start(&document);
     view3d::start(&document);
 }

@@ -1,5 +1,5 @@
 //! The built-in lessons, rendered from `lessons/*.md` at build time by
-//! `web/build.rs` (the same renderer as the preview and the static pages).
+//! `web/lessons/build.rs` (the same renderer as the preview and the static pages).
 
 use quadlab_lab::lessons::render::{self, LessonIndex, LinkStyle};
 
@@ -37,7 +37,14 @@ pub struct BuiltExercise {
     pub tolerance: f64,
 }
 
-include!(concat!(env!("OUT_DIR"), "/lessons.rs"));
+// The generated table holds the lessons' input values as written (e.g. an
+// angular rate of 3.1416 rad/s), which are data, not approximations of π.
+#[allow(clippy::approx_constant)]
+mod generated {
+    use super::{BuiltExercise, BuiltLesson};
+    include!(concat!(env!("OUT_DIR"), "/lessons.rs"));
+}
+pub use generated::LESSONS;
 
 /// The built-in lesson with this slug.
 pub fn lesson(slug: &str) -> Option<&'static BuiltLesson> {

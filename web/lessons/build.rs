@@ -1,5 +1,5 @@
 //! Renders `lessons/*.md` at build time into `$OUT_DIR/lessons.rs`, which the
-//! app includes (`quadlab_web::lessons_data`). A lesson with problems fails
+//! Lessons page includes (`quadlab_lessons::lessons_data`). A lesson with problems fails
 //! the build with the checker's `file:line:col: message` list.
 
 use std::fmt::Write as _;
@@ -16,7 +16,7 @@ fn main() {
 
 fn run() -> Result<(), String> {
     let manifest = std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?;
-    let dir = Path::new(&manifest).join("../lessons");
+    let dir = Path::new(&manifest).join("../../lessons");
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut files: Vec<(String, String)> = Vec::new();
     let entries = std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;

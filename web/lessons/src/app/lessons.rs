@@ -8,8 +8,8 @@
 
 use super::{dom, lessons_widget};
 use crate::lessons_data::{self, BuiltLesson, LESSONS};
+use crate::page::LessonsPage;
 use crate::progress::{PROGRESS_KEY, Progress};
-use crate::route::LessonsPage;
 use crate::widget_format::{parse_number, with_unit};
 use quadlab_lab::lessons::render::{self, equations_text, parse_pairs};
 use std::cell::RefCell;
@@ -30,10 +30,14 @@ thread_local! {
     static STATE: RefCell<Option<Shared>> = const { RefCell::new(None) };
 }
 
-/// Set up the Lessons area, if the page has one.
-pub fn install(document: &Document) {
+/// Set up the Lessons area, if the page has one (and it is not set up yet).
+/// Returns whether the page has it.
+pub fn install(document: &Document) -> bool {
     if document.get_element_by_id("lessons-app").is_none() {
-        return;
+        return false;
+    }
+    if STATE.with(|s| s.borrow().is_some()) {
+        return true;
     }
     let state = Rc::new(RefCell::new(Lessons {
         document: document.clone(),
@@ -46,6 +50,7 @@ pub fn install(document: &Document) {
         let st = state.clone();
         dom::listen(&window, "hashchange", move |_: Event| show(&st));
     }
+    true
 }
 
 /// The core's answer to exercise `index` (0-based) of built-in lesson
