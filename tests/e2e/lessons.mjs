@@ -5,7 +5,7 @@
 // are covered), its MathML, widgets and exercises; progress across a reload,
 // export → import, a malformed import, the preview of a broken lesson file,
 // and the static pages. Usage: node lessons.mjs BASE_URL.
-import { BACKENDS, launch, newPage, fail } from './lib.mjs';
+import { BACKENDS, launch, newPage, fail, check as checkNamed, assert, summary } from './lib.mjs';
 import { readFileSync } from 'node:fs';
 
 const base = (process.argv[2] ?? '').replace(/\/$/, '');
@@ -13,21 +13,9 @@ if (!base) {
   console.error('usage: node lessons.mjs BASE_URL');
   process.exit(2);
 }
-let passed = 0, failed = 0;
+/** Prefix of every check name: the backend under test. */
 let where = '';
-async function check(name, fn) {
-  try {
-    await fn();
-    console.log(`ok   ${where}${name}`);
-    passed++;
-  } catch (e) {
-    fail(`${where}${name}: ${e.message}`);
-    failed++;
-  }
-}
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
+const check = (name, fn) => checkNamed(`${where}${name}`, fn);
 
 const BROKEN = `+++
 title = "Broken"
@@ -325,5 +313,4 @@ for (const backend of BACKENDS) {
   await context.close();
   await browser.close();
 }
-console.log(`e2e lessons: ${passed} passed, ${failed} failed`);
-if (failed > 0) process.exit(1);
+summary('e2e lessons');

@@ -89,6 +89,31 @@ export function fail(message) {
   process.exitCode = 1;
 }
 
+let passed = 0, failed = 0;
+
+/** Runs one named check: prints `ok   NAME`, or `FAIL: NAME: why` and counts it. */
+export async function check(name, fn) {
+  try {
+    await fn();
+    console.log(`ok   ${name}`);
+    passed++;
+  } catch (e) {
+    fail(`${name}: ${e.message}`);
+    failed++;
+  }
+}
+
+/** Throws `message` unless `cond`. */
+export function assert(cond, message) {
+  if (!cond) throw new Error(message);
+}
+
+/** Prints `LABEL: N passed, N failed` and exits non-zero if any failed. */
+export function summary(label) {
+  console.log(`${label}: ${passed} passed, ${failed} failed`);
+  if (failed > 0) process.exit(1);
+}
+
 /**
  * Render the live 3D view once more offscreen on its own device and read it
  * back in the page (`view3d_read_back`, exported by the app), returning

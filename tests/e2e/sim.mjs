@@ -7,7 +7,7 @@
 import { execFileSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
-import { BACKENDS, launch, newPage, readBackStats, signatureDistance, fail } from './lib.mjs';
+import { BACKENDS, launch, newPage, readBackStats, signatureDistance, fail, check, assert, summary } from './lib.mjs';
 
 const base = process.argv[2];
 if (!base) {
@@ -16,20 +16,6 @@ if (!base) {
 }
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 
-let passed = 0, failed = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    console.log(`ok   ${name}`);
-    passed++;
-  } catch (e) {
-    fail(`${name}: ${e.message}`);
-    failed++;
-  }
-}
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
 
 /** `quadlab simulate` of an example scenario, from the native build
  * (QUADLAB_BIN, else `cargo run`). */
@@ -360,5 +346,4 @@ for (const backend of BACKENDS) {
   await browser.close();
 }
 
-console.log(`sim e2e: ${passed} passed, ${failed} failed`);
-if (failed > 0) process.exit(1);
+summary('sim e2e');

@@ -1,26 +1,12 @@
 // End-to-end test of the release build: loads #/sim, #/lessons and #/device
 // in headless Chromium on WebGL2 and on WebGPU, and once with every 3D API
 // disabled. Usage: node smoke.mjs BASE_URL (cargo xtask test --only e2e).
-import { BACKENDS, launch, newPage, decode, pixelStats, readBackStats, signatureDistance, fail } from './lib.mjs';
+import { BACKENDS, launch, newPage, decode, pixelStats, readBackStats, signatureDistance, fail, check, assert, summary } from './lib.mjs';
 
 const base = process.argv[2];
 if (!base) {
   console.error('usage: node smoke.mjs BASE_URL');
   process.exit(2);
-}
-let passed = 0, failed = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    console.log(`ok   ${name}`);
-    passed++;
-  } catch (e) {
-    fail(`${name}: ${e.message}`);
-    failed++;
-  }
-}
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
 }
 
 async function waitForBackend(page) {
@@ -159,5 +145,4 @@ for (const backend of BACKENDS) {
   await browser.close();
 }
 
-console.log(`e2e: ${passed} passed, ${failed} failed`);
-if (failed > 0) process.exit(1);
+summary('e2e');
