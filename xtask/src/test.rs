@@ -189,6 +189,8 @@ fn clippy() -> Result<()> {
         "quadlab-lessons",
         "-p",
         "quadlab-preview",
+        "-p",
+        "quadlab-dom",
         "--target",
         "wasm32-unknown-unknown",
         "--all-targets",
