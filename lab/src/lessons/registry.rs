@@ -579,6 +579,15 @@ fn check(label: impl Into<String>, ok: bool, detail: String) -> ViewItem {
     }
 }
 
+/// The view of `items`, with the reason a short simulation stopped early
+/// (if it did) as a last line of text.
+fn view_ending_with(mut items: Vec<ViewItem>, stopped: Option<String>) -> WidgetView {
+    if let Some(why) = stopped {
+        items.push(text(why));
+    }
+    WidgetView { items }
+}
+
 fn text(s: impl Into<String>) -> ViewItem {
     ViewItem::Text(s.into())
 }
@@ -997,7 +1006,7 @@ fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
     });
     let end = sim.state();
     let weight = p.mass_kg() * p.gravity_m_s2();
-    let mut items = vec![
+    let items = vec![
         ViewItem::Scene3d {
             label: "the vehicle at its tilt (rotor speeds at hover)".into(),
             euler_rad: [e.x, e.y, e.z],
@@ -1039,10 +1048,7 @@ fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
             vec![series("x", x), series("y", y), series("z", z)],
         ),
     ];
-    if let Some(why) = stopped {
-        items.push(text(why));
-    }
-    Ok(WidgetView { items })
+    Ok(view_ending_with(items, stopped))
 }
 
 // ---------------------------------------------------------------------------
@@ -1079,7 +1085,7 @@ fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, String> {
         &Vector3::zeros(),
     ));
     let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let mut items = vec![
+    let items = vec![
         value("largest |p|", peak(&ps), "rad/s"),
         value("largest |q|", peak(&qs), "rad/s"),
         value(
@@ -1105,10 +1111,7 @@ fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, String> {
             vec![series("p", ps), series("q", qs), series("r", rs)],
         ),
     ];
-    if let Some(why) = stopped {
-        items.push(text(why));
-    }
-    Ok(WidgetView { items })
+    Ok(view_ending_with(items, stopped))
 }
 
 // ---------------------------------------------------------------------------
@@ -1371,7 +1374,7 @@ fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, String> {
     let (a, b, c) = energies(&sim);
     let e_end = a + b + c;
     let lost = e0 - e_end;
-    let mut items = vec![
+    let items = vec![
         value("energy at t = 0", e0, "J"),
         value(format!("energy at t = {:.2} s", sim.time_s()), e_end, "J"),
         value("energy lost, E(0) − E(t)", lost, "J"),
@@ -1401,10 +1404,7 @@ fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, String> {
             ],
         ),
     ];
-    if let Some(why) = stopped {
-        items.push(text(why));
-    }
-    Ok(WidgetView { items })
+    Ok(view_ending_with(items, stopped))
 }
 
 // ---------------------------------------------------------------------------
@@ -2517,10 +2517,7 @@ fn connection_check(i: &WidgetInputs) -> Result<WidgetView, String> {
              command to 0 until a disarm."
         )),
     ]);
-    if let Some(why) = stopped {
-        items.push(text(why));
-    }
-    Ok(WidgetView { items })
+    Ok(view_ending_with(items, stopped))
 }
 
 /// Builds the `CORE_FUNCTIONS` table from paths under `quadlab_core`, and
