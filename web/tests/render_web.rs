@@ -13,8 +13,8 @@
 
 use quadlab_core::State;
 use quadlab_web::render::{
-    FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput, init_for_canvas, probe,
-    render_to_rgba, wgpu,
+    FrameOutcome, GpuContext, OrbitCamera, Presentation, Renderer, SceneInput, init_for_canvas,
+    init_for_canvas_with, probe, render_to_rgba, wgpu,
 };
 use wasm_bindgen::JsCast;
 use wasm_bindgen_test::{console_log, wasm_bindgen_test, wasm_bindgen_test_configure};
@@ -92,6 +92,8 @@ async fn view_in_the_browser() {
     if expected_backend() != Some("WebGPU") {
         console_log!("render_web: section 2, forced WebGL2");
         forcing_gl_gives_webgl2().await;
+        console_log!("render_web: section 2b, read-back presentation");
+        read_back_presentation_shows_the_frame_in_the_canvas().await;
     }
     console_log!("render_web: section 3, overlays");
     overlays_render_on_the_browser_backend().await;
@@ -110,6 +112,18 @@ async fn quadcopter_renders_reads_back_and_presents() {
         ),
     }
 
+    // Auto presentation: read-back exactly when WebGL2 renders on the CPU.
+    let info = gpu.adapter.get_info();
+    let cpu_gl = info.backend == wgpu::Backend::Gl && info.device_type == wgpu::DeviceType::Cpu;
+    assert_eq!(
+        gpu.presentation(),
+        if cpu_gl {
+            Presentation::ReadBack
+        } else {
+            Presentation::Surface
+        },
+        "{info:?}"
+    );
     let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
     let hover = hover_state();
     let mut tilted = hover;
@@ -235,7 +249,7 @@ async fn a_lost_device_is_reported_and_a_new_context_renders() {
     let (gpu, canvas) = gpu_on_new_canvas().await;
     assert_eq!(gpu.device_lost(), None);
     match gpu.backend_name() {
-        "WebGL2" => lose_webgl_context(&canvas),
+        "WebGL2" => lose_webgl_context(gpu.gl_canvas().unwrap_or(&canvas)),
         _ => gpu.device.destroy(),
     }
     let mut message = None;
@@ -285,4 +299,95 @@ async fn forcing_gl_gives_webgl2() {
         stats.body_count > 200,
         "no body on forced WebGL2: {stats:?}"
     );
+}
+
+/// The pixels of a 2D canvas, RGBA, rows top to bottom.
+fn canvas_pixels(canvas: &web_sys::HtmlCanvasElement) -> Vec<u8> {
+    let context: web_sys::CanvasRenderingContext2d = canvas
+        .get_context("2d")
+        .unwrap()
+        .expect("the read-back canvas has a 2D context")
+        .dyn_into()
+        .unwrap();
+    context
+        .get_image_data(0, 0, WIDTH as i32, HEIGHT as i32)
+        .unwrap()
+        .data()
+        .0
+}
+
+/// Present `renderer` until a frame reaches the canvas (read-back shows a
+/// frame one or more animation frames after it was drawn).
+async fn present_until_shown(gpu: &mut GpuContext, renderer: &Renderer) {
+    for _ in 0..200 {
+        if gpu.present(renderer) == FrameOutcome::Presented {
+            return;
+        }
+        sleep_ms(10).await;
+    }
+    panic!("no read-back frame reached the canvas within 2 s");
+}
+
+/// `Presentation::ReadBack` (what Auto picks on a CPU WebGL2 adapter):
+/// the shown canvas is a 2D canvas holding exactly the offscreen picture,
+/// the first present only queues, and a new scene reaches it too.
+async fn read_back_presentation_shows_the_frame_in_the_canvas() {
+    let document = web_sys::window().unwrap().document().unwrap();
+    let canvas: web_sys::HtmlCanvasElement = document
+        .create_element("canvas")
+        .unwrap()
+        .dyn_into()
+        .unwrap();
+    canvas.set_width(WIDTH);
+    canvas.set_height(HEIGHT);
+    document.body().unwrap().append_child(&canvas).unwrap();
+    let mut gpu = init_for_canvas_with(canvas.clone(), wgpu::Backends::GL, Presentation::ReadBack)
+        .await
+        .unwrap_or_else(|e| panic!("WebGL2 set-up failed: {e}"));
+    assert_eq!(gpu.presentation(), Presentation::ReadBack);
+    assert!(gpu.acquire().is_none(), "read-back has no surface texture");
+    let gl_canvas = gpu.gl_canvas().expect("WebGL2 has a GL canvas");
+    assert!(
+        !gl_canvas.is_connected(),
+        "the WebGL2 canvas must not be shown"
+    );
+
+    let mut renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), WIDTH, HEIGHT);
+    let hover = hover_state();
+    let mut tilted = hover;
+    tilted.euler.x = 30f64.to_radians();
+    tilted.euler.y = 20f64.to_radians();
+    let offscreen = render(&gpu, &mut renderer, &hover).await;
+    assert_eq!(gpu.present(&renderer), FrameOutcome::Queued);
+    present_until_shown(&mut gpu, &renderer).await;
+    let shown = canvas_pixels(&canvas);
+    assert_eq!(shown.len(), offscreen.len());
+    let max_diff = shown
+        .iter()
+        .zip(&offscreen)
+        .map(|(a, b)| a.abs_diff(*b))
+        .max()
+        .unwrap_or(0);
+    assert!(
+        max_diff <= 2,
+        "canvas differs from the offscreen frame by {max_diff}"
+    );
+
+    renderer.update(
+        &gpu.queue,
+        &SceneInput::new(tilted),
+        &camera_on(&tilted),
+        1.0 / 60.0,
+    );
+    // The first frame shown after the update is the one still in flight
+    // (the hover); the next one is drawn from the tilted scene.
+    present_until_shown(&mut gpu, &renderer).await;
+    assert_eq!(canvas_pixels(&canvas), shown, "the in-flight frame shows first");
+    present_until_shown(&mut gpu, &renderer).await;
+    let shown_tilted = canvas_pixels(&canvas);
+    match probe::check_hover_and_tilt(&shown, &shown_tilted, WIDTH, HEIGHT) {
+        Ok(report) => console_log!("render_web: read-back {report:?}"),
+        Err(e) => panic!("read-back: {e}"),
+    }
+    assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
 }

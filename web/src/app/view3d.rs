@@ -148,6 +148,11 @@ pub async fn view3d_read_back() -> Result<js_sys::Object, JsValue> {
     let out = js_sys::Object::new();
     let set = |k: &str, v: JsValue| js_sys::Reflect::set(&out, &JsValue::from_str(k), &v);
     set("backend", JsValue::from_str(view.gpu.backend_name()))?;
+    let presentation = match view.gpu.presentation() {
+        render::Presentation::ReadBack => "read-back",
+        _ => "surface",
+    };
+    set("presentation", JsValue::from_str(presentation))?;
     set("frames", JsValue::from_f64(view.frames as f64))?;
     set("width", JsValue::from(width))?;
     set("height", JsValue::from(height))?;
@@ -189,7 +194,14 @@ async fn run(
     dom::set_text(
         &document,
         "status-backend",
-        &format!("Graphics: {}", gpu.backend_name()),
+        &format!(
+            "Graphics: {}{}",
+            gpu.backend_name(),
+            match gpu.presentation() {
+                render::Presentation::ReadBack => " (software renderer: frames by read-back)",
+                _ => "",
+            }
+        ),
     );
     let _ = figure.class_list().remove_1("failed");
     let _ = figure.class_list().add_1("running");
@@ -311,8 +323,11 @@ fn frame(
     let shown = shown_camera(&cam, glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32));
     view.renderer
         .update(&view.gpu.queue, &view.scene, &shown, dt_secs as f32);
-    if view.gpu.present(&view.renderer) == FrameOutcome::Skipped {
-        return; // outdated or timed-out surface: try again next frame
+    match view.gpu.present(&view.renderer) {
+        FrameOutcome::Presented => {}
+        // Outdated or timed-out surface: try again next frame. Queued: a
+        // read-back frame is on its way, nothing new on the canvas yet.
+        FrameOutcome::Skipped | FrameOutcome::Queued => return,
     }
     view.frames += 1;
     if view.frames == 1 {

@@ -58,8 +58,37 @@ pub enum FrameOutcome {
     /// The frame was drawn and presented.
     Presented,
     /// No frame this time (timeout, occluded, outdated or a validation
-    /// error while acquiring); try again next animation frame.
+    /// error while acquiring; with read-back, the previous frame still in
+    /// flight); try again next animation frame.
     Skipped,
+    /// The frame was drawn and will reach the canvas at a later animation
+    /// frame ([`Presentation::ReadBack`] keeps one frame in flight);
+    /// nothing new is on the canvas yet.
+    Queued,
+}
+
+/// How frames reach the canvas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Presentation {
+    /// [`Presentation::ReadBack`] when the browser offers only WebGL2 and
+    /// that adapter renders on the CPU (SwiftShader, llvmpipe), else
+    /// [`Presentation::Surface`].
+    Auto,
+    /// wgpu's canvas surface (its swap chain). On WebGL2, wgpu draws into
+    /// its own framebuffer and copies that into the canvas at present.
+    Surface,
+    /// WebGL2 only (WebGPU always uses the surface): the frame is drawn
+    /// offscreen, copied into a mapped buffer, and put into the canvas's
+    /// 2D context at the next animation frame (or later, if the GPU is
+    /// still busy).
+    ///
+    /// On a CPU renderer this is far cheaper than the surface: there the
+    /// surface's present copy costs about 19 ns per pixel (7 ms for an
+    /// 838 × 444 view, measured in headless Chromium 156 on SwiftShader),
+    /// and the compositor then reads the WebGL2 canvas back once more. The
+    /// read-back reads the pixels once, after the GPU has finished them
+    /// (the map is polled, never waited for).
+    ReadBack,
 }
 
 /// A device, its queue and a configured surface on one canvas.
@@ -83,6 +112,11 @@ pub struct GpuContext {
     lost: Arc<Mutex<LostState>>,
     last_error: Arc<Mutex<Option<String>>>,
     reconfigure: bool,
+    /// The canvas holding the WebGL2 context (the shown canvas with the
+    /// surface, a detached one with read-back); `None` on WebGPU.
+    gl_canvas: Option<web_sys::HtmlCanvasElement>,
+    /// Set with [`Presentation::ReadBack`].
+    read_back: Option<ReadBack>,
     _context_lost_listener: Option<ContextLostListener>,
 }
 
@@ -106,11 +140,88 @@ pub async fn init_for_canvas(
     canvas: web_sys::HtmlCanvasElement,
     backends: wgpu::Backends,
 ) -> Result<GpuContext, GpuError> {
+    init_for_canvas_with(canvas, backends, Presentation::Auto).await
+}
+
+/// [`init_for_canvas`], choosing how frames reach the canvas (see
+/// [`Presentation`]; [`GpuContext::presentation`] says what was chosen).
+pub async fn init_for_canvas_with(
+    canvas: web_sys::HtmlCanvasElement,
+    backends: wgpu::Backends,
+    presentation: Presentation,
+) -> Result<GpuContext, GpuError> {
     let width = canvas.width().max(1);
     let height = canvas.height().max(1);
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = backends;
-    let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
+    // As `wgpu::util::new_instance_with_webgpu_detection`, keeping the answer.
+    let webgpu = backends.contains(wgpu::Backends::BROWSER_WEBGPU)
+        && wgpu::util::is_browser_webgpu_supported().await;
+    if !webgpu {
+        desc.backends.remove(wgpu::Backends::BROWSER_WEBGPU);
+    }
+    let instance = wgpu::Instance::new(desc);
+    if !webgpu && presentation != Presentation::Surface && backends.contains(wgpu::Backends::GL) {
+        // The WebGL2 adapter on a detached canvas first: if it renders on
+        // the CPU, the shown canvas becomes a 2D canvas fed by read-back.
+        // Otherwise (a real GPU) it is dropped and the canvas gets the
+        // surface, as without this step.
+        if let Some(detached) = detached_canvas(&canvas)
+            && let Ok((surface, adapter)) = surface_and_adapter(&instance, &detached).await
+        {
+            let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+            if (presentation == Presentation::ReadBack || cpu)
+                && let Some(context) = context_2d(&canvas)
+            {
+                let target = ReadBack::new(canvas, context);
+                return finish(
+                    instance,
+                    surface,
+                    adapter,
+                    Some(detached),
+                    Some(target),
+                    width,
+                    height,
+                )
+                .await;
+            }
+        }
+    }
+    let (surface, adapter) = surface_and_adapter(&instance, &canvas).await?;
+    let gl_canvas = (adapter.get_info().backend == wgpu::Backend::Gl).then_some(canvas);
+    finish(instance, surface, adapter, gl_canvas, None, width, height).await
+}
+
+/// A canvas outside the document, for a WebGL2 context that is never shown.
+fn detached_canvas(like: &web_sys::HtmlCanvasElement) -> Option<web_sys::HtmlCanvasElement> {
+    let canvas = like
+        .owner_document()?
+        .create_element("canvas")
+        .ok()?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .ok()?;
+    canvas.set_width(1);
+    canvas.set_height(1);
+    Some(canvas)
+}
+
+/// The canvas's opaque 2D context, or `None` if it already has another.
+fn context_2d(canvas: &web_sys::HtmlCanvasElement) -> Option<web_sys::CanvasRenderingContext2d> {
+    let options = js_sys::Object::new();
+    js_sys::Reflect::set(&options, &"alpha".into(), &false.into()).ok()?;
+    canvas
+        .get_context_with_context_options("2d", &options)
+        .ok()
+        .flatten()?
+        .dyn_into::<web_sys::CanvasRenderingContext2d>()
+        .ok()
+}
+
+/// A surface on `canvas` and an adapter that can present to it.
+async fn surface_and_adapter(
+    instance: &wgpu::Instance,
+    canvas: &web_sys::HtmlCanvasElement,
+) -> Result<(wgpu::Surface<'static>, wgpu::Adapter), GpuError> {
     // The surface first: a WebGL2 adapter exists only for a surface.
     // Chrome sometimes refuses a WebGL2 context for a moment right after a
     // WebGPU device went away (seen in headless Chromium 156: null on the
@@ -133,6 +244,19 @@ pub async fn init_for_canvas(
         })
         .await
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+    Ok((surface, adapter))
+}
+
+/// The device, the surface configuration and the loss and error hooks.
+async fn finish(
+    instance: wgpu::Instance,
+    surface: wgpu::Surface<'static>,
+    adapter: wgpu::Adapter,
+    gl_canvas: Option<web_sys::HtmlCanvasElement>,
+    read_back: Option<ReadBack>,
+    width: u32,
+    height: u32,
+) -> Result<GpuContext, GpuError> {
     let (device, queue) = adapter
         .request_device(&wgpu::DeviceDescriptor {
             label: Some("quadlab"),
@@ -145,7 +269,20 @@ pub async fn init_for_canvas(
         .get_default_config(&adapter, width, height)
         .ok_or(GpuError::SurfaceUnsupported)?;
     config.alpha_mode = wgpu::CompositeAlphaMode::Auto;
-    surface.configure(&device, &config);
+    if let Some(format) =
+        super::preferred_surface_format(&surface.get_capabilities(&adapter).formats)
+    {
+        config.format = format;
+    }
+    match &read_back {
+        // The detached canvas's surface is never drawn to; the shown canvas
+        // takes the size wgpu would have given it.
+        Some(target) => {
+            target.canvas.set_width(width);
+            target.canvas.set_height(height);
+        }
+        None => surface.configure(&device, &config),
+    }
 
     let lost = Arc::new(Mutex::new(LostState::default()));
     let lost_in_callback = Arc::clone(&lost);
@@ -155,7 +292,7 @@ pub async fn init_for_canvas(
             format!("the graphics device was lost ({reason:?}): {message}"),
         );
     });
-    let context_lost_listener = if adapter.get_info().backend == wgpu::Backend::Gl {
+    let context_lost_listener = if let Some(canvas) = gl_canvas.clone() {
         let lost_in_listener = Arc::clone(&lost);
         let closure = Closure::<dyn FnMut(web_sys::Event)>::new(move |_event: web_sys::Event| {
             record_lost(
@@ -189,6 +326,8 @@ pub async fn init_for_canvas(
         lost,
         last_error,
         reconfigure: false,
+        gl_canvas,
+        read_back,
         _context_lost_listener: context_lost_listener,
     })
 }
@@ -221,8 +360,30 @@ impl GpuContext {
         if (width, height) != (self.config.width, self.config.height) {
             self.config.width = width;
             self.config.height = height;
-            self.surface.configure(&self.device, &self.config);
+            match &self.read_back {
+                Some(target) => {
+                    target.canvas.set_width(width);
+                    target.canvas.set_height(height);
+                }
+                None => self.surface.configure(&self.device, &self.config),
+            }
         }
+    }
+
+    /// How frames reach the canvas: [`Presentation::Surface`] or
+    /// [`Presentation::ReadBack`] (never `Auto`: this is what it chose).
+    pub fn presentation(&self) -> Presentation {
+        if self.read_back.is_some() {
+            Presentation::ReadBack
+        } else {
+            Presentation::Surface
+        }
+    }
+
+    /// The canvas that holds the WebGL2 context: the shown canvas with the
+    /// surface, a detached canvas with read-back; `None` on WebGPU.
+    pub fn gl_canvas(&self) -> Option<&web_sys::HtmlCanvasElement> {
+        self.gl_canvas.as_ref()
     }
 
     /// The device-lost message, once the device is lost (a WebGPU device
@@ -259,7 +420,11 @@ impl GpuContext {
     /// should be skipped (timeout, occluded, outdated, lost surface or a
     /// validation error); an outdated or suboptimal surface is
     /// reconfigured. Draw into it, then `queue.present(frame)`.
+    /// With [`Presentation::ReadBack`] there is no surface texture: `None`.
     pub fn acquire(&mut self) -> Option<wgpu::SurfaceTexture> {
+        if self.read_back.is_some() {
+            return None;
+        }
         if self.reconfigure {
             self.surface.configure(&self.device, &self.config);
             self.reconfigure = false;
@@ -282,7 +447,14 @@ impl GpuContext {
     }
 
     /// Draw one frame with `renderer` (as last updated) and present it.
+    /// With [`Presentation::ReadBack`] this first shows the newest frame
+    /// that has finished, then starts this one: the canvas lags by one or
+    /// two animation frames, and the first call returns
+    /// [`FrameOutcome::Queued`].
     pub fn present(&mut self, renderer: &Renderer) -> FrameOutcome {
+        if let Some(target) = &mut self.read_back {
+            return target.present(&self.device, &self.queue, renderer);
+        }
         let Some(frame) = self.acquire() else {
             return FrameOutcome::Skipped;
         };
@@ -309,4 +481,214 @@ pub(crate) async fn sleep_ms(ms: i32) {
         }
     });
     let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}
+
+type MapSlot = Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>;
+
+/// The frame being read back: its buffer, size and map result.
+struct InFlight {
+    buffer: wgpu::Buffer,
+    /// (width, height) \[px\].
+    size: (u32, u32),
+    mapped: MapSlot,
+}
+
+/// [`Presentation::ReadBack`]: an offscreen target, the frame in flight,
+/// and the shown canvas's 2D context.
+///
+/// One frame is in flight at a time, each in a new buffer: Chrome 156
+/// logs a "READ-usage buffer was written, then fenced, but written again
+/// before being read back" performance warning every frame when read-back
+/// buffers are reused or two are in flight (a known false positive of its
+/// shadow-copy tracker; reproduced from plain JavaScript), and none this
+/// way.
+struct ReadBack {
+    canvas: web_sys::HtmlCanvasElement,
+    context: web_sys::CanvasRenderingContext2d,
+    /// The offscreen colour target and its size.
+    target: Option<(wgpu::Texture, wgpu::TextureView, (u32, u32))>,
+    in_flight: Option<InFlight>,
+    /// Rows without padding, when the buffer's rows are padded.
+    pixels: Vec<u8>,
+    /// The image put into the canvas, reused while the size holds.
+    image: Option<(js_sys::Uint8ClampedArray, web_sys::ImageData)>,
+}
+
+impl ReadBack {
+    fn new(canvas: web_sys::HtmlCanvasElement, context: web_sys::CanvasRenderingContext2d) -> Self {
+        Self {
+            canvas,
+            context,
+            target: None,
+            in_flight: None,
+            pixels: Vec::new(),
+            image: None,
+        }
+    }
+
+    fn present(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &Renderer,
+    ) -> FrameOutcome {
+        let mut shown = false;
+        if let Some(frame) = self.in_flight.take() {
+            // Never waits: a map whose submission has finished calls back now.
+            let _ = device.poll(wgpu::PollType::Poll);
+            let result = lock(&frame.mapped).take();
+            match result {
+                None => {
+                    // The GPU is still on it: draw nothing new this time.
+                    self.in_flight = Some(frame);
+                    return FrameOutcome::Skipped;
+                }
+                Some(Ok(())) => shown = self.put(&frame, renderer.color_format()),
+                // A failed map (e.g. a lost device): nothing to show.
+                Some(Err(_)) => {}
+            }
+            frame.buffer.destroy();
+        }
+        self.start(device, queue, renderer);
+        if shown {
+            FrameOutcome::Presented
+        } else {
+            FrameOutcome::Queued
+        }
+    }
+
+    /// Copy the mapped pixels of `frame` into the canvas; `false` if the
+    /// canvas has been resized since (the next frame has the new size).
+    fn put(&mut self, frame: &InFlight, format: wgpu::TextureFormat) -> bool {
+        let (width, height) = frame.size;
+        if (self.canvas.width(), self.canvas.height()) != (width, height) {
+            return false;
+        }
+        let row = (width * 4) as usize;
+        let len = row * height as usize;
+        let bgra = matches!(
+            format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
+        let Ok(mapped) = frame.buffer.slice(..).get_mapped_range() else {
+            return false;
+        };
+        let padded = padded_row(width) as usize;
+        let pixels: &[u8] = if padded == row && !bgra {
+            match mapped.get(..len) {
+                Some(p) => p,
+                None => return false,
+            }
+        } else {
+            self.pixels.clear();
+            for line in mapped.chunks(padded).take(height as usize) {
+                let Some(line) = line.get(..row) else {
+                    return false;
+                };
+                if bgra {
+                    for px in line.chunks_exact(4) {
+                        self.pixels.extend_from_slice(&[px[2], px[1], px[0], px[3]]);
+                    }
+                } else {
+                    self.pixels.extend_from_slice(line);
+                }
+            }
+            &self.pixels
+        };
+        if pixels.len() != len {
+            return false;
+        }
+        let reuse = self
+            .image
+            .as_ref()
+            .is_some_and(|(_, image)| (image.width(), image.height()) == (width, height));
+        if !reuse {
+            let data = js_sys::Uint8ClampedArray::new_with_length(len as u32);
+            let Ok(image) =
+                web_sys::ImageData::new_with_js_u8_clamped_array_and_sh(&data, width, height)
+            else {
+                return false;
+            };
+            self.image = Some((data, image));
+        }
+        let Some((data, image)) = &self.image else {
+            return false;
+        };
+        data.copy_from(pixels);
+        drop(mapped);
+        self.context.put_image_data(image, 0, 0).is_ok()
+    }
+
+    /// Render the frame offscreen, copy it into a new buffer and start
+    /// mapping that.
+    fn start(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, renderer: &Renderer) {
+        let size = renderer.size();
+        let extent = wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        };
+        if self.target.as_ref().is_none_or(|(_, _, s)| *s != size) {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("quadlab read-back target"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: renderer.color_format(),
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            self.target = Some((texture, view, size));
+        }
+        let Some((texture, view, _)) = &self.target else {
+            return;
+        };
+        let bytes_per_row = padded_row(size.0);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("quadlab read-back"),
+            size: u64::from(bytes_per_row) * u64::from(size.1),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("quadlab read-back frame"),
+        });
+        renderer.render_into(&mut encoder, view);
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(bytes_per_row),
+                    rows_per_image: Some(size.1),
+                },
+            },
+            extent,
+        );
+        queue.submit([encoder.finish()]);
+        let mapped: MapSlot = Arc::new(Mutex::new(None));
+        let sender = Arc::clone(&mapped);
+        buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+            *lock(&sender) = Some(result);
+        });
+        self.in_flight = Some(InFlight {
+            buffer,
+            size,
+            mapped,
+        });
+    }
+}
+
+/// Bytes per buffer row for `width` RGBA8 pixels, padded to wgpu's copy
+/// alignment.
+fn padded_row(width: u32) -> u32 {
+    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }

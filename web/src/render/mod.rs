@@ -65,7 +65,7 @@ pub use camera::{CameraStep, OrbitCamera};
 #[cfg(not(target_arch = "wasm32"))]
 pub use gpu_native::{HeadlessGpu, init_headless};
 #[cfg(target_arch = "wasm32")]
-pub use gpu_web::{FrameOutcome, GpuContext, init_for_canvas};
+pub use gpu_web::{FrameOutcome, GpuContext, Presentation, init_for_canvas, init_for_canvas_with};
 pub use mesh::Vertex;
 pub use offscreen::{RenderError, render_to_rgba};
 pub use renderer::{
@@ -137,4 +137,47 @@ pub fn backend_label(backend: wgpu::Backend) -> &'static str {
 /// texture sizes of the adapter that was found.
 pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
     wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits())
+}
+
+/// The canvas format to present in, from the surface's supported
+/// `formats` (best first, as wgpu lists them): the first 8-bit format
+/// that is *not* sRGB, else the first format.
+///
+/// The renderer encodes sRGB in its shader for such targets, so the picture
+/// is the same; but on WebGL2 an sRGB surface makes wgpu convert every
+/// frame with a full-screen shader pass at present, where a plain format
+/// is one blit. On software rendering (SwiftShader) that pass is a large
+/// part of the frame (see README "Measured").
+pub fn preferred_surface_format(formats: &[wgpu::TextureFormat]) -> Option<wgpu::TextureFormat> {
+    use wgpu::TextureFormat as F;
+    formats
+        .iter()
+        .copied()
+        .find(|f| matches!(f, F::Rgba8Unorm | F::Bgra8Unorm))
+        .or_else(|| formats.first().copied())
+}
+
+#[cfg(test)]
+mod format_tests {
+    use super::*;
+    use wgpu::TextureFormat as F;
+
+    #[test]
+    fn prefers_a_plain_8_bit_format_over_srgb() {
+        // WebGL2's list, and WebGPU's (Chrome offers bgra8unorm first).
+        assert_eq!(
+            preferred_surface_format(&[F::Rgba8UnormSrgb, F::Rgba8Unorm]),
+            Some(F::Rgba8Unorm)
+        );
+        assert_eq!(
+            preferred_surface_format(&[F::Bgra8Unorm, F::Rgba8Unorm, F::Rgba16Float]),
+            Some(F::Bgra8Unorm)
+        );
+        // Only sRGB or exotic formats: the surface's own first choice.
+        assert_eq!(
+            preferred_surface_format(&[F::Bgra8UnormSrgb, F::Rgba16Float]),
+            Some(F::Bgra8UnormSrgb)
+        );
+        assert_eq!(preferred_surface_format(&[]), None);
+    }
 }
