@@ -58,7 +58,7 @@ for (const backend of BACKENDS) {
     const later = await readBackStats(page);
     assert(later.frames > rb.frames, `no new frames presented (${rb.frames} → ${later.frames})`);
   });
-  await check(`${backend.name}: keyboard orbit changes the view and survives a reload`, async () => {
+  await check(`${backend.name}: keyboard orbit and follow mode change the view and survive a reload`, async () => {
     const canvas = page.locator('#view3d-canvas');
     await canvas.focus();
     const before = await readBackStats(page);
@@ -80,6 +80,18 @@ for (const backend of BACKENDS) {
     await nextFrames(page);
     const home = await readBackStats(page);
     assert(signatureDistance(before.signature, home.signature) < d, 'Home did not bring the camera back');
+    // Follow mode (F) survives a reload too, and F turns it back.
+    const follow = page.locator('#view3d-follow');
+    const followed = await follow.isChecked();
+    await canvas.focus();
+    await page.keyboard.press('f');
+    assert(await follow.isChecked() === !followed, 'F did not toggle "Camera follows the vehicle"');
+    await page.reload();
+    await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    assert(await follow.isChecked() === !followed, 'follow mode was not restored after a reload');
+    await canvas.focus();
+    await page.keyboard.press('f');
+    assert(await follow.isChecked() === followed, 'F did not toggle follow mode back');
   });
   for (const route of ['lessons', 'device', 'sim']) {
     await check(`${backend.name}: header link to #/${route} (keyboard)`, async () => {

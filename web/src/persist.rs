@@ -44,9 +44,37 @@ pub fn camera_from_str(text: &str) -> Option<OrbitCamera> {
     ))
 }
 
+/// The storage key of the 3D view's follow mode (`"1"` follows the vehicle,
+/// `"0"` keeps the camera fixed); the `v1` is the format version.
+pub const FOLLOW_KEY: &str = "quadlab.view3d.follow.v1";
+
+/// [`FOLLOW_KEY`]'s format.
+pub fn follow_to_string(follow: bool) -> &'static str {
+    if follow { "1" } else { "0" }
+}
+
+/// Parse [`follow_to_string`]'s format; `None` for anything else.
+pub fn follow_from_str(text: &str) -> Option<bool> {
+    match text {
+        "1" => Some(true),
+        "0" => Some(false),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn follow_round_trips_and_rejects_anything_else() {
+        for follow in [true, false] {
+            assert_eq!(follow_from_str(follow_to_string(follow)), Some(follow));
+        }
+        for bad in ["", "true", "2", " 1", "<b>"] {
+            assert_eq!(follow_from_str(bad), None, "{bad}");
+        }
+    }
 
     #[test]
     fn camera_round_trips() {

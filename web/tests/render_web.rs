@@ -382,7 +382,11 @@ async fn read_back_presentation_shows_the_frame_in_the_canvas() {
     // The first frame shown after the update is the one still in flight
     // (the hover); the next one is drawn from the tilted scene.
     present_until_shown(&mut gpu, &renderer).await;
-    assert_eq!(canvas_pixels(&canvas), shown, "the in-flight frame shows first");
+    assert_eq!(
+        canvas_pixels(&canvas),
+        shown,
+        "the in-flight frame shows first"
+    );
     present_until_shown(&mut gpu, &renderer).await;
     let shown_tilted = canvas_pixels(&canvas);
     match probe::check_hover_and_tilt(&shown, &shown_tilted, WIDTH, HEIGHT) {

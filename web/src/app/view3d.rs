@@ -36,10 +36,13 @@ pub fn start(document: &Document) {
     let camera = Rc::new(RefCell::new(stored_camera().unwrap_or_else(default_camera)));
     install_input(&canvas, &camera);
     if let Some(follow) = dom::by_id::<web_sys::HtmlInputElement>(document, "view3d-follow") {
+        if let Some(stored) = stored_follow() {
+            follow.set_checked(stored);
+        }
         FOLLOW.with(|f| f.set(follow.checked()));
         let f2 = follow.clone();
         dom::listen(&follow, "change", move |_: web_sys::Event| {
-            FOLLOW.with(|f| f.set(f2.checked()));
+            set_follow(f2.checked());
         });
     }
     let document = document.clone();
@@ -67,6 +70,20 @@ fn stored_camera() -> Option<OrbitCamera> {
 
 /// Save the camera so that a reload shows the same view (storage may be
 /// unavailable or full: the view works without it).
+/// The follow mode kept in `localStorage`, if valid.
+fn stored_follow() -> Option<bool> {
+    let storage = dom::window()?.local_storage().ok()??;
+    persist::follow_from_str(&storage.get_item(persist::FOLLOW_KEY).ok()??)
+}
+
+/// Follow the vehicle or not, from now on and after a reload.
+fn set_follow(follow: bool) {
+    FOLLOW.with(|f| f.set(follow));
+    if let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage()) {
+        let _ = storage.set_item(persist::FOLLOW_KEY, persist::follow_to_string(follow));
+    }
+}
+
 fn store_camera(camera: &OrbitCamera) {
     if let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage()) {
         let _ = storage.set_item(persist::CAMERA_KEY, &persist::camera_to_string(camera));
@@ -467,7 +484,7 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
                 ("-", _) | ("_", _) => CameraStep::ZoomOut,
                 ("f", _) | ("F", _) => {
                     let follow = !FOLLOW.with(std::cell::Cell::get);
-                    FOLLOW.with(|f| f.set(follow));
+                    set_follow(follow);
                     if let Some(doc) = dom::document()
                         && let Some(b) =
                             dom::by_id::<web_sys::HtmlInputElement>(&doc, "view3d-follow")
