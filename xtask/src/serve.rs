@@ -51,6 +51,157 @@ pub fn build_release() -> Result<()> {
     Ok(())
 }
 
+/// The lesson the serve-watch check edits (restored afterwards).
+const WATCHED_LESSON: &str = "lessons/01-frames-and-rotation.md";
+/// Its static page in `dist/`, written by the trunk post-build hook.
+const WATCHED_PAGE: &str = "/lessons/frames-and-rotation.html";
+/// The Lessons page's wasm module, which compiles the lessons in.
+const LESSONS_MODULE: &str = "/quadlab-lessons_bg.wasm";
+/// How long trunk may take for its first build \[s\] (a cold release
+/// build on these 2-core machines takes about 6 min), and for the rebuild
+/// after the edit (about 1½ min measured).
+const WATCH_BUILD_TIMEOUT_S: u64 = 900;
+const WATCH_REBUILD_TIMEOUT_S: u64 = 600;
+
+/// Restores the edited lesson, stops trunk and removes its `dist` on drop,
+/// whatever happened.
+struct WatchGuard {
+    child: std::process::Child,
+    lesson: PathBuf,
+    original: Option<String>,
+    dist: PathBuf,
+}
+
+impl Drop for WatchGuard {
+    fn drop(&mut self) {
+        if let Some(original) = &self.original
+            && let Err(e) = std::fs::write(&self.lesson, original)
+        {
+            eprintln!(
+                "xtask: could not restore {} ({e}); `git checkout -- {WATCHED_LESSON}` does",
+                self.lesson.display()
+            );
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.dist);
+    }
+}
+
+/// "`cargo xtask serve` rebuilds on a lesson change", checked for real:
+/// run `trunk serve --release` (as `cargo xtask serve --release`, into a
+/// temporary `dist`), wait for the first build, add a paragraph with a
+/// unique marker to a lesson, and wait until the served Lessons module
+/// and the lesson's static page contain it. The lesson is restored even
+/// when the check fails.
+pub fn check_rebuild_on_lesson_change() -> Result<()> {
+    let root = crate::root();
+    let lesson = root.join(WATCHED_LESSON);
+    let original = std::fs::read_to_string(&lesson)
+        .with_context(|| format!("reading {}", lesson.display()))?;
+    let port = TcpListener::bind((ADDRESS, 0))
+        .and_then(|l| l.local_addr())
+        .context("finding a free loopback port")?
+        .port();
+    let dist = std::env::temp_dir().join(format!("quadlab-serve-watch-{}", std::process::id()));
+    let child = trunk()
+        .args([
+            "serve",
+            "--release",
+            "--no-autoreload",
+            "--address",
+            ADDRESS,
+        ])
+        .args(["--port", &port.to_string()])
+        .arg("--dist")
+        .arg(&dist)
+        .stdout(std::process::Stdio::from(std::io::stderr()))
+        .spawn()
+        .context("could not start trunk serve")?;
+    let mut guard = WatchGuard {
+        child,
+        lesson: lesson.clone(),
+        original: None,
+        dist,
+    };
+    let base = format!("{ADDRESS}:{port}");
+    println!("xtask: waiting for trunk serve's first build on http://{base}/");
+    wait_until(&mut guard, WATCH_BUILD_TIMEOUT_S, || {
+        fetch(&base, LESSONS_MODULE).is_some_and(|b| !b.is_empty())
+    })
+    .context("trunk serve never served the Lessons module")?;
+
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let marker = format!("Serve-watch probe {nanos}");
+    let edited = format!(
+        "{}\n\n{marker}: `cargo xtask test` added this paragraph and removes it again.\n",
+        original.trim_end()
+    );
+    guard.original = Some(original);
+    std::fs::write(&lesson, edited).with_context(|| format!("editing {}", lesson.display()))?;
+    println!("xtask: edited {WATCHED_LESSON}; waiting for the rebuild");
+    let started = std::time::Instant::now();
+    wait_until(&mut guard, WATCH_REBUILD_TIMEOUT_S, || {
+        let has = |path| fetch(&base, path).is_some_and(|b| contains(&b, marker.as_bytes()));
+        has(LESSONS_MODULE) && has(WATCHED_PAGE)
+    })
+    .context("the served app did not pick up the lesson change")?;
+    println!(
+        "xtask: the lesson change was served after {:.0} s (Lessons module and static page)",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Poll `done` every 2 s until it holds, trunk exits, or `timeout_s` passes.
+fn wait_until(
+    guard: &mut WatchGuard,
+    timeout_s: u64,
+    mut done: impl FnMut() -> bool,
+) -> Result<()> {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(timeout_s);
+    loop {
+        if done() {
+            return Ok(());
+        }
+        if let Some(status) = guard.child.try_wait()? {
+            bail!("trunk serve exited ({status})");
+        }
+        if std::time::Instant::now() > deadline {
+            bail!("timed out after {timeout_s} s");
+        }
+        std::thread::sleep(std::time::Duration::from_secs(2));
+    }
+}
+
+/// The body of `GET path` from `addr` if the answer is 200, else `None`.
+fn fetch(addr: &str, path: &str) -> Option<Vec<u8>> {
+    use std::io::Read;
+    let mut stream = TcpStream::connect(addr).ok()?;
+    stream
+        .set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .ok()?;
+    write!(stream, "GET {path} HTTP/1.0\r\nHost: {addr}\r\n\r\n").ok()?;
+    let mut response = Vec::new();
+    stream.read_to_end(&mut response).ok()?;
+    let split = response.windows(4).position(|w| w == b"\r\n\r\n")?;
+    let head = String::from_utf8_lossy(response.get(..split)?);
+    if !head.lines().next()?.contains(" 200 ") {
+        return None;
+    }
+    let body = response.get(split + 4..)?;
+    // HTTP/1.0: a plain body (no chunked encoding to split the marker).
+    Some(body.to_vec())
+}
+
+/// Whether `haystack` contains `needle`.
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    !needle.is_empty() && haystack.windows(needle.len()).any(|w| w == needle)
+}
+
 /// A static file server of `dist/` on a free loopback port, in a thread.
 /// Returns the base URL; the server lives until the process exits.
 pub fn spawn_static(dir: PathBuf) -> Result<String> {

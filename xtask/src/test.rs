@@ -69,6 +69,12 @@ const STAGES: &[Stage] = &[
         what: "release build end to end in headless Chromium",
         run: e2e,
     },
+    Stage {
+        name: "serve-watch",
+        group: "serve-watch",
+        what: "cargo xtask serve rebuilds the app when a lesson changes",
+        run: crate::serve::check_rebuild_on_lesson_change,
+    },
 ];
 
 /// Entry point of `cargo xtask test [--only STAGE] [--list]`.
