@@ -74,6 +74,9 @@ struct WatchGuard {
 
 impl Drop for WatchGuard {
     fn drop(&mut self) {
+        // Stop trunk first, so the restore does not start another build.
+        let _ = self.child.kill();
+        let _ = self.child.wait();
         if let Some(original) = &self.original
             && let Err(e) = std::fs::write(&self.lesson, original)
         {
@@ -82,8 +85,6 @@ impl Drop for WatchGuard {
                 self.lesson.display()
             );
         }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
         let _ = std::fs::remove_dir_all(&self.dist);
     }
 }
