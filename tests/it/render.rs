@@ -696,3 +696,67 @@ fn bad_state_with_overlays_keeps_the_last_picture() {
     assert_eq!(after, good, "a NaN state must keep the last picture");
     assert!(!renderer.push_trail(&broken.state.position));
 }
+
+/// A lesson widget's 3D scene, as `scene_widget_render` draws it
+/// (`quadlab_web::widget_scene`): the DH chain widget's four frames 0.25 m
+/// apart along x around the vehicle. The framing camera puts the vehicle
+/// in the picture and every frame's axes too (each frame alone changes the
+/// picture), and a new attitude moves the body.
+#[test]
+fn lesson_widget_scenes_show_the_vehicle_and_every_frame() {
+    use quadlab_web::widget_scene::WidgetScene;
+    let gpu = gpu();
+    let mut renderer = srgb_renderer(&gpu);
+    // Frame k turned (k + 1) · 30° about z (so none lies on the world
+    // axes), at (0.25 (k + 1), 0, 0) (so none is inside the vehicle).
+    let frame = |k: u32| -> Vec<f64> {
+        let (s, c) = (f64::from(k + 1) * 30f64.to_radians()).sin_cos();
+        vec![
+            c,
+            -s,
+            0.0,
+            s,
+            c,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            0.25 * f64::from(k + 1),
+            0.0,
+            0.0,
+        ]
+    };
+    let all: Vec<f64> = (0..4).flat_map(frame).collect();
+    let euler = [0.2, -0.3, 0.5];
+    let scene = WidgetScene::parse(&euler, &all).expect("a valid request");
+    let camera = scene.camera(WIDTH as f32 / HEIGHT as f32);
+    let full = draw(&gpu, &mut renderer, &scene.scene_input(), &camera);
+    dump("widget-dh", &full);
+    let stats = probe::frame_stats(&full, WIDTH, HEIGHT);
+    assert!(stats.body_count > 50, "{stats:?}");
+    assert!(
+        stats.corner_background.iter().all(|f| *f > 0.5),
+        "{stats:?}"
+    );
+
+    let bare = WidgetScene::parse(&euler, &[]).expect("a valid request");
+    let mut plain = bare.scene_input();
+    plain.frame_axis_length_m = scene.frame_axis_length_m();
+    let without = draw(&gpu, &mut renderer, &plain, &camera);
+    for k in 0..4 {
+        let mut one = plain.clone();
+        one.frames = WidgetScene::parse(&euler, &frame(k))
+            .expect("a valid request")
+            .frames()
+            .to_vec();
+        let image = draw(&gpu, &mut renderer, &one, &camera);
+        let changed = probe::pixels_changed(&without, &image, 8);
+        // Three 0.15 m axes, tens of pixels each at this framing.
+        assert!(changed > 20, "frame {k} changed only {changed} pixels");
+    }
+
+    let turned = WidgetScene::parse(&[0.2, -0.3, 1.5], &all).expect("a valid request");
+    let other = draw(&gpu, &mut renderer, &turned.scene_input(), &camera);
+    let moved = probe::pixels_changed(&full, &other, 8);
+    assert!(moved > 100, "a new yaw changed only {moved} pixels");
+}

@@ -12,6 +12,7 @@ pub mod plotview;
 pub mod render;
 pub mod route;
 pub mod simview;
+pub mod widget_scene;
 
 #[cfg(target_arch = "wasm32")]
 mod app;

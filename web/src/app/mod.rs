@@ -6,6 +6,7 @@ mod bench;
 mod dom;
 mod lessons_loader;
 mod router;
+mod scene_widget;
 mod sim;
 mod view3d;
 

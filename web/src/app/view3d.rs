@@ -155,6 +155,48 @@ pub async fn view3d_read_back() -> Result<js_sys::Object, JsValue> {
     Ok(out)
 }
 
+/// The 3D view's GPU, as other offscreen renderers on the page see it.
+pub enum SharedGpu {
+    /// The view runs: its device, its queue and its backend's name.
+    Ready(wgpu::Device, wgpu::Queue, &'static str),
+    /// The view is starting, or restarting after a lost device.
+    Starting,
+    /// No view on this page, or it has given up.
+    Unavailable,
+}
+
+/// The running view's device, for the lesson widgets' offscreen renderer
+/// (`scene_widget`), which draws on the same device rather than opening
+/// another. A lost device is not handed out: the view is then restarting.
+pub fn shared_gpu() -> SharedGpu {
+    let lost = match CURRENT.with(|c| c.borrow().clone()) {
+        Some(view) => match view.try_borrow() {
+            Ok(view) if view.gpu.device_lost().is_none() => {
+                let gpu = &view.gpu;
+                return SharedGpu::Ready(gpu.device.clone(), gpu.queue.clone(), gpu.backend_name());
+            }
+            _ => true,
+        },
+        None => false,
+    };
+    let Some(document) = dom::document() else {
+        return SharedGpu::Unavailable;
+    };
+    let (Some(figure), Some(_)) = (
+        document.get_element_by_id("view3d"),
+        document.get_element_by_id("view3d-canvas"),
+    ) else {
+        return SharedGpu::Unavailable;
+    };
+    let classes = figure.class_list();
+    // A lost device is noticed (and "running" removed) at the next frame.
+    if classes.contains("failed") || (classes.contains("running") && !lost) {
+        SharedGpu::Unavailable
+    } else {
+        SharedGpu::Starting
+    }
+}
+
 /// The animation-frame callback, kept alive while the loop runs.
 type FrameCallback = Closure<dyn FnMut(f64)>;
 

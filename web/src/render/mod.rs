@@ -67,6 +67,8 @@ pub use gpu_native::{HeadlessGpu, init_headless};
 #[cfg(target_arch = "wasm32")]
 pub use gpu_web::{FrameOutcome, GpuContext, init_for_canvas};
 pub use mesh::Vertex;
+#[cfg(test)]
+pub(crate) use mesh::{ROTOR_HEIGHT_M, ROTOR_RADIUS_M};
 pub use offscreen::{RenderError, render_to_rgba};
 pub use renderer::{
     BACKGROUND_LINEAR, BODY_COLOUR_LINEAR, GHOST_ALPHA, GHOST_COLOUR_LINEAR, MAX_FRAMES,

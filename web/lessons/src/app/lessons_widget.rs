@@ -14,10 +14,10 @@ use quadlab_lab::lessons::registry::{self, ParamKind, Widget};
 use quadlab_lab::lessons::render::parse_pairs;
 use quadlab_lab::lessons::view::{Arrow2d, Frame3d, Marker2d, ParamValue, Series, ViewItem};
 use std::rc::Rc;
-use wasm_bindgen::JsCast;
+use wasm_bindgen::{JsCast, JsValue};
 use web_sys::{
-    CanvasRenderingContext2d, Document, Element, Event, HtmlCanvasElement, HtmlInputElement,
-    HtmlSelectElement,
+    CanvasRenderingContext2d, Document, Element, Event, HtmlCanvasElement, HtmlElement,
+    HtmlInputElement, HtmlSelectElement,
 };
 
 const SVG: &str = "http://www.w3.org/2000/svg";
@@ -229,9 +229,12 @@ fn recompute(m: &Mounted) {
     match view {
         Ok(view) => {
             m.error.set_text_content(None);
+            // The 3D scenes' figures stay (each canvas keeps its last 3D
+            // picture until the next one is drawn, so nothing flickers).
+            let mut scenes = scene_figures(&m.output);
             m.output.set_text_content(None);
             for item in &view.items {
-                draw_item(&m.document, &m.output, item);
+                draw_item(&m.document, &m.output, item, &mut scenes);
             }
         }
         Err(e) => {
@@ -242,7 +245,23 @@ fn recompute(m: &Mounted) {
     }
 }
 
-fn draw_item(document: &Document, out: &Element, item: &ViewItem) {
+/// The 3D scenes' figures in `out`, last first (for `pop`).
+fn scene_figures(out: &Element) -> Vec<Element> {
+    let mut figures = Vec::new();
+    if let Ok(list) = out.query_selector_all("figure.view-scene") {
+        for k in 0..list.length() {
+            if let Some(figure) = list.item(k).and_then(|n| n.dyn_into::<Element>().ok()) {
+                figures.push(figure);
+            }
+        }
+    }
+    figures.reverse();
+    figures
+}
+
+/// Draw one item into `out`; a 3D scene reuses the next of `scenes` (the
+/// figures of the previous output, see [`scene_figures`]) if any.
+fn draw_item(document: &Document, out: &Element, item: &ViewItem, scenes: &mut Vec<Element>) {
     match item {
         ViewItem::Value { label, value, unit } => {
             if let Some(p) = el(document, "p", "view-value", "") {
@@ -291,7 +310,7 @@ fn draw_item(document: &Document, out: &Element, item: &ViewItem) {
             label,
             euler_rad,
             frames,
-        } => draw_scene(document, out, label, euler_rad, frames),
+        } => draw_scene(document, out, label, euler_rad, frames, scenes.pop()),
         ViewItem::Text(text) => append(out, &el(document, "p", "view-text", text)),
     }
 }
@@ -677,18 +696,266 @@ fn project(p: [f64; 3], scale: f64, cx: f64, cy: f64) -> (f64, f64) {
     )
 }
 
+/// A 3D scene's figure: the canvas, its caption and the note that says why
+/// the 3D renderer did not draw it (hidden while it did).
+#[derive(Clone)]
+struct SceneFigure {
+    figure: Element,
+    canvas: HtmlCanvasElement,
+    caption: Element,
+    note: HtmlElement,
+}
+
+impl SceneFigure {
+    const WIDTH: u32 = 320;
+    const HEIGHT: u32 = 260;
+
+    fn create(document: &Document) -> Option<Self> {
+        let figure = el(document, "figure", "view-figure view-scene", "")?;
+        let canvas = document
+            .create_element("canvas")
+            .ok()?
+            .dyn_into::<HtmlCanvasElement>()
+            .ok()?;
+        canvas.set_width(Self::WIDTH);
+        canvas.set_height(Self::HEIGHT);
+        let _ = canvas.set_attribute("role", "img");
+        let caption = el(document, "figcaption", "", "")?;
+        let note = el(document, "p", "view-note", "")?
+            .dyn_into::<HtmlElement>()
+            .ok()?;
+        note.set_hidden(true);
+        let _ = figure.append_child(&canvas);
+        let _ = figure.append_child(&caption);
+        let _ = figure.append_child(&note);
+        Some(Self {
+            figure,
+            canvas,
+            caption,
+            note,
+        })
+    }
+
+    fn reuse(figure: Element) -> Option<Self> {
+        let find = |selector: &str| figure.query_selector(selector).ok().flatten();
+        Some(Self {
+            canvas: find("canvas")?.dyn_into().ok()?,
+            caption: find("figcaption")?,
+            note: find(".view-note")?.dyn_into().ok()?,
+            figure,
+        })
+    }
+
+    fn describe(&self, text: &str) {
+        let _ = self.canvas.set_attribute("aria-label", text);
+        self.caption.set_text_content(Some(text));
+    }
+
+    fn renderer(&self) -> Option<String> {
+        self.canvas.get_attribute("data-renderer")
+    }
+}
+
+/// What a 3D scene shows, in words: for the 3D picture, and for the 2D
+/// projection drawn until then or instead.
+#[derive(Clone)]
+struct SceneTexts {
+    drawn: String,
+    projection: String,
+}
+
+impl SceneTexts {
+    fn new(label: &str, euler_rad: &[f64; 3], frames: &[Frame3d]) -> Self {
+        let r = world_from_body(euler_rad);
+        let deg = |x: f64| format_number(x.to_degrees());
+        let pose = format!(
+            "roll {}°, pitch {}°, yaw {}°; body x axis points to ({}, {}, {})",
+            deg(euler_rad[0]),
+            deg(euler_rad[1]),
+            deg(euler_rad[2]),
+            format_number(r[(0, 0)]),
+            format_number(r[(1, 0)]),
+            format_number(r[(2, 0)])
+        );
+        let listed: Vec<String> = frames
+            .iter()
+            .map(|f| {
+                let [x, y, z] = f.origin_m.map(format_number);
+                format!("{} at ({x}, {y}, {z}) m", f.label)
+            })
+            .collect();
+        let frames_text = if listed.is_empty() {
+            String::new()
+        } else {
+            format!("; frames: {}", listed.join(", "))
+        };
+        Self {
+            drawn: format!(
+                "{label} — the vehicle in 3D: {pose}{frames_text}. Axes x red, y green, z blue; \
+                 the vehicle's own axes are 0.3 m long, the world frame's 1 m, and the grid \
+                 lines on the ground are 0.5 m apart."
+            ),
+            projection: format!("{label} — a 2D projection of the 3D pose: {pose}{frames_text}"),
+        }
+    }
+}
+
+fn world_from_body(euler_rad: &[f64; 3]) -> nalgebra::Matrix3<f64> {
+    world_from_body_eq1(&EulerTrig::new(&Vector3::new(
+        euler_rad[0],
+        euler_rad[1],
+        euler_rad[2],
+    )))
+}
+
+/// Draw a 3D scene: by the app's wgpu renderer (the Simulator's), through
+/// `window.wasmBindings.scene_widget_render`, and meanwhile, or if that
+/// fails, as a 2D projection with a note that says why. A figure reused
+/// from the last output keeps its 3D picture until the new one is drawn.
 fn draw_scene(
     document: &Document,
     out: &Element,
     label: &str,
     euler_rad: &[f64; 3],
     frames: &[Frame3d],
+    reused: Option<Element>,
 ) {
-    let r = world_from_body_eq1(&EulerTrig::new(&Vector3::new(
-        euler_rad[0],
-        euler_rad[1],
-        euler_rad[2],
+    let Some(figure) = reused
+        .and_then(SceneFigure::reuse)
+        .or_else(|| SceneFigure::create(document))
+    else {
+        return;
+    };
+    let _ = out.append_child(&figure.figure);
+    let texts = SceneTexts::new(label, euler_rad, frames);
+    if figure.renderer().as_deref() == Some("wgpu") {
+        figure.describe(&texts.drawn);
+    } else {
+        draw_projection(&figure.canvas, euler_rad, frames);
+        figure.describe(&texts.projection);
+    }
+    request_3d(figure, *euler_rad, frames.to_vec(), texts);
+}
+
+/// Ask the app to draw the scene in 3D. Each request numbers itself in the
+/// canvas's `data-scene-seq`; only the newest one's answer is applied, and
+/// `aria-busy` is set until it comes. The result is recorded on the canvas:
+/// `data-renderer` is "wgpu" (with `data-backend`) or "projection".
+fn request_3d(figure: SceneFigure, euler_rad: [f64; 3], frames: Vec<Frame3d>, texts: SceneTexts) {
+    let canvas = figure.canvas.clone();
+    let seq = canvas
+        .get_attribute("data-scene-seq")
+        .and_then(|s| s.parse::<u32>().ok())
+        .unwrap_or(0)
+        .wrapping_add(1);
+    let _ = canvas.set_attribute("data-scene-seq", &seq.to_string());
+    let _ = canvas.set_attribute("aria-busy", "true");
+    let promise = match call_scene_renderer(&canvas, &euler_rad, &frames) {
+        Ok(promise) => promise,
+        Err(why) => {
+            let _ = canvas.remove_attribute("aria-busy");
+            show_projection(&figure, &euler_rad, &frames, &texts, &why);
+            return;
+        }
+    };
+    wasm_bindgen_futures::spawn_local(async move {
+        let result = wasm_bindgen_futures::JsFuture::from(promise).await;
+        if canvas.get_attribute("data-scene-seq").as_deref() != Some(seq.to_string().as_str()) {
+            return; // a newer request is on its way
+        }
+        let _ = canvas.remove_attribute("aria-busy");
+        match result {
+            Ok(done) => {
+                let get = |k: &str| js_sys::Reflect::get(&done, &JsValue::from_str(k)).ok();
+                if get("rendered").and_then(|v| v.as_bool()) != Some(true) {
+                    return; // skipped: the canvas left the page
+                }
+                let backend = get("backend")
+                    .and_then(|v| v.as_string())
+                    .unwrap_or_default();
+                let _ = canvas.set_attribute("data-renderer", "wgpu");
+                let _ = canvas.set_attribute("data-backend", &backend);
+                figure.describe(&texts.drawn);
+                figure.note.set_text_content(None);
+                figure.note.set_hidden(true);
+            }
+            Err(e) => show_projection(&figure, &euler_rad, &frames, &texts, &reason(&e)),
+        }
+    });
+}
+
+/// `window.wasmBindings.scene_widget_render(canvas, euler, frames)`, the
+/// main app's export; frames flat, 12 numbers each (rotation row-major,
+/// then the origin).
+fn call_scene_renderer(
+    canvas: &HtmlCanvasElement,
+    euler_rad: &[f64; 3],
+    frames: &[Frame3d],
+) -> Result<js_sys::Promise, String> {
+    let missing = || "the app's 3D renderer is not loaded".to_owned();
+    let window = dom::window().ok_or_else(missing)?;
+    let bindings = js_sys::Reflect::get(&window, &JsValue::from_str("wasmBindings"))
+        .ok()
+        .filter(JsValue::is_object)
+        .ok_or_else(missing)?;
+    let render = js_sys::Reflect::get(&bindings, &JsValue::from_str("scene_widget_render"))
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok())
+        .ok_or_else(missing)?;
+    let flat: Vec<f64> = frames
+        .iter()
+        .flat_map(|f| f.rotation.iter().chain(&f.origin_m).copied())
+        .collect();
+    let result = render
+        .call3(
+            &bindings,
+            canvas,
+            &js_sys::Float64Array::from(&euler_rad[..]),
+            &js_sys::Float64Array::from(flat.as_slice()),
+        )
+        .map_err(|e| reason(&e))?;
+    Ok(js_sys::Promise::resolve(&result))
+}
+
+/// The message of a JS error (or the text of a thrown string).
+fn reason(error: &JsValue) -> String {
+    error
+        .dyn_ref::<js_sys::Error>()
+        .map(|e| String::from(e.message()))
+        .or_else(|| error.as_string())
+        .unwrap_or_else(|| "unknown error".to_owned())
+}
+
+/// Fall back to the 2D projection, and say why in the figure's note.
+fn show_projection(
+    figure: &SceneFigure,
+    euler_rad: &[f64; 3],
+    frames: &[Frame3d],
+    texts: &SceneTexts,
+    why: &str,
+) {
+    draw_projection(&figure.canvas, euler_rad, frames);
+    let _ = figure.canvas.set_attribute("data-renderer", "projection");
+    let _ = figure.canvas.remove_attribute("data-backend");
+    figure.describe(&texts.projection);
+    figure.note.set_text_content(Some(&format!(
+        "Shown as a 2D projection: the 3D renderer could not draw it ({why})."
     )));
+    figure.note.set_hidden(false);
+}
+
+/// The 2D projection of the scene onto `canvas` (fixed oblique view, each
+/// frame labelled), the fallback of the 3D picture.
+fn draw_projection(canvas: &HtmlCanvasElement, euler_rad: &[f64; 3], frames: &[Frame3d]) {
+    let Some(ctx) = canvas
+        .get_context("2d")
+        .ok()
+        .flatten()
+        .and_then(|c| c.dyn_into::<CanvasRenderingContext2d>().ok())
+    else {
+        return;
+    };
+    let r = world_from_body(euler_rad);
     let body = Frame3d {
         label: "body".to_owned(),
         rotation: [
@@ -704,20 +971,7 @@ fn draw_scene(
         ],
         origin_m: [0.0; 3],
     };
-    let deg = |x: f64| format_number(x.to_degrees());
-    let description = format!(
-        "{label} — a 2D projection of the 3D pose: roll {}°, pitch {}°, yaw {}°; body x axis points to ({}, {}, {})",
-        deg(euler_rad[0]),
-        deg(euler_rad[1]),
-        deg(euler_rad[2]),
-        format_number(r[(0, 0)]),
-        format_number(r[(1, 0)]),
-        format_number(r[(2, 0)])
-    );
-    let (w, h) = (320.0, 260.0);
-    let Some(ctx) = canvas(document, out, &description, w as u32, h as u32) else {
-        return;
-    };
+    let (w, h) = (f64::from(canvas.width()), f64::from(canvas.height()));
     ctx.set_fill_style_str("#1b2028");
     ctx.fill_rect(0.0, 0.0, w, h);
     ctx.set_font("12px system-ui, sans-serif");
@@ -844,7 +1098,7 @@ mod tests {
             ViewItem::Text("hello <b>".into()),
         ];
         for item in &items {
-            draw_item(&doc, &out, item);
+            draw_item(&doc, &out, item, &mut Vec::new());
         }
         let text = out.text_content().unwrap();
         assert!(text.contains("T: 2.5 N"), "{text}");
@@ -871,6 +1125,27 @@ mod tests {
                 .get_attribute("aria-label")
                 .unwrap()
                 .contains("2D projection")
+        );
+        // The test page has no app, so no 3D renderer: the projection
+        // stays, and the figure says why.
+        assert_eq!(
+            scene.get_attribute("data-renderer").as_deref(),
+            Some("projection")
+        );
+        assert!(scene.get_attribute("aria-busy").is_none());
+        let note = out
+            .query_selector("figure.view-scene .view-note")
+            .unwrap()
+            .unwrap()
+            .dyn_into::<HtmlElement>()
+            .unwrap();
+        assert!(!note.hidden());
+        assert!(
+            note.text_content()
+                .unwrap()
+                .contains("the app's 3D renderer is not loaded"),
+            "{:?}",
+            note.text_content()
         );
         out.remove();
     }
