@@ -2,7 +2,8 @@
 // Chromium on each backend of BACKENDS: the Lessons module loads only on
 // the first #/lessons route (with a message while it loads, and an error
 // with a retry if it fails); every lesson page reached from the list (so new lessons
-// are covered), its MathML, widgets and exercises; progress across a reload,
+// are covered), its MathML, widgets and exercises, the 3D scene widgets drawn by
+// the app's wgpu renderer (and their fallback); progress across a reload,
 // export → import, a malformed import, the preview of a broken lesson file,
 // and the static pages. Usage: node lessons.mjs BASE_URL.
 import { BACKENDS, launch, newPage, fail, check as checkNamed, assert, summary } from './lib.mjs';
@@ -109,7 +110,56 @@ for (const backend of BACKENDS) {
       return `${out.textContent}|${labels.join('|')}|${w.querySelector('.widget-error').textContent}`;
     });
 
+  /**
+   * Waits until the 3D scene `canvas` (a locator) has its answer from the
+   * renderer (data-renderer set, no aria-busy), asserts it is the wgpu
+   * picture, and measures its pixels (getImageData on the 2D canvas): body
+   * orange (all of it and in the central half), the axis colours, and the
+   * pixels changed since the last measure of the same canvas.
+   */
+  async function sceneStats(p, canvas) {
+    await p.waitForFunction((c) => c.hasAttribute('data-renderer') && !c.hasAttribute('aria-busy'),
+      await canvas.elementHandle(), { timeout: 60_000 });
+    const s = await canvas.evaluate((c) => {
+      const { width, height } = c;
+      const data = c.getContext('2d').getImageData(0, 0, width, height).data;
+      let body = 0, bodyCentre = 0, red = 0, green = 0, blue = 0, changed = null;
+      const kept = c.__keptPixels;
+      if (kept && kept.length === data.length) changed = 0;
+      for (let y = 0; y < height; y++) {
+        for (let x = 0; x < width; x++) {
+          const i = (y * width + x) * 4;
+          const r = data[i], g = data[i + 1], b = data[i + 2];
+          if (r > 120 && r > g + 30 && g > b + 20) {
+            body++;
+            if (x > width / 4 && x < (3 * width) / 4 && y > height / 4 && y < (3 * height) / 4) bodyCentre++;
+          }
+          if (r > 200 && g < 110 && b < 110) red++;
+          if (g > 180 && r < 120 && b < 120) green++;
+          if (b > 200 && r < 140 && g < 170) blue++;
+          if (changed !== null && (Math.abs(r - kept[i]) > 8 || Math.abs(g - kept[i + 1]) > 8 || Math.abs(b - kept[i + 2]) > 8)) changed++;
+        }
+      }
+      c.__keptPixels = data;
+      const note = c.closest('figure')?.querySelector('.view-note');
+      return {
+        renderer: c.dataset.renderer, backend: c.dataset.backend, label: c.getAttribute('aria-label'),
+        note: note && !note.hidden ? note.textContent : '', width, height, body, bodyCentre, red, green, blue, changed,
+      };
+    });
+    assert(s.renderer === 'wgpu', `the scene is drawn as '${s.renderer}', not by wgpu: ${s.note}`);
+    assert(s.backend === backend.expect, `scene drawn on ${s.backend}, expected ${backend.expect}`);
+    assert(s.body > 30 && s.bodyCentre > 30, `no body orange near the centre: ${JSON.stringify(s)}`);
+    assert(s.red > 10 && s.green > 10 && s.blue > 10, `axis colours missing: ${JSON.stringify(s)}`);
+    assert(!/2D projection/.test(s.label) && /x red, y green, z blue/.test(s.label), `label: ${s.label}`);
+    assert(s.note === '', `a note is shown with the 3D picture: ${s.note}`);
+    return s;
+  }
+
   let slugs = [];
+  /** Slugs of the lessons with a 3D scene widget, and how many scenes were checked. */
+  const sceneSlugs = [];
+  let scenesChecked = 0;
   await check('the list links to every built-in lesson', async () => {
     await openList();
     slugs = await page.evaluate(() =>
@@ -137,6 +187,12 @@ for (const backend of BACKENDS) {
         const w = widgets.nth(i);
         const name = await w.getAttribute('data-widget');
         await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
+        const scene = w.locator('figure.view-scene canvas');
+        const hasScene = (await scene.count()) > 0;
+        if (hasScene) {
+          await sceneStats(page, scene.first());
+          if (!sceneSlugs.includes(slug)) sceneSlugs.push(slug);
+        }
         const before = await widgetOutput(w);
         assert(before.replace(/\|/g, '').trim().length > 0, `widget ${name} shows nothing`);
         // Change one input, by keyboard on the first slider if there is one, else the first select.
@@ -152,6 +208,11 @@ for (const backend of BACKENDS) {
           const options = await select.locator('option').evaluateAll((os) => os.map((o) => o.value));
           const current = await select.inputValue();
           await select.selectOption(options.find((o) => o !== current));
+        }
+        if (hasScene) {
+          const s = await sceneStats(page, scene.first());
+          assert(s.changed > 100, `widget ${name}: the 3D picture did not follow the input (${s.changed} pixels changed)`);
+          scenesChecked++;
         }
         const after = await widgetOutput(w);
         assert(after !== before, `widget ${name}: changing an input did not change its output (${before})`);
@@ -181,6 +242,110 @@ for (const backend of BACKENDS) {
       }
     });
   }
+
+  await check('every 3D scene widget is drawn by the wgpu renderer and follows its input', async () => {
+    // Five in the lessons today: rotation-matrix (twice), tilted-hover, euler-rates, dh-chain.
+    assert(scenesChecked >= 5, `only ${scenesChecked} scene widgets checked`);
+    console.log(`     (${scenesChecked} scene widgets on ${backend.expect}, in ${sceneSlugs.join(', ')})`);
+  });
+
+  await check('scene_widget_render: bad input is refused with a reason; the newest request wins', async () => {
+    await page.goto(`${base}/#/lessons/${sceneSlugs[0]}`);
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
+    const r = await page.evaluate(async () => {
+      const render = window.wasmBindings.scene_widget_render;
+      const canvas = (w, h) => {
+        const c = document.createElement('canvas');
+        c.width = w; c.height = h;
+        document.body.appendChild(c);
+        return c;
+      };
+      const refused = async (...args) => render(...args).then(() => 'accepted', (e) => String(e.message ?? e));
+      const id = [1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2, 0, 0];
+      const out = {
+        euler: await refused(canvas(8, 8), [0, 0], []),
+        frames: await refused(canvas(8, 8), [0, 0, 0], id.slice(0, 11)),
+        nan: await refused(canvas(8, 8), [0, 0, 0], [...id.slice(0, 9), NaN, 0, 0]),
+        notCanvas: await refused({}, [0, 0, 0], []),
+        notArray: await refused(canvas(8, 8), 'x', []),
+      };
+      // Five quick requests on one canvas: the three in the middle are
+      // overtaken while they wait, the last one is drawn.
+      const c = canvas(160, 120);
+      const results = await Promise.all([0, 0.5, 1.0, 1.5, 2.0].map((yaw) => render(c, [0, 0, yaw], id)));
+      out.rendered = results.map((x) => x.rendered);
+      out.last = results[4];
+      const reference = canvas(160, 120);
+      await render(reference, [0, 0, 2.0], id);
+      const a = c.getContext('2d').getImageData(0, 0, 160, 120).data;
+      const b = reference.getContext('2d').getImageData(0, 0, 160, 120).data;
+      out.differ = a.filter((v, i) => v !== b[i]).length;
+      // A canvas no longer in the page is not drawn.
+      const gone = canvas(8, 8);
+      gone.remove();
+      out.gone = await render(gone, [0, 0, 0], []);
+      return out;
+    });
+    assert(/3 numbers/.test(r.euler), `euler: ${r.euler}`);
+    assert(/12 numbers per frame/.test(r.frames), `frames: ${r.frames}`);
+    assert(/\(frames\[9\]\) is not a finite number/.test(r.nan), `nan: ${r.nan}`);
+    assert(/HTMLCanvasElement/.test(r.notCanvas), `not a canvas: ${r.notCanvas}`);
+    assert(/array of numbers/.test(r.notArray), `not an array: ${r.notArray}`);
+    assert(r.rendered[4] === true && r.rendered.slice(1, 4).every((x) => x === false), `rendered: ${r.rendered}`);
+    assert(r.last.backend === backend.expect && r.last.width === 160 && r.last.height === 120, JSON.stringify(r.last));
+    assert(r.last.device === 'view', `the widgets did not share the 3D view's device: ${r.last.device}`);
+    assert(r.differ === 0, `the last picture is not the newest request's (${r.differ} bytes differ)`);
+    assert(r.gone.rendered === false && /no longer in the document/.test(r.gone.reason), JSON.stringify(r.gone));
+  });
+
+  await check('a scene the renderer cannot draw falls back to the 2D projection and says why', async () => {
+    const w = page.locator('#lesson-view .widget.mounted:has(figure.view-scene)').first();
+    const canvas = w.locator('figure.view-scene canvas');
+    await sceneStats(page, canvas);
+    await page.evaluate(() => {
+      window.__realBindings = window.wasmBindings;
+      window.wasmBindings = { scene_widget_render: () => Promise.reject(new Error('stubbed GPU failure')) };
+    });
+    const field = w.locator('input[type="number"]').first();
+    await field.fill(String(Number(await field.inputValue()) + 15));
+    await page.waitForFunction((c) => c.dataset.renderer === 'projection' && !c.hasAttribute('aria-busy'), await canvas.elementHandle(), { timeout: 10_000 });
+    const note = w.locator('figure.view-scene .view-note');
+    assert(await note.isVisible(), 'no visible note');
+    assert(/stubbed GPU failure/.test(await note.textContent()), await note.textContent());
+    assert(/2D projection/.test(await canvas.getAttribute('aria-label')), await canvas.getAttribute('aria-label'));
+    await page.evaluate(() => { window.wasmBindings = window.__realBindings; });
+    await field.fill(String(Number(await field.inputValue()) - 15));
+    await sceneStats(page, canvas);
+  });
+
+  await check('a lesson opened directly (no #/sim first) draws its scenes with wgpu too', async () => {
+    const { context: ctx, page: p, problems: errors } = await newPage(browser);
+    await p.goto(`${base}/#/lessons/${sceneSlugs[sceneSlugs.length - 1]}`);
+    await p.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 60_000 });
+    const scenes = p.locator('#lesson-view figure.view-scene canvas');
+    assert(await scenes.count() > 0, 'no scene widget');
+    for (let i = 0; i < await scenes.count(); i++) await sceneStats(p, scenes.nth(i));
+    assert(errors.length === 0, errors.join('\n'));
+    await ctx.close();
+  });
+
+  await check('without the 3D view on the page the widgets open a device of their own', async () => {
+    const { context: ctx, page: p, problems: errors } = await newPage(browser);
+    await p.route((url) => new URL(url).pathname === '/', async (route) => {
+      const response = await route.fetch();
+      const html = (await response.text()).replace(/<canvas id="view3d-canvas"[\s\S]*?<\/canvas>/, '');
+      await route.fulfill({ response, body: html });
+    });
+    await p.goto(`${base}/#/lessons/${sceneSlugs[0]}`);
+    await p.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 60_000 });
+    assert(await p.locator('#view3d-canvas').count() === 0, 'the view canvas is still there');
+    const scene = p.locator('#lesson-view figure.view-scene canvas').first();
+    await sceneStats(p, scene);
+    const device = await scene.evaluate(async (c) => (await window.wasmBindings.scene_widget_render(c, [0, 0, 0], [])).device);
+    assert(device === 'own', `device: ${device}`);
+    assert(errors.length === 0, errors.join('\n'));
+    await ctx.close();
+  });
 
   await check('progress shows in the list and survives a reload', async () => {
     await openList();

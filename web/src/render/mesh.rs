@@ -308,16 +308,33 @@ pub(crate) fn axes_mesh(length_m: f32) -> Vec<Vertex> {
     m.vertices
 }
 
-/// The world grid on z = 0, ±`half_extent_m` with lines every `spacing_m`,
-/// followed by the world axes (1 m, x red, y green, z blue). Lines.
+/// How far below z = 0 the world grid is drawn \[m\] (default: 0.001).
+pub(crate) const GRID_DROP_M: f32 = 0.001;
+
+/// The world grid, ±`half_extent_m` with lines every `spacing_m`, just
+/// below z = 0 ([`GRID_DROP_M`]), followed by the world axes (1 m, x red,
+/// y green, z blue). Lines.
+///
+/// The drop keeps the world x and y axes in front of the grid lines they
+/// lie on: at equal depth, rounding decided, and SwiftShader's WebGL2 hid
+/// the axes under the grid.
+///
+/// Each grid line is drawn as one segment per cell: SwiftShader (headless
+/// Chromium's GPU, WebGL2 and WebGPU) drops a whole line that reaches behind
+/// the camera instead of clipping it, so with the camera low over the grid
+/// (the lesson widgets' scenes) long lines vanished; short ones lose only
+/// the piece that crosses the camera plane.
 pub(crate) fn world_mesh(half_extent_m: f32, spacing_m: f32) -> Vec<Vertex> {
     let mut m = MeshBuilder::default();
     let n = (half_extent_m / spacing_m).round() as i32;
-    let h = n as f32 * spacing_m;
+    let z = -GRID_DROP_M;
     for i in -n..=n {
         let t = i as f32 * spacing_m;
-        m.line(Vec3::new(t, -h, 0.0), Vec3::new(t, h, 0.0), colour::GRID);
-        m.line(Vec3::new(-h, t, 0.0), Vec3::new(h, t, 0.0), colour::GRID);
+        for j in -n..n {
+            let (a, b) = (j as f32 * spacing_m, (j + 1) as f32 * spacing_m);
+            m.line(Vec3::new(t, a, z), Vec3::new(t, b, z), colour::GRID);
+            m.line(Vec3::new(a, t, z), Vec3::new(b, t, z), colour::GRID);
+        }
     }
     m.vertices.extend(axes_mesh(1.0));
     m.vertices
@@ -326,6 +343,23 @@ pub(crate) fn world_mesh(half_extent_m: f32, spacing_m: f32) -> Vec<Vertex> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grid_lines_are_one_segment_per_cell_below_the_axes() {
+        let world = world_mesh(3.0, 0.5);
+        let axes = axes_mesh(1.0);
+        assert_eq!(world[world.len() - axes.len()..], axes[..]);
+        let grid = &world[..world.len() - axes.len()];
+        // 13 lines each way, 12 cells long, two vertices per segment.
+        assert_eq!(grid.len(), 2 * 13 * 12 * 2);
+        for pair in grid.chunks_exact(2) {
+            let (a, b) = (Vec3::from(pair[0].position), Vec3::from(pair[1].position));
+            // Exact multiples of 0.5 in f32.
+            assert_eq!((a - b).length(), 0.5, "{a} {b}");
+            assert!(a.abs().max_element() <= 3.0 && b.abs().max_element() <= 3.0);
+            assert!(a.z == -GRID_DROP_M && b.z == -GRID_DROP_M);
+        }
+    }
 
     #[test]
     fn box_normals_point_outwards() {

@@ -1171,6 +1171,17 @@ mod tests {
         };
         let before = output();
         assert!(!before.is_empty());
+        let scene = || {
+            holder
+                .query_selector("figure.view-scene canvas")
+                .unwrap()
+                .unwrap()
+        };
+        let canvas_before = scene();
+        assert_eq!(
+            canvas_before.get_attribute("data-scene-seq").as_deref(),
+            Some("1")
+        );
         let field: HtmlInputElement = doc
             .get_element_by_id("widget-test-0-theta")
             .unwrap()
@@ -1181,6 +1192,13 @@ mod tests {
         field.dispatch_event(&Event::new("input").unwrap()).unwrap();
         let after = output();
         assert_ne!(after, before, "the output did not follow the input");
+        // The scene's figure is kept (its canvas keeps its picture until
+        // the next one), and asked to draw again.
+        assert_eq!(scene(), canvas_before);
+        assert_eq!(
+            canvas_before.get_attribute("data-scene-seq").as_deref(),
+            Some("2")
+        );
         let error = || {
             holder
                 .query_selector(".widget-error")
@@ -1195,5 +1213,106 @@ mod tests {
         assert!(error().contains("theta"), "{}", error());
         assert_eq!(output(), after, "the last good output stays");
         holder.remove();
+    }
+
+    /// Let the promises and their continuations run.
+    async fn settle() {
+        let promise = js_sys::Promise::new(&mut |resolve, _| {
+            let _ = web_sys::window()
+                .unwrap()
+                .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, 20);
+        });
+        wasm_bindgen_futures::JsFuture::from(promise).await.unwrap();
+    }
+
+    /// Put `body` in as the app's `scene_widget_render(c, e, f)`.
+    fn stub_renderer(body: &str) {
+        let render = js_sys::Function::new_with_args("c, e, f", body);
+        let bindings = js_sys::Object::new();
+        js_sys::Reflect::set(&bindings, &"scene_widget_render".into(), &render).unwrap();
+        js_sys::Reflect::set(
+            &web_sys::window().unwrap(),
+            &"wasmBindings".into(),
+            &bindings,
+        )
+        .unwrap();
+    }
+
+    #[wasm_bindgen_test]
+    async fn a_scene_the_app_draws_says_so_and_a_failure_falls_back() {
+        let doc = document();
+        let out = fresh(&doc);
+        stub_renderer(
+            "window.__sceneCalls = (window.__sceneCalls || []).concat([[e.length, f.length, f[21]]]); \
+             return Promise.resolve({ rendered: true, backend: 'Stub', width: c.width, height: c.height });",
+        );
+        let frame = |label: &str, x: f64| Frame3d {
+            label: label.into(),
+            rotation: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            origin_m: [x, 0.0, 0.0],
+        };
+        let item = ViewItem::Scene3d {
+            label: "chain".into(),
+            euler_rad: [0.0, 0.5, 0.0],
+            frames: vec![frame("frame 0", 0.0), frame("frame 1", 0.25)],
+        };
+        draw_item(&doc, &out, &item, &mut Vec::new());
+        let canvas = out
+            .query_selector("figure.view-scene canvas")
+            .unwrap()
+            .unwrap();
+        assert_eq!(canvas.get_attribute("aria-busy").as_deref(), Some("true"));
+        settle().await;
+        let calls =
+            js_sys::Reflect::get(&web_sys::window().unwrap(), &"__sceneCalls".into()).unwrap();
+        // Three angles; two frames of 12 numbers, the second's x origin 0.25.
+        assert_eq!(js_sys::JSON::stringify(&calls).unwrap(), "[[3,24,0.25]]");
+        assert_eq!(
+            canvas.get_attribute("data-renderer").as_deref(),
+            Some("wgpu")
+        );
+        assert_eq!(
+            canvas.get_attribute("data-backend").as_deref(),
+            Some("Stub")
+        );
+        assert!(canvas.get_attribute("aria-busy").is_none());
+        let label = canvas.get_attribute("aria-label").unwrap();
+        assert!(!label.contains("2D projection"), "{label}");
+        assert!(label.contains("x red, y green, z blue"), "{label}");
+        assert!(label.contains("frame 1 at (0.25, 0, 0) m"), "{label}");
+        assert!(label.contains("pitch 28.65"), "{label}");
+
+        // Redrawn (as on an input change) when the app's renderer fails.
+        stub_renderer("return Promise.reject(new Error('no adapter here'));");
+        let mut scenes = scene_figures(&out);
+        out.set_text_content(None);
+        draw_item(&doc, &out, &item, &mut scenes);
+        let again = out
+            .query_selector("figure.view-scene canvas")
+            .unwrap()
+            .unwrap();
+        assert_eq!(again, canvas, "the figure was not reused");
+        settle().await;
+        assert_eq!(
+            canvas.get_attribute("data-renderer").as_deref(),
+            Some("projection")
+        );
+        assert!(canvas.get_attribute("data-backend").is_none());
+        let label = canvas.get_attribute("aria-label").unwrap();
+        assert!(label.contains("2D projection"), "{label}");
+        let note = out
+            .query_selector("figure.view-scene .view-note")
+            .unwrap()
+            .unwrap()
+            .dyn_into::<HtmlElement>()
+            .unwrap();
+        assert!(!note.hidden());
+        assert!(note.text_content().unwrap().contains("no adapter here"));
+        js_sys::Reflect::delete_property(
+            &web_sys::window().unwrap().into(),
+            &"wasmBindings".into(),
+        )
+        .unwrap();
+        out.remove();
     }
 }
