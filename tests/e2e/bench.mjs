@@ -77,6 +77,8 @@ for (const backend of BACKENDS) {
         const plots = [...document.querySelectorAll('.sim-plot')].filter((f) => !f.hidden).length;
         resolve({
           p95: d[Math.min(d.length - 1, Math.floor(d.length * 0.95))],
+          // Intervals longer than 1.5 vsync periods: frames the page missed.
+          missed: d.filter((x) => x > 1.5 * (1000 / 60)).length,
           frames: d.length,
           simPerWall: (st.t_s - t0Sim) / ((now - t0Wall) / 1000),
           plots,
@@ -90,6 +92,9 @@ for (const backend of BACKENDS) {
   console.log(JSON.stringify({
     name: `sim-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
     frames: r.frames, plots: r.plots,
+  }));
+  console.log(JSON.stringify({
+    name: `sim-frames-missed-${backend.name}`, value: r.missed, unit: 'frames', of: r.frames,
   }));
   console.log(JSON.stringify({
     name: `sim-frame-work-p95-${backend.name}`, value: Math.round(r.work * 100) / 100, unit: 'ms',
