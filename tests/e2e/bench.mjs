@@ -47,7 +47,8 @@ for (const backend of BACKENDS) {
 // The live simulator at 1280×720: physics at dt = 1 ms in real time, the 3D
 // view and the five live plots of a run without a compared model (the fig8
 // scenario, lengthened so it runs through the whole measurement). The p95 of
-// the intervals between animation frames over 5 s, after 1 s of warm-up.
+// the intervals between animation frames over 5 s, after 1 s of warm-up, the
+// frames that missed a vsync, and the main thread's time per frame.
 for (const backend of BACKENDS) {
   const browser = await launch(backend.args);
   const { page, context } = await newPage(browser, { width: 1280, height: 720 });
@@ -103,6 +104,31 @@ for (const backend of BACKENDS) {
   console.log(JSON.stringify({
     name: `sim-physics-rate-${backend.name}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',
   }));
+  // The main thread's time per frame (Chromium's `ProxyMain::BeginMainFrame`:
+  // the animation-frame callbacks, style, layout, paint and the commit,
+  // which waits for a WebGL canvas's pixels), from a 3 s trace right after:
+  // the time it takes to make a frame, where the intervals above are the
+  // display's period.
+  const tracePath = `${process.env.TMPDIR ?? '/tmp'}/quadlab-bench-trace-${process.pid}.json`;
+  await browser.startTracing(page, { path: tracePath, categories: ['cc'] }); // 'cc' only: more categories slow the page
+  await page.waitForTimeout(3000);
+  await browser.stopTracing();
+  const { readFileSync, rmSync } = await import('node:fs');
+  const events = JSON.parse(readFileSync(tracePath, 'utf8')).traceEvents ?? [];
+  rmSync(tracePath, { force: true });
+  const main = events
+    .filter((e) => e.ph === 'X' && e.name === 'ProxyMain::BeginMainFrame' && e.dur > 0)
+    .map((e) => e.dur / 1000)
+    .sort((a, b) => a - b);
+  if (main.length > 0) {
+    console.log(JSON.stringify({
+      name: `sim-main-thread-frame-p95-${backend.name}`,
+      value: Math.round(main[Math.min(main.length - 1, Math.floor(main.length * 0.95))] * 10) / 10,
+      unit: 'ms',
+      mean: Math.round((main.reduce((a, b) => a + b, 0) / main.length) * 10) / 10,
+      frames: main.length,
+    }));
+  }
   await context.close();
   await browser.close();
 }
