@@ -33,7 +33,8 @@ fn expected_backend() -> Option<&'static str> {
     }
 }
 
-async fn gpu_on_new_canvas() -> (GpuContext, web_sys::HtmlCanvasElement) {
+/// A `WIDTH × HEIGHT` canvas in the page.
+fn new_canvas() -> web_sys::HtmlCanvasElement {
     let document = web_sys::window().unwrap().document().unwrap();
     let canvas: web_sys::HtmlCanvasElement = document
         .create_element("canvas")
@@ -43,6 +44,11 @@ async fn gpu_on_new_canvas() -> (GpuContext, web_sys::HtmlCanvasElement) {
     canvas.set_width(WIDTH);
     canvas.set_height(HEIGHT);
     document.body().unwrap().append_child(&canvas).unwrap();
+    canvas
+}
+
+async fn gpu_on_new_canvas() -> (GpuContext, web_sys::HtmlCanvasElement) {
+    let canvas = new_canvas();
     let gpu = init_for_canvas(
         canvas.clone(),
         wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL,
@@ -279,15 +285,7 @@ async fn a_lost_device_is_reported_and_a_new_context_renders() {
 /// the app to offer "use WebGL2"), and it renders the same scene, also
 /// right after a WebGPU device went away.
 async fn forcing_gl_gives_webgl2() {
-    let document = web_sys::window().unwrap().document().unwrap();
-    let canvas: web_sys::HtmlCanvasElement = document
-        .create_element("canvas")
-        .unwrap()
-        .dyn_into()
-        .unwrap();
-    canvas.set_width(WIDTH);
-    canvas.set_height(HEIGHT);
-    document.body().unwrap().append_child(&canvas).unwrap();
+    let canvas = new_canvas();
     let gpu = init_for_canvas(canvas, wgpu::Backends::GL)
         .await
         .unwrap_or_else(|e| panic!("WebGL2 set-up failed: {e}"));
@@ -332,15 +330,7 @@ async fn present_until_shown(gpu: &mut GpuContext, renderer: &Renderer) {
 /// the shown canvas is a 2D canvas holding exactly the offscreen picture,
 /// the first present only queues, and a new scene reaches it too.
 async fn read_back_presentation_shows_the_frame_in_the_canvas() {
-    let document = web_sys::window().unwrap().document().unwrap();
-    let canvas: web_sys::HtmlCanvasElement = document
-        .create_element("canvas")
-        .unwrap()
-        .dyn_into()
-        .unwrap();
-    canvas.set_width(WIDTH);
-    canvas.set_height(HEIGHT);
-    document.body().unwrap().append_child(&canvas).unwrap();
+    let canvas = new_canvas();
     let mut gpu = init_for_canvas_with(canvas.clone(), wgpu::Backends::GL, Presentation::ReadBack)
         .await
         .unwrap_or_else(|e| panic!("WebGL2 set-up failed: {e}"));

@@ -6,6 +6,7 @@ use std::sync::{Arc, Mutex};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::closure::Closure;
 
+use super::offscreen::{self, PendingRead};
 use super::renderer::Renderer;
 use super::{GpuError, backend_label, required_limits};
 
@@ -483,16 +484,6 @@ pub(crate) async fn sleep_ms(ms: i32) {
     let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
 }
 
-type MapSlot = Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>;
-
-/// The frame being read back: its buffer, size and map result.
-struct InFlight {
-    buffer: wgpu::Buffer,
-    /// (width, height) \[px\].
-    size: (u32, u32),
-    mapped: MapSlot,
-}
-
 /// [`Presentation::ReadBack`]: an offscreen target, the frame in flight,
 /// and the shown canvas's 2D context.
 ///
@@ -507,8 +498,8 @@ struct ReadBack {
     context: web_sys::CanvasRenderingContext2d,
     /// The offscreen colour target and its size.
     target: Option<(wgpu::Texture, wgpu::TextureView, (u32, u32))>,
-    in_flight: Option<InFlight>,
-    /// Rows without padding, when the buffer's rows are padded.
+    in_flight: Option<PendingRead>,
+    /// The last frame's pixels, RGBA rows without padding.
     pixels: Vec<u8>,
     /// The image put into the canvas, reused while the size holds.
     image: Option<(js_sys::Uint8ClampedArray, web_sys::ImageData)>,
@@ -536,8 +527,7 @@ impl ReadBack {
         if let Some(frame) = self.in_flight.take() {
             // Never waits: a map whose submission has finished calls back now.
             let _ = device.poll(wgpu::PollType::Poll);
-            let result = lock(&frame.mapped).take();
-            match result {
+            match frame.take_result() {
                 None => {
                     // The GPU is still on it: draw nothing new this time.
                     self.in_flight = Some(frame);
@@ -547,7 +537,6 @@ impl ReadBack {
                 // A failed map (e.g. a lost device): nothing to show.
                 Some(Err(_)) => {}
             }
-            frame.buffer.destroy();
         }
         self.start(device, queue, renderer);
         if shown {
@@ -559,43 +548,15 @@ impl ReadBack {
 
     /// Copy the mapped pixels of `frame` into the canvas; `false` if the
     /// canvas has been resized since (the next frame has the new size).
-    fn put(&mut self, frame: &InFlight, format: wgpu::TextureFormat) -> bool {
+    fn put(&mut self, frame: &PendingRead, format: wgpu::TextureFormat) -> bool {
         let (width, height) = frame.size;
         if (self.canvas.width(), self.canvas.height()) != (width, height) {
             return false;
         }
-        let row = (width * 4) as usize;
-        let len = row * height as usize;
-        let bgra = matches!(
-            format,
-            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
-        );
-        let Ok(mapped) = frame.buffer.slice(..).get_mapped_range() else {
+        let Ok(bgra) = offscreen::is_bgra(format) else {
             return false;
         };
-        let padded = padded_row(width) as usize;
-        let pixels: &[u8] = if padded == row && !bgra {
-            match mapped.get(..len) {
-                Some(p) => p,
-                None => return false,
-            }
-        } else {
-            self.pixels.clear();
-            for line in mapped.chunks(padded).take(height as usize) {
-                let Some(line) = line.get(..row) else {
-                    return false;
-                };
-                if bgra {
-                    for px in line.chunks_exact(4) {
-                        self.pixels.extend_from_slice(&[px[2], px[1], px[0], px[3]]);
-                    }
-                } else {
-                    self.pixels.extend_from_slice(line);
-                }
-            }
-            &self.pixels
-        };
-        if pixels.len() != len {
+        if frame.rows_into(bgra, &mut self.pixels).is_err() {
             return false;
         }
         let reuse = self
@@ -603,7 +564,7 @@ impl ReadBack {
             .as_ref()
             .is_some_and(|(_, image)| (image.width(), image.height()) == (width, height));
         if !reuse {
-            let data = js_sys::Uint8ClampedArray::new_with_length(len as u32);
+            let data = js_sys::Uint8ClampedArray::new_with_length(width * height * 4);
             let Ok(image) =
                 web_sys::ImageData::new_with_js_u8_clamped_array_and_sh(&data, width, height)
             else {
@@ -614,8 +575,7 @@ impl ReadBack {
         let Some((data, image)) = &self.image else {
             return false;
         };
-        data.copy_from(pixels);
-        drop(mapped);
+        data.copy_from(&self.pixels);
         self.context.put_image_data(image, 0, 0).is_ok()
     }
 
@@ -623,72 +583,18 @@ impl ReadBack {
     /// mapping that.
     fn start(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, renderer: &Renderer) {
         let size = renderer.size();
-        let extent = wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        };
         if self.target.as_ref().is_none_or(|(_, _, s)| *s != size) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("quadlab read-back target"),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: renderer.color_format(),
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let (texture, view) =
+                offscreen::read_back_target(device, renderer.color_format(), size);
             self.target = Some((texture, view, size));
         }
         let Some((texture, view, _)) = &self.target else {
             return;
         };
-        let bytes_per_row = padded_row(size.0);
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("quadlab read-back"),
-            size: u64::from(bytes_per_row) * u64::from(size.1),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("quadlab read-back frame"),
         });
         renderer.render_into(&mut encoder, view);
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(bytes_per_row),
-                    rows_per_image: Some(size.1),
-                },
-            },
-            extent,
-        );
-        queue.submit([encoder.finish()]);
-        let mapped: MapSlot = Arc::new(Mutex::new(None));
-        let sender = Arc::clone(&mapped);
-        buffer.map_async(wgpu::MapMode::Read, .., move |result| {
-            *lock(&sender) = Some(result);
-        });
-        self.in_flight = Some(InFlight {
-            buffer,
-            size,
-            mapped,
-        });
+        self.in_flight = Some(PendingRead::submit(device, queue, encoder, texture, size));
     }
-}
-
-/// Bytes per buffer row for `width` RGBA8 pixels, padded to wgpu's copy
-/// alignment.
-fn padded_row(width: u32) -> u32 {
-    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }

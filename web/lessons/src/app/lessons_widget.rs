@@ -73,16 +73,12 @@ pub fn mount(document: &Document, holder: &Element) {
                     ParamValue::Number(x) => x,
                     ParamValue::Choice(_) => min,
                 };
-                let label = el(
+                append_label(
                     document,
-                    "label",
-                    "",
+                    &row,
                     &format!("{} ({}) [{unit}]", param.doc, param.name),
+                    &field_id,
                 );
-                if let Some(l) = &label {
-                    let _ = l.set_attribute("for", &field_id);
-                }
-                append(&row, &label);
                 let slider = number_input(document, "range", &format!("{field_id}-slider"));
                 let field = number_input(document, "number", &field_id);
                 let (Some(slider), Some(field)) = (slider, field) else {
@@ -122,16 +118,12 @@ pub fn mount(document: &Document, holder: &Element) {
                 controls.push((param.name, Control::Number(slider)));
             }
             (ParamKind::Choice(choices), value) => {
-                let label = el(
+                append_label(
                     document,
-                    "label",
-                    "",
+                    &row,
                     &format!("{} ({})", param.doc, param.name),
+                    &field_id,
                 );
-                if let Some(l) = &label {
-                    let _ = l.set_attribute("for", &field_id);
-                }
-                append(&row, &label);
                 let Some(select) = document
                     .create_element("select")
                     .ok()
@@ -313,6 +305,15 @@ fn draw_item(document: &Document, out: &Element, item: &ViewItem, scenes: &mut V
         } => draw_scene(document, out, label, euler_rad, frames, scenes.pop()),
         ViewItem::Text(text) => append(out, &el(document, "p", "view-text", text)),
     }
+}
+
+/// A `<label for=…>` with `text`, appended to `row`.
+fn append_label(document: &Document, row: &Element, text: &str, for_id: &str) {
+    let label = el(document, "label", "", text);
+    if let Some(l) = &label {
+        let _ = l.set_attribute("for", for_id);
+    }
+    append(row, &label);
 }
 
 #[allow(clippy::too_many_arguments)]
