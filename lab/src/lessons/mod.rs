@@ -17,6 +17,8 @@ use pulldown_cmark::{CodeBlockKind, Event, Options, Parser, Tag, TagEnd};
 use serde::Deserialize;
 use toml::Spanned;
 
+pub mod html;
+pub mod mathml;
 pub mod registry;
 pub mod render;
 pub mod view;
@@ -412,11 +414,11 @@ fn check_body(
                 } else {
                     MathDisplay::Inline
                 };
-                if let Err(e) = converter.convert_with_local_state(&latex, display) {
+                if let Err(e) = mathml::to_mathml(converter, &latex, display) {
                     let start = locate(body, &range, &latex);
                     let exact = body.get(start..start + latex.len()) == Some(&*latex);
-                    let at = if exact { start + e.0.start } else { start };
-                    report.at(base + at, format!("bad LaTeX: {}", e.error_message()));
+                    let at = if exact { start + e.offset() } else { start };
+                    report.at(base + at, e.to_string());
                 }
             }
             Event::Start(Tag::Link { dest_url, .. }) => {
@@ -710,5 +712,7 @@ pub fn check_command(dir: &Path, out: &mut dyn std::io::Write) -> Result<()> {
     }
 }
 
+#[cfg(test)]
+mod hostile_tests;
 #[cfg(test)]
 mod tests;

@@ -15,6 +15,7 @@ use std::ops::Range;
 use math_core::{LatexToMathML, MathCoreConfig, MathDisplay};
 use pulldown_cmark::{Alignment, CodeBlockKind, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
 
+use super::mathml;
 use super::registry::{self, ParamKind};
 use super::view::ParamValue;
 use super::{CALLOUTS, Diagnostic, ExerciseBlock, LessonMeta, check_text, lesson_meta};
@@ -201,25 +202,8 @@ pub fn parse_pairs(text: &str) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Escapes text for HTML text and attribute values.
-pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    escape_into(&mut out, text);
-    out
-}
-
-fn escape_into(out: &mut String, text: &str) {
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-}
+pub use super::html::escape;
+use super::html::escape_into;
 
 /// `%`, `&`, `=` and `#` percent-encoded, so a value survives `k=v&k=v`.
 fn percent_encode(text: &str) -> String {
@@ -576,16 +560,9 @@ impl<'a> Writer<'a> {
         let converted = self
             .converter
             .as_ref()
-            .map(|c| c.convert_with_local_state(latex, display));
+            .map(|c| mathml::to_mathml(c, latex, display));
         match converted {
-            Some(Ok(result)) => {
-                let mathml = result.mathml;
-                let rest = mathml.strip_prefix("<math").unwrap_or(&mathml);
-                self.out.push_str("<math alttext=\"");
-                escape_into(&mut self.out, latex.trim());
-                self.out.push('"');
-                self.out.push_str(rest);
-            }
+            Some(Ok(mathml)) => self.out.push_str(&mathml),
             _ => {
                 // The checker reports the error; the page shows the source.
                 self.out
