@@ -407,6 +407,47 @@ for (const backend of BACKENDS) {
     assert(await page.locator('#lesson-view math').count() > 0, 'built-in lesson broken after a preview');
   });
 
+  await check('hostile math in a previewed lesson runs no script; deep nesting is an error, the worker survives', async () => {
+    // Issue 14: math-core copied \\operatorname's text through unescaped.
+    const payloads = [
+      '\\operatorname{<script>window.__pwned=1</script>}',
+      '\\operatorname{</mo></math><script>window.__pwned=2</script>}',
+      '\\operatorname{<svg/onload=window.__pwned=3>}',
+      '\\operatorname*{<img src=x onerror=window.__pwned=4>}',
+      '\\mathop{<svg/onload=window.__pwned=5>}',
+    ];
+    const deep = '\\frac{1}{'.repeat(3000) + '1' + '}'.repeat(3000);
+    const hostile = `+++
+title = "Hostile"
+summary = "Math that tries to run script"
+order = 78
+prerequisites = []
+equations = [1]
+code = []
++++
+
+${payloads.map((p) => `Inline $${p}$ and display\n\n$$${p}$$\n`).join('\n')}
+
+Deep $${deep}$ math.
+`;
+    await openList();
+    await page.setInputFiles('#lesson-file', { name: '78-hostile.md', mimeType: 'text/markdown', buffer: Buffer.from(hostile) });
+    await page.waitForFunction(() => !document.getElementById('lesson-preview').hidden
+      && document.querySelectorAll('#lesson-preview-problems li').length > 0, null, { timeout: 20_000 });
+    // Give any injected handler (onload, onerror) time to fire.
+    await page.waitForTimeout(500);
+    assert(await page.evaluate(() => window.__pwned === undefined), `hostile math ran script: __pwned = ${await page.evaluate(() => window.__pwned)}`);
+    assert(await page.locator('#lesson-preview-body script, #lesson-preview-body svg, #lesson-preview-body img, #lesson-preview-body iframe').count() === 0, 'hostile math became markup');
+    const listed = await page.locator('#lesson-preview-problems li').allTextContents();
+    assert(listed.filter((l) => /allow-list/.test(l)).length >= payloads.length, `not every payload reported:\n${listed.join('\n')}`);
+    assert(listed.some((l) => /^78-hostile\.md:\d+:\d+: formula too long/.test(l)), `deep formula not reported:\n${listed.join('\n')}`);
+    // The worker is alive: a second preview still renders.
+    await page.setInputFiles('#lesson-file', { name: '79-fine.md', mimeType: 'text/markdown', buffer: Buffer.from(hostile.replace(/order = 78/, 'order = 79').split('Inline')[0] + 'Fine $x^2$.\n') });
+    await page.waitForFunction(() => /No problems/.test(document.getElementById('lesson-preview-summary')?.textContent ?? ''), null, { timeout: 20_000 });
+    assert(await page.locator('#lesson-preview-body math').count() === 1, 'the preview worker did not survive the hostile file');
+    await page.locator('#lesson-preview-close').click();
+  });
+
   await check('drag-and-drop previews a valid lesson with a working exercise', async () => {
     await openList();
     const text = readFileSync(new URL('../../lessons/README.md', import.meta.url), 'utf8');

@@ -157,7 +157,7 @@ async fn quadcopter_renders_reads_back_and_presents() {
         if gpu.present(&renderer) == FrameOutcome::Presented {
             presented += 1;
         }
-        sleep_ms(100).await;
+        quadlab_dom::sleep_ms(100).await;
     }
     assert!(presented >= 1, "no frame was presented to the canvas");
     assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
@@ -215,17 +215,6 @@ async fn overlays_render_on_the_browser_backend() {
     assert_eq!(gpu.take_last_error(), None, "wgpu reported an error");
 }
 
-/// Wait on the browser's event loop.
-async fn sleep_ms(ms: i32) {
-    let promise = js_sys::Promise::new(&mut |resolve, _| {
-        web_sys::window()
-            .unwrap()
-            .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
-            .unwrap();
-    });
-    wasm_bindgen_futures::JsFuture::from(promise).await.unwrap();
-}
-
 /// Lose the canvas's WebGL2 context the way a browser does (the
 /// `WEBGL_lose_context` extension fires `webglcontextlost`).
 fn lose_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
@@ -264,7 +253,7 @@ async fn a_lost_device_is_reported_and_a_new_context_renders() {
         if message.is_some() {
             break;
         }
-        sleep_ms(10).await;
+        quadlab_dom::sleep_ms(10).await;
     }
     let message = message.expect("the loss was not reported within 3 s");
     console_log!("render_web: {message}");
@@ -321,7 +310,7 @@ async fn present_until_shown(gpu: &mut GpuContext, renderer: &Renderer) {
         if gpu.present(renderer) == FrameOutcome::Presented {
             return;
         }
-        sleep_ms(10).await;
+        quadlab_dom::sleep_ms(10).await;
     }
     panic!("no read-back frame reached the canvas within 2 s");
 }

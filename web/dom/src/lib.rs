@@ -53,6 +53,96 @@ pub fn listen<E: wasm_bindgen::convert::FromWasmAbi + 'static>(
     closure.forget();
 }
 
+/// A new element with a class and text content (never HTML); an empty
+/// `class` or `text` is left unset.
+pub fn el(document: &Document, tag: &str, class: &str, text: &str) -> Option<Element> {
+    let e = document.create_element(tag).ok()?;
+    if !class.is_empty() {
+        e.set_class_name(class);
+    }
+    if !text.is_empty() {
+        e.set_text_content(Some(text));
+    }
+    Some(e)
+}
+
+/// The SVG namespace.
+pub const SVG_NS: &str = "http://www.w3.org/2000/svg";
+
+/// A new SVG element with these attributes (values set as attribute text).
+pub fn svg(document: &Document, tag: &str, attrs: &[(&str, String)]) -> Option<Element> {
+    let e = document.create_element_ns(Some(SVG_NS), tag).ok()?;
+    for (k, v) in attrs {
+        let _ = e.set_attribute(k, v);
+    }
+    Some(e)
+}
+
+/// Wait `ms` milliseconds on the browser's event loop (so callbacks, GPU
+/// ones included, can run); returns at once outside a window.
+pub async fn sleep_ms(ms: i32) {
+    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
+        let scheduled = window().is_some_and(|window| {
+            window
+                .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
+                .is_ok()
+        });
+        if !scheduled {
+            let _ = resolve.call0(&JsValue::UNDEFINED);
+        }
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}
+
+/// How long a download's object URL is kept before it is revoked [ms]:
+/// revoking at once can cancel the download in some browsers.
+const DOWNLOAD_URL_LIFETIME_MS: i32 = 10_000;
+
+/// Offer `text` as a file download named `name`, of type `mime`.
+pub fn download_text(
+    document: &Document,
+    name: &str,
+    mime: &str,
+    text: &str,
+) -> Result<(), String> {
+    let parts = js_sys::Array::of1(&JsValue::from_str(text));
+    let bag = web_sys::BlobPropertyBag::new();
+    bag.set_type(mime);
+    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &bag)
+        .map_err(|_| "the browser refused to create the file".to_owned())?;
+    download_blob(document, name, &blob)
+}
+
+/// Offer `blob` as a file download named `name`; the object URL is revoked
+/// after [`DOWNLOAD_URL_LIFETIME_MS`].
+pub fn download_blob(document: &Document, name: &str, blob: &web_sys::Blob) -> Result<(), String> {
+    let url = web_sys::Url::create_object_url_with_blob(blob)
+        .map_err(|_| "the browser refused a download address".to_owned())?;
+    let a = document
+        .create_element("a")
+        .ok()
+        .and_then(|a| a.dyn_into::<web_sys::HtmlAnchorElement>().ok())
+        .ok_or_else(|| "the browser refused a download link".to_owned())?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    match window() {
+        Some(window) => {
+            let revoke = Closure::once_into_js(move || {
+                let _ = web_sys::Url::revoke_object_url(&url);
+            });
+            let _ = window.set_timeout_with_callback_and_timeout_and_arguments_0(
+                revoke.unchecked_ref(),
+                DOWNLOAD_URL_LIFETIME_MS,
+            );
+        }
+        None => {
+            let _ = web_sys::Url::revoke_object_url(&url);
+        }
+    }
+    Ok(())
+}
+
 /// Log a warning to the console.
 pub fn warn(message: &str) {
     web_sys::console::warn_1(&JsValue::from_str(message));

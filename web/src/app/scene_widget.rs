@@ -260,7 +260,7 @@ async fn view_gpu() -> Option<(wgpu::Device, wgpu::Queue, &'static str)> {
         match view3d::shared_gpu() {
             SharedGpu::Ready(device, queue, backend) => return Some((device, queue, backend)),
             SharedGpu::Starting if waited_ms < VIEW_START_WAIT_MS => {
-                sleep_ms(VIEW_POLL_MS).await;
+                dom::sleep_ms(VIEW_POLL_MS).await;
                 waited_ms += VIEW_POLL_MS;
             }
             SharedGpu::Starting | SharedGpu::Unavailable => return None,
@@ -322,19 +322,4 @@ async fn draw(canvas: &HtmlCanvasElement, scene: &WidgetScene) -> Result<JsValue
         ("height", JsValue::from(height)),
         ("device", JsValue::from_str(device)),
     ])
-}
-
-/// Wait `ms` milliseconds on the browser's event loop.
-async fn sleep_ms(ms: i32) {
-    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
-        let scheduled = dom::window().is_some_and(|window| {
-            window
-                .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
-                .is_ok()
-        });
-        if !scheduled {
-            let _ = resolve.call0(&JsValue::UNDEFINED);
-        }
-    });
-    let _ = JsFuture::from(promise).await;
 }

@@ -232,7 +232,7 @@ async fn surface_and_adapter(
         attempt += 1;
         match instance.create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone())) {
             Ok(surface) => break surface,
-            Err(_) if attempt < SURFACE_ATTEMPTS => sleep_ms(SURFACE_RETRY_MS).await,
+            Err(_) if attempt < SURFACE_ATTEMPTS => quadlab_dom::sleep_ms(SURFACE_RETRY_MS).await,
             Err(e) => return Err(GpuError::Surface(e.to_string())),
         }
     };
@@ -466,22 +466,6 @@ impl GpuContext {
         self.queue.present(frame);
         FrameOutcome::Presented
     }
-}
-
-/// Wait `ms` milliseconds on the browser's event loop (so GPU callbacks
-/// can run); returns at once outside a window.
-pub(crate) async fn sleep_ms(ms: i32) {
-    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
-        let scheduled = web_sys::window().is_some_and(|window| {
-            window
-                .set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms)
-                .is_ok()
-        });
-        if !scheduled {
-            let _ = resolve.call0(&wasm_bindgen::JsValue::UNDEFINED);
-        }
-    });
-    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
 }
 
 /// [`Presentation::ReadBack`]: an offscreen target, the frame in flight,

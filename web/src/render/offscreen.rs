@@ -266,7 +266,7 @@ async fn wait_for_map(device: &wgpu::Device, pending: &PendingRead) -> Result<()
         match pending.take_result() {
             Some(Ok(())) => return Ok(()),
             Some(Err(e)) => return Err(RenderError::Map(e.to_string())),
-            None => super::gpu_web::sleep_ms(5).await,
+            None => quadlab_dom::sleep_ms(5).await,
         }
     }
     Err(RenderError::Timeout)

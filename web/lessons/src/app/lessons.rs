@@ -11,6 +11,7 @@ use crate::lessons_data::{self, BuiltLesson, LESSONS};
 use crate::page::LessonsPage;
 use crate::progress::{PROGRESS_KEY, Progress};
 use crate::widget_format::{parse_number, with_unit};
+pub(super) use dom::el;
 use quadlab_lab::lessons::render::{self, equations_text, parse_pairs};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -82,18 +83,6 @@ fn save_progress(progress: &Progress) {
 
 fn storage() -> Option<web_sys::Storage> {
     dom::window()?.local_storage().ok()?
-}
-
-/// A new element with text content (never HTML).
-pub(super) fn el(document: &Document, tag: &str, class: &str, text: &str) -> Option<Element> {
-    let e = document.create_element(tag).ok()?;
-    if !class.is_empty() {
-        e.set_class_name(class);
-    }
-    if !text.is_empty() {
-        e.set_text_content(Some(text));
-    }
-    Some(e)
 }
 
 pub(super) fn append(parent: &Element, child: &Option<Element>) {
@@ -381,7 +370,7 @@ fn install_tools(state: &Shared) {
         dom::listen(&button, "click", move |_: Event| {
             let text = st.borrow().progress.to_json();
             let doc = st.borrow().document.clone();
-            match download(&doc, "quadlab-progress.json", &text) {
+            match dom::download_text(&doc, "quadlab-progress.json", "application/json", &text) {
                 Ok(()) => message(&doc, "Progress exported to quadlab-progress.json.", false),
                 Err(e) => message(&doc, &format!("Export failed: {e}"), true),
             }
@@ -485,33 +474,6 @@ fn import_progress(state: &Shared, text: &str) {
             true,
         ),
     }
-}
-
-fn download(document: &Document, file_name: &str, text: &str) -> Result<(), String> {
-    let parts = js_sys::Array::of1(&JsValue::from_str(text));
-    let options = web_sys::BlobPropertyBag::new();
-    options.set_type("application/json");
-    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &options)
-        .map_err(|_| "cannot make the file".to_owned())?;
-    let url = web_sys::Url::create_object_url_with_blob(&blob)
-        .map_err(|_| "cannot make a download address".to_owned())?;
-    let a = document
-        .create_element("a")
-        .ok()
-        .and_then(|a| a.dyn_into::<web_sys::HtmlAnchorElement>().ok())
-        .ok_or_else(|| "cannot make a link".to_owned())?;
-    a.set_href(&url);
-    a.set_download(file_name);
-    a.click();
-    // Revoke the address once the download has surely started.
-    if let Some(window) = dom::window() {
-        let revoke = Closure::once_into_js(move || {
-            let _ = web_sys::Url::revoke_object_url(&url);
-        });
-        let _ = window
-            .set_timeout_with_callback_and_timeout_and_arguments_0(revoke.unchecked_ref(), 10_000);
-    }
-    Ok(())
 }
 
 /// The preview worker's script (trunk `data-type="worker"` with a loader shim).

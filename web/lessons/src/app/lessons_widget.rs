@@ -4,7 +4,8 @@
 //! redraw of each `ViewItem`. All text goes in as text.
 
 use super::dom;
-use super::lessons::{append, el};
+use super::dom::{el, svg};
+use super::lessons::append;
 use crate::widget_format::{
     format_number, parse_number, position_of, slider_steps, value_at, with_unit,
 };
@@ -19,8 +20,6 @@ use web_sys::{
     CanvasRenderingContext2d, Document, Element, Event, HtmlCanvasElement, HtmlElement,
     HtmlInputElement, HtmlSelectElement,
 };
-
-const SVG: &str = "http://www.w3.org/2000/svg";
 
 /// One control: the parameter name and how to read its current value.
 enum Control {
@@ -516,14 +515,6 @@ fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
     } else {
         (lo, hi)
     }
-}
-
-fn svg(document: &Document, tag: &str, attrs: &[(&str, String)]) -> Option<Element> {
-    let e = document.create_element_ns(Some(SVG), tag).ok()?;
-    for (k, v) in attrs {
-        let _ = e.set_attribute(k, v);
-    }
-    Some(e)
 }
 
 fn draw_diagram(

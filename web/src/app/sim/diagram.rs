@@ -2,22 +2,14 @@
 //! their numbers and spin arrows. SVG built with DOM calls (never markup
 //! from data).
 
+use crate::app::dom::svg;
 use quadlab_core::{MotorLayout, Spin};
 use web_sys::{Document, Element};
 
-const SVG_NS: &str = "http://www.w3.org/2000/svg";
 /// The drawing's half-width [SVG units].
 const HALF: f64 = 100.0;
 /// Radius of a rotor disc [SVG units].
 const ROTOR_R: f64 = 20.0;
-
-fn svg(doc: &Document, tag: &str, attrs: &[(&str, String)]) -> Option<Element> {
-    let e = doc.create_element_ns(Some(SVG_NS), tag).ok()?;
-    for (k, v) in attrs {
-        let _ = e.set_attribute(k, v);
-    }
-    Some(e)
-}
 
 /// Screen position (SVG, y down) of a body point: x forward is up, y left is left.
 fn to_svg(position_m: [f64; 2], scale: f64) -> (f64, f64) {

@@ -584,14 +584,14 @@ fn install_toolbar(page: &Rc<RefCell<Page>>) {
             return;
         };
         let name = format!("{}.csv", simview::file_stem(p.setup.scenario()));
-        if let Err(e) = download_text(&p.doc, &name, "text/csv", s.csv()) {
+        if let Err(e) = dom::download_text(&p.doc, &name, "text/csv", s.csv()) {
             notice(&p.doc, &format!("The CSV could not be saved: {e}"));
         }
     });
     on_click(page, "sim-save", |p| match p.setup.scenario_toml() {
         Ok(text) => {
             let name = format!("{}.toml", simview::file_stem(p.setup.scenario()));
-            if let Err(e) = download_text(&p.doc, &name, "application/toml", &text) {
+            if let Err(e) = dom::download_text(&p.doc, &name, "application/toml", &text) {
                 notice(&p.doc, &format!("The scenario could not be saved: {e}"));
             }
         }
@@ -747,37 +747,6 @@ fn install_hash(page: &Rc<RefCell<Page>>) {
             None => {}
         }
     });
-}
-
-/// Offer `text` as a file download named `name`.
-fn download_text(doc: &Document, name: &str, mime: &str, text: &str) -> Result<(), String> {
-    let parts = js_sys::Array::of1(&JsValue::from_str(text));
-    let bag = web_sys::BlobPropertyBag::new();
-    bag.set_type(mime);
-    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &bag)
-        .map_err(|_| "the browser refused to create the file".to_owned())?;
-    download_blob(doc, name, &blob)
-}
-
-/// Offer `blob` as a file download named `name`.
-pub(super) fn download_blob(
-    doc: &Document,
-    name: &str,
-    blob: &web_sys::Blob,
-) -> Result<(), String> {
-    let url = web_sys::Url::create_object_url_with_blob(blob)
-        .map_err(|_| "the browser refused a download URL".to_owned())?;
-    let a = doc
-        .create_element("a")
-        .ok()
-        .and_then(|a| a.dyn_into::<web_sys::HtmlAnchorElement>().ok())
-        .ok_or_else(|| "no link element".to_owned())?;
-    a.set_href(&url);
-    a.set_download(name);
-    a.click();
-    // The download has its own reference to the blob by now.
-    let _ = web_sys::Url::revoke_object_url(&url);
-    Ok(())
 }
 
 /// Copy the page's address (with the set-up in the hash) to the clipboard;

@@ -57,10 +57,6 @@ const GROUPS: [(Group, &str, &str); 5] = [
     (Group::Disturbances, "disturbances", "Disturbances"),
 ];
 
-fn el(doc: &Document, tag: &str) -> Option<Element> {
-    doc.create_element(tag).ok()
-}
-
 /// The (value, label) choices of a choice field.
 fn choices(field: &Field) -> Vec<(String, String)> {
     match field.kind {
@@ -102,9 +98,11 @@ fn label_text(field: &Field) -> String {
 pub fn build(doc: &Document, container: &Element) -> Vec<FieldView> {
     let mut views = Vec::new();
     for (group, slug, title) in GROUPS {
-        let (Some(section), Some(h2), Some(grid)) =
-            (el(doc, "section"), el(doc, "h2"), el(doc, "div"))
-        else {
+        let (Some(section), Some(h2), Some(grid)) = (
+            dom::el(doc, "section", "", ""),
+            dom::el(doc, "h2", "", ""),
+            dom::el(doc, "div", "", ""),
+        ) else {
             continue;
         };
         let _ = section.set_attribute("class", "panel");
@@ -120,7 +118,8 @@ pub fn build(doc: &Document, container: &Element) -> Vec<FieldView> {
         let _ = section.append_child(&h2);
         let _ = section.append_child(&grid);
         if group == Group::Disturbances
-            && let (Some(button), Some(error)) = (el(doc, "button"), el(doc, "span"))
+            && let (Some(button), Some(error)) =
+                (dom::el(doc, "button", "", ""), dom::el(doc, "span", "", ""))
         {
             button.set_id("sim-push");
             let _ = button.set_attribute("type", "button");
@@ -138,16 +137,18 @@ pub fn build(doc: &Document, container: &Element) -> Vec<FieldView> {
 
 fn build_field(doc: &Document, grid: &Element, field: &'static Field) -> Option<FieldView> {
     let id = format!("sim-f-{}", field.key);
-    let label = el(doc, "label")?;
+    let label = dom::el(doc, "label", "", "")?;
     let _ = label.set_attribute("for", &id);
     label.set_text_content(Some(&label_text(field)));
-    let error = el(doc, "span")?;
+    let error = dom::el(doc, "span", "", "")?;
     error.set_id(&format!("sim-err-{}", field.key));
     let _ = error.set_attribute("class", "sim-field-error");
     let _ = error.set_attribute("aria-live", "polite");
     let options = choices(field);
     let control = if options.is_empty() {
-        let input = el(doc, "input")?.dyn_into::<HtmlInputElement>().ok()?;
+        let input = dom::el(doc, "input", "", "")?
+            .dyn_into::<HtmlInputElement>()
+            .ok()?;
         input.set_type("text");
         let _ = input.set_attribute(
             "inputmode",
@@ -163,9 +164,11 @@ fn build_field(doc: &Document, grid: &Element, field: &'static Field) -> Option<
         input.set_autocomplete("off");
         Control::Input(input)
     } else {
-        let select = el(doc, "select")?.dyn_into::<HtmlSelectElement>().ok()?;
+        let select = dom::el(doc, "select", "", "")?
+            .dyn_into::<HtmlSelectElement>()
+            .ok()?;
         for (value, text) in options {
-            let option = el(doc, "option")?;
+            let option = dom::el(doc, "option", "", "")?;
             let _ = option.set_attribute("value", &value);
             option.set_text_content(Some(&text));
             let _ = select.append_child(&option);
@@ -273,7 +276,7 @@ pub fn show_tuning(doc: &Document, session: &Session) {
     report.set_text_content(None);
     let tuning = session.tuning();
     if tuning.is_empty() {
-        let p = el(doc, "p");
+        let p = dom::el(doc, "p", "", "");
         if let Some(p) = p {
             let _ = p.set_attribute("class", "sim-small");
             p.set_text_content(Some(if session.is_closed_loop() {
@@ -285,13 +288,13 @@ pub fn show_tuning(doc: &Document, session: &Session) {
         }
         return;
     }
-    let Some(table) = el(doc, "table") else {
+    let Some(table) = dom::el(doc, "table", "", "") else {
         return;
     };
     let row = |cells: Vec<String>, header: bool| -> Option<Element> {
-        let tr = el(doc, "tr")?;
+        let tr = dom::el(doc, "tr", "", "")?;
         for (i, text) in cells.into_iter().enumerate() {
-            let td = el(doc, if header || i == 0 { "th" } else { "td" })?;
+            let td = dom::el(doc, if header || i == 0 { "th" } else { "td" }, "", "")?;
             if header {
                 let _ = td.set_attribute("scope", "col");
             } else if i == 0 {
@@ -361,7 +364,7 @@ pub fn show_tuning(doc: &Document, session: &Session) {
         }
     }
     let _ = report.append_child(&table);
-    if let Some(p) = el(doc, "p") {
+    if let Some(p) = dom::el(doc, "p", "", "") {
         let _ = p.set_attribute("class", "sim-small");
         p.set_text_content(Some(
             "Predicted: the linear closed loop of the tuned PID. Measured: the step in this run, once it has started.",

@@ -51,10 +51,6 @@ pub struct Plot {
     hover_t: Option<f64>,
 }
 
-fn el(doc: &Document, tag: &str) -> Option<Element> {
-    doc.create_element(tag).ok()
-}
-
 /// Build every plot into `container`.
 pub fn build(doc: &Document, container: &Element) -> Vec<Plot> {
     PlotKind::ALL
@@ -64,17 +60,19 @@ pub fn build(doc: &Document, container: &Element) -> Vec<Plot> {
 }
 
 fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot> {
-    let figure = el(doc, "figure")?.dyn_into::<HtmlElement>().ok()?;
+    let figure = dom::el(doc, "figure", "", "")?
+        .dyn_into::<HtmlElement>()
+        .ok()?;
     figure.set_id(&format!("sim-plot-{}", kind.id()));
     let _ = figure.set_attribute("class", "sim-plot");
-    let caption = el(doc, "figcaption")?;
-    let title = el(doc, "strong")?;
+    let caption = dom::el(doc, "figcaption", "", "")?;
+    let title = dom::el(doc, "strong", "", "")?;
     title.set_text_content(Some(&format!("{} [{}]", kind.title(), kind.unit())));
     let _ = caption.append_child(&title);
-    let legend = el(doc, "span")?;
+    let legend = dom::el(doc, "span", "", "")?;
     let _ = legend.set_attribute("class", "sim-legend");
     for s in kind.series() {
-        let item = el(doc, "span")?;
+        let item = dom::el(doc, "span", "", "")?;
         let _ = item.set_attribute("style", &format!("color: {}", s.colour));
         item.set_text_content(Some(&format!(
             "{} {}",
@@ -84,7 +82,7 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
         let _ = legend.append_child(&item);
     }
     let _ = caption.append_child(&legend);
-    let png = el(doc, "button")?;
+    let png = dom::el(doc, "button", "", "")?;
     let _ = png.set_attribute("type", "button");
     let _ = png.set_attribute("class", "sim-png");
     let _ = png.set_attribute(
@@ -93,14 +91,16 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
     );
     png.set_text_content(Some("PNG"));
     let _ = caption.append_child(&png);
-    let canvas = el(doc, "canvas")?.dyn_into::<HtmlCanvasElement>().ok()?;
+    let canvas = dom::el(doc, "canvas", "", "")?
+        .dyn_into::<HtmlCanvasElement>()
+        .ok()?;
     canvas.set_id(&format!("sim-canvas-{}", kind.id()));
     let _ = canvas.set_attribute(
         "aria-label",
         &format!("{} plot; its values are read out below it", kind.title()),
     );
     let _ = canvas.set_attribute("role", "img");
-    let readout = el(doc, "output")?;
+    let readout = dom::el(doc, "output", "", "")?;
     readout.set_id(&format!("sim-readout-{}", kind.id()));
     let _ = figure.append_child(&caption);
     let _ = figure.append_child(&canvas);
@@ -358,7 +358,7 @@ impl Plot {
             let result = blob
                 .dyn_into::<web_sys::Blob>()
                 .map_err(|_| "the browser produced no image".to_owned())
-                .and_then(|b| super::download_blob(&doc, &name, &b));
+                .and_then(|b| dom::download_blob(&doc, &name, &b));
             if let Err(e) = result {
                 super::notice(&doc, &format!("The plot could not be saved: {e}"));
             }
