@@ -58,6 +58,29 @@ for (const backend of BACKENDS) {
     const later = await readBackStats(page);
     assert(later.frames > rb.frames, `no new frames presented (${rb.frames} → ${later.frames})`);
   });
+  await check(`${backend.name}: the Content-Security-Policy refuses script the page did not ship`, async () => {
+    // A second wall behind the lesson sanitiser (xtask/src/csp.rs), in a page
+    // of its own: the refusals are console errors by design.
+    const p = await browser.newPage();
+    await p.goto(`${base}/#/lessons`);
+    await waitForBackend(p);
+    const csp = await p.locator('meta[http-equiv="Content-Security-Policy"]').getAttribute('content');
+    assert(/script-src 'self' 'wasm-unsafe-eval' 'sha256-/.test(csp ?? ''), `policy: ${csp}`);
+    const ran = await p.evaluate(async () => {
+      const s = document.createElement('script');
+      s.textContent = 'window.__cspProbe = 1';
+      document.body.append(s);
+      const img = document.createElement('img');
+      img.setAttribute('onerror', 'window.__cspProbe = 2');
+      img.src = 'data:,not-an-image';
+      document.body.append(img);
+      await new Promise((r) => setTimeout(r, 300));
+      return window.__cspProbe;
+    });
+    assert(ran === undefined, `injected script ran: ${ran}`);
+    await p.close();
+  });
+
   await check(`${backend.name}: keyboard orbit and follow mode change the view and survive a reload`, async () => {
     const canvas = page.locator('#view3d-canvas');
     await canvas.focus();

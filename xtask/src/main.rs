@@ -3,6 +3,7 @@
 //! `cargo xtask test`).
 
 mod bench;
+mod csp;
 mod serve;
 mod setup;
 mod test;
@@ -19,6 +20,8 @@ Commands:
   test [--only STAGE]      set up, then run every test stage (see --list)
   test --list              list the test stages
   bench                    print one JSON line per measured figure
+  csp INDEX_HTML           write the Content-Security-Policy into a built page
+                           (trunk's post-build hook runs it)
 ";
 
 fn main() -> ExitCode {
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
         Some("serve") => serve::serve(args.iter().any(|a| a == "--release")),
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),
+        Some("csp") => csp::main(&args[1..]),
         Some("-h") | Some("--help") | Some("help") | None => {
             print!("{USAGE}");
             Ok(())
