@@ -408,13 +408,15 @@ for (const backend of BACKENDS) {
   });
 
   await check('hostile math in a previewed lesson runs no script; deep nesting is an error, the worker survives', async () => {
-    // Issue 14: math-core copied \\operatorname's text through unescaped.
+    // Issue 14: math-core copied \\operatorname's text through unescaped
+    // (it takes no `_` and drops spaces, so the payloads set window.pwned
+    // and use `/` between attributes).
     const payloads = [
-      '\\operatorname{<script>window.__pwned=1</script>}',
-      '\\operatorname{</mo></math><script>window.__pwned=2</script>}',
-      '\\operatorname{<svg/onload=window.__pwned=3>}',
-      '\\operatorname*{<img src=x onerror=window.__pwned=4>}',
-      '\\mathop{<svg/onload=window.__pwned=5>}',
+      '\\operatorname{<script>window.pwned=1</script>}',
+      '\\operatorname{</mo></math><script>window.pwned=2</script>}',
+      '\\operatorname{<svg/onload=window.pwned=3>}',
+      '\\operatorname*{<img/src=x/onerror=window.pwned=4>}',
+      '\\operatorname{<svg><animate/onbegin=window.pwned=5>}',
     ];
     const deep = '\\frac{1}{'.repeat(3000) + '1' + '}'.repeat(3000);
     const hostile = `+++
@@ -436,7 +438,7 @@ Deep $${deep}$ math.
       && document.querySelectorAll('#lesson-preview-problems li').length > 0, null, { timeout: 20_000 });
     // Give any injected handler (onload, onerror) time to fire.
     await page.waitForTimeout(500);
-    assert(await page.evaluate(() => window.__pwned === undefined), `hostile math ran script: __pwned = ${await page.evaluate(() => window.__pwned)}`);
+    assert(await page.evaluate(() => window.pwned === undefined), `hostile math ran script: pwned = ${await page.evaluate(() => window.pwned)}`);
     assert(await page.locator('#lesson-preview-body script, #lesson-preview-body svg, #lesson-preview-body img, #lesson-preview-body iframe').count() === 0, 'hostile math became markup');
     const listed = await page.locator('#lesson-preview-problems li').allTextContents();
     assert(listed.filter((l) => /allow-list/.test(l)).length >= payloads.length, `not every payload reported:\n${listed.join('\n')}`);

@@ -147,6 +147,13 @@ fn converter() -> LatexToMathML {
 
 /// Payloads a text-taking command might copy through.
 const PAYLOADS: &[&str] = &[
+    // The first five reach math-core's output through \operatorname (it
+    // takes no `_` and drops spaces).
+    "<script>window.pwned=1</script>",
+    "</mo></math><script>window.pwned=2</script>",
+    "<svg/onload=window.pwned=3>",
+    "<img/src=x/onerror=window.pwned=4>",
+    "<svg><animate/onbegin=window.pwned=5>",
     "<script>document.title=1337</script>",
     "</mo></math><script>window.__pwned=1</script>",
     "<svg/onload=window.__pwned=1>",
@@ -248,6 +255,31 @@ fn issue_14_1_every_text_command_with_every_payload_renders_safely() {
     // Some commands escape the payload into harmless characters (\mathrm,
     // \textbf): those still render, as text.
     assert!(rendered > 0);
+}
+
+#[test]
+fn issue_14_1_operatorname_payloads_reach_the_sanitiser_and_are_refused() {
+    // Proof that the payloads are real: math-core copies each into its
+    // output, and the sanitiser, not math-core, refuses it.
+    let c = converter();
+    for payload in &PAYLOADS[..5] {
+        for cmd in ["\\operatorname", "\\operatorname*"] {
+            let tex = format!("{cmd}{{{payload}}}");
+            let raw = c
+                .convert_with_local_state(&tex, MathDisplay::Inline)
+                .map(|r| r.mathml)
+                .unwrap_or_default();
+            assert!(
+                raw.contains('<') && raw.matches('<').count() > 3,
+                "{tex}: {raw}"
+            );
+            let got = mathml::to_mathml(&c, &tex, MathDisplay::Inline);
+            assert!(
+                matches!(got, Err(MathError::Unsafe { .. })),
+                "{tex}: {got:?}"
+            );
+        }
+    }
 }
 
 #[test]
