@@ -1,0 +1,282 @@
+//! Estimation and system identification on the single-axis rig: the
+//! complementary filter and the square-wave identification.
+
+use nalgebra::Vector3;
+use quadlab_core::actuator::ThrustCurve;
+use quadlab_core::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
+use quadlab_core::commander::{Reference, SquareTarget, SquareWave};
+use quadlab_core::estimator::Estimator;
+use quadlab_core::estimator::complementary::{self, ComplementaryFilter};
+use quadlab_core::rig::{RigModel, RigParams};
+use quadlab_core::sensors::imu::ImuConfig;
+use quadlab_core::sensors::sonar::SonarConfig;
+use quadlab_core::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
+use quadlab_core::state::State;
+use quadlab_core::supervisor::SupervisorConfig;
+use quadlab_core::sysid::{Identified, identify_first_order, identify_second_order};
+
+use super::control::fly;
+use super::helpers::{Trace3, default_params, plot, series, text, value};
+use crate::lessons::view::{WidgetInputs, WidgetView};
+
+/// The single-axis rig of `examples/scenarios/square-wave-identification.toml`:
+/// open loop, motors 3 and 1 swinging ± `amplitude_pct` around 50 % with a
+/// 1 s period, a simulated IMU and the complementary filter.
+fn rig_run(
+    amplitude_pct: f64,
+    rig: RigParams,
+    imu: ImuConfig,
+    alpha: f64,
+) -> Result<ClosedLoop, String> {
+    let params = default_params()?;
+    let curve = ThrustCurve::example();
+    let plant = Plant::Rig(RigModel {
+        vehicle: params,
+        rig,
+    });
+    let base = 50.0;
+    let mut reference = Reference::hold(Setpoint {
+        euler_rad: Vector3::zeros(),
+        altitude_m: 0.0,
+        mode: FlightMode::Manual([base; 4]),
+    });
+    reference.square_wave = Some(SquareWave {
+        target: SquareTarget::MotorPair {
+            plus: 2,
+            minus: 0,
+            base_pct: base,
+        },
+        amplitude: amplitude_pct,
+        period_s: 1.0,
+        start_s: 0.0,
+    });
+    let config = ClosedLoopConfig {
+        sensors: SensorMode::Simulated {
+            imu,
+            sonar: SonarConfig::default(),
+            seed: 5,
+        },
+        ..ClosedLoopConfig::default()
+    };
+    let speed = quadlab_core::actuator::rotor_speed_for_thrust_eq2(
+        params.thrust_coefficient(),
+        curve.thrust_n(base),
+    );
+    let initial = State::at_rest(Vector3::zeros(), speed);
+    ClosedLoop::new(
+        plant,
+        params,
+        curve,
+        StabilizerConfig {
+            control_period_s: 0.01,
+            controller: default_controller_config(&params, &curve),
+            supervisor: SupervisorConfig::default(),
+        },
+        Estimator::Complementary(ComplementaryFilter::new(alpha, params.gravity_m_s2())),
+        reference,
+        config,
+        &initial,
+    )
+    .map_err(|e| e.to_string())
+}
+
+pub(super) fn rig_params(com_offset_m: f64, friction_n_m_s: f64) -> Result<RigParams, String> {
+    let mut rig = RigParams::for_vehicle(&default_params()?);
+    rig.com_offset_m = com_offset_m;
+    rig.viscous_friction_n_m_s = friction_n_m_s;
+    rig.validate().map_err(|e| e.to_string())?;
+    Ok(rig)
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
+}
+
+pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, String> {
+    let alpha = i.number("alpha")?;
+    let bias = i.number("bias")?;
+    let accel_noise = i.number("accel_noise")?;
+    let defaults = ImuConfig::default();
+    let imu = ImuConfig {
+        accel_noise_m_s2: accel_noise,
+        gyro_bias_rad_s: Vector3::new(bias, bias, bias),
+        ..defaults
+    };
+    let rig = rig_params(0.1, 5e-3)?;
+    let duration = 6.0;
+    let estimate_of = |a: f64| -> Result<Trace3, String> {
+        let sim = rig_run(5.0, rig, imu, a)?;
+        let (mut t, mut truth, mut est) = (vec![], vec![], vec![]);
+        if let Some(why) = fly(sim, duration, |s| {
+            t.push(s.time_s());
+            truth.push(s.state().euler.x.to_degrees());
+            est.push(s.stabilizer().estimate().euler_rad.x.to_degrees());
+        }) {
+            return Err(why);
+        }
+        Ok((t, truth, est))
+    };
+    let (t, truth, est) = estimate_of(alpha)?;
+    let (_, _, accel_only) = estimate_of(0.0)?;
+    let (_, _, gyro_only) = estimate_of(0.9999)?;
+    let err = |v: &[f64]| rms(v.iter().zip(&truth).map(|(a, b)| a - b));
+    let tau = complementary::time_constant_from_alpha(alpha, 0.01);
+    let items = vec![
+        plot(
+            "rig roll: truth and estimates (the same noisy IMU samples for all three)",
+            "time",
+            "s",
+            "deg",
+            t,
+            vec![
+                series("truth", truth.clone()),
+                series(format!("complementary, α = {alpha:.3}"), est.clone()),
+                series("accelerometer only (α = 0)", accel_only.clone()),
+                series("gyro only (α → 1)", gyro_only.clone()),
+            ],
+        ),
+        value("RMS error, complementary", err(&est), "deg"),
+        value("RMS error, accelerometer only", err(&accel_only), "deg"),
+        value("RMS error, gyro only", err(&gyro_only), "deg"),
+        value("filter time constant τ = α Δt / (1 − α)", tau, "s"),
+        value(
+            "steady error the gyro bias leaves, b τ",
+            (bias * tau).to_degrees(),
+            "deg",
+        ),
+    ];
+    Ok(WidgetView { items })
+}
+
+/// Samples (u = u3 − u1 [%], y) of a rig run at the control ticks; `y` is
+/// the estimated roll [rad] (`rate`: false) or body rate p [rad/s].
+pub(super) fn rig_record(
+    amplitude_pct: f64,
+    rig: RigParams,
+    rate: bool,
+    duration_s: f64,
+) -> Result<Trace3, String> {
+    let sim = rig_run(
+        amplitude_pct,
+        rig,
+        ImuConfig::default(),
+        quadlab_core::estimator::complementary::DEFAULT_ALPHA,
+    )?;
+    let (mut t, mut u, mut y) = (vec![], vec![], vec![]);
+    if let Some(why) = fly(sim, duration_s, |s| {
+        let st = s.stabilizer();
+        let c = st.commands().commands_pct;
+        t.push(s.time_s());
+        u.push(c[2] - c[0]);
+        let e = st.estimate();
+        y.push(if rate {
+            e.body_rates_rad_s.x
+        } else {
+            e.euler_rad.x
+        });
+    }) {
+        return Err(why);
+    }
+    Ok((t, u, y))
+}
+
+/// What identification found: (model, NRMSE on the held-out last 30 %).
+pub(super) fn identify(u: &[f64], y: &[f64], order: usize) -> Result<(Identified, f64), String> {
+    let n_fit = u.len() * 7 / 10;
+    let dt = 0.01;
+    let model = match order {
+        1 => Identified::FirstOrder(
+            identify_first_order(&u[..n_fit], &y[..n_fit], dt).map_err(|e| e.to_string())?,
+        ),
+        _ => Identified::SecondOrder(
+            identify_second_order(&u[..n_fit], &y[..n_fit], dt).map_err(|e| e.to_string())?,
+        ),
+    };
+    let nrmse = model.nrmse(u, y, n_fit..u.len());
+    Ok((model, nrmse))
+}
+
+/// The rig's small-angle truth: (ωn [rad/s], ζ, gain [rad per % of u3 − u1]).
+fn rig_truth(rig: &RigParams) -> Result<(f64, f64, f64), String> {
+    let p = default_params()?;
+    let k = rig.gravity_stiffness_n_m();
+    let i = rig.inertia_kg_m2;
+    let slope = ThrustCurve::example().slope_n_per_pct(50.0);
+    Ok((
+        (k / i).sqrt(),
+        rig.viscous_friction_n_m_s / (2.0 * (k * i).sqrt()),
+        p.arm_length_m() * slope / k,
+    ))
+}
+
+pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, String> {
+    let amplitude = i.number("amplitude")?;
+    let rig = rig_params(i.number("com_offset")?, i.number("friction")?)?;
+    let order: usize = i
+        .choice("order")?
+        .parse()
+        .map_err(|_| "order must be 1 or 2".to_string())?;
+    let (t, u, y) = rig_record(amplitude, rig, order == 1, 20.0)?;
+    let (model, nrmse) = identify(&u, &y, order)?;
+    let (wn, zeta, gain) = rig_truth(&rig)?;
+    let mut items = Vec::new();
+    match model {
+        Identified::SecondOrder(m) => items.extend([
+            value(
+                "identified natural frequency ωn",
+                m.natural_frequency_rad_s,
+                "rad/s",
+            ),
+            value("rig's ωn = √(m g d / I)", wn, "rad/s"),
+            value("identified damping ratio ζ", m.damping_ratio, "1"),
+            value("rig's ζ = c / (2 √(m g d I))", zeta, "1"),
+            value("identified gain K", m.gain, "rad/%"),
+            value("rig's gain L T′(50 %) / (m g d)", gain, "rad/%"),
+        ]),
+        Identified::FirstOrder(m) => items.extend([
+            value("identified gain K", m.gain, "rad/(s %)"),
+            value("identified time constant T", m.time_constant_s, "s"),
+            value("identified delay L", m.delay_s, "s"),
+            text(
+                "A first-order model of the roll rate of a swinging rig is a poor fit: \
+                 compare its held-out NRMSE with the second-order model's.",
+            ),
+        ]),
+    }
+    items.push(value(
+        "NRMSE on the held-out last 30 % (0 = perfect)",
+        nrmse,
+        "1",
+    ));
+    let shown = t.iter().take_while(|s| **s <= 5.0).count();
+    let scale = if order == 1 {
+        1.0
+    } else {
+        180.0 / core::f64::consts::PI
+    };
+    items.push(plot(
+        "the input: u3 − u1",
+        "time",
+        "s",
+        "%",
+        t[..shown].to_vec(),
+        vec![series("u3 − u1", u[..shown].to_vec())],
+    ));
+    items.push(plot(
+        if order == 1 {
+            "the output: estimated roll rate p (rad/s)"
+        } else {
+            "the output: estimated roll φ (deg)"
+        },
+        "time",
+        "s",
+        if order == 1 { "rad/s" } else { "deg" },
+        t[..shown].to_vec(),
+        vec![series(
+            "measured",
+            y[..shown].iter().map(|v| v * scale).collect(),
+        )],
+    ));
+    Ok(WidgetView { items })
+}

@@ -1,0 +1,797 @@
+//! The exercise table: every function an exercise's answer may come from.
+
+use nalgebra::{Matrix3, Vector3};
+use quadlab_core::actuator::ThrustCurve;
+use quadlab_core::autotune::{TuneSpec, tune_axis};
+use quadlab_core::commander::Axis;
+use quadlab_core::dh;
+use quadlab_core::estimator::complementary;
+use quadlab_core::integrate::Integrator;
+use quadlab_core::lagrange;
+use quadlab_core::mixer::Mixer;
+use quadlab_core::newton_euler::{self, EulerTrig};
+use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
+use quadlab_core::rig::RigParams;
+use quadlab_core::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
+use quadlab_core::sysid::Identified;
+
+use super::control::{disturbed_hover, flight, roll_step, with_roll_gains};
+use super::dynamics::{integrator_error, reference_tumble};
+use super::estimation::{identify, rig_params, rig_record};
+use super::helpers::{default_params, layout_params, rad_vec_to_deg, row_major};
+use super::lagrange::min_eigenvalue_of_symmetric_part;
+use super::thrust::points_csv;
+use super::{ExerciseFn, Quantity};
+
+const fn q(name: &'static str, unit: &'static str) -> Quantity {
+    Quantity { name, unit }
+}
+
+const ANGLES: &[Quantity] = &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")];
+const JOINTS: &[Quantity] = &[q("q1", "deg"), q("q2", "deg"), q("q3", "deg")];
+const OMEGAS: &[Quantity] = &[
+    q("omega1", "rad/s"),
+    q("omega2", "rad/s"),
+    q("omega3", "rad/s"),
+    q("omega4", "rad/s"),
+];
+const LAYOUT_OMEGAS: &[Quantity] = &[
+    q("layout", "1"),
+    q("omega1", "rad/s"),
+    q("omega2", "rad/s"),
+    q("omega3", "rad/s"),
+    q("omega4", "rad/s"),
+];
+const TORQUE_OUT: &[Quantity] = &[q("tau_x", "N m"), q("tau_y", "N m"), q("tau_z", "N m")];
+const MATRIX_OUT: &[Quantity] = &[
+    q("r11", "1"),
+    q("r12", "1"),
+    q("r13", "1"),
+    q("r21", "1"),
+    q("r22", "1"),
+    q("r23", "1"),
+    q("r31", "1"),
+    q("r32", "1"),
+    q("r33", "1"),
+    q("det", "1"),
+    q("orthogonality_error", "1"),
+];
+const MASS_OUT: &[Quantity] = &[
+    q("m11", "kg m²"),
+    q("m12", "kg m²"),
+    q("m13", "kg m²"),
+    q("m21", "kg m²"),
+    q("m22", "kg m²"),
+    q("m23", "kg m²"),
+    q("m31", "kg m²"),
+    q("m32", "kg m²"),
+    q("m33", "kg m²"),
+    q("det", "kg³ m⁶"),
+    q("asymmetry", "kg m²"),
+    q("min_eigenvalue", "kg m²"),
+];
+const BODY_RATES_IN: &[Quantity] = &[
+    q("phi", "deg"),
+    q("theta", "deg"),
+    q("psi", "deg"),
+    q("p", "rad/s"),
+    q("q", "rad/s"),
+    q("r", "rad/s"),
+];
+const EULER_RATES_OUT: &[Quantity] = &[
+    q("phi_dot", "rad/s"),
+    q("theta_dot", "rad/s"),
+    q("psi_dot", "rad/s"),
+];
+const THRUST_POINTS_IN: &[Quantity] = &[
+    q("degree", "1"),
+    q("t0", "N"),
+    q("t20", "N"),
+    q("t40", "N"),
+    q("t60", "N"),
+    q("t80", "N"),
+    q("t100", "N"),
+];
+
+fn layout_from_code(code: f64) -> Result<VehicleParams, String> {
+    let name = match code {
+        1.0 => "paper-eq9",
+        2.0 => "plus",
+        3.0 => "x",
+        _ => {
+            return Err(format!(
+                "layout must be 1 (paper-eq9), 2 (plus) or 3 (x), got {code}"
+            ));
+        }
+    };
+    layout_params(name)
+}
+
+fn speeds4(x: &[f64]) -> Result<[f64; 4], String> {
+    match x {
+        [a, b, c, d] => Ok([*a, *b, *c, *d]),
+        _ => Err(arity(4, x.len())),
+    }
+}
+
+fn mass_outputs(m: &Matrix3<f64>) -> Vec<f64> {
+    let mut out = row_major(m);
+    out.push(m.determinant());
+    out.push((m - m.transpose()).amax());
+    out.push(min_eigenvalue_of_symmetric_part(m));
+    out
+}
+
+/// The supervisor alone, updated every 10 ms with heartbeats until
+/// `link_loss_s`: the time [s] it forces the motors to 0.
+fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, String> {
+    if !(timeout_s.is_finite() && timeout_s > 0.0 && link_loss_s.is_finite() && link_loss_s >= 0.0)
+    {
+        return Err("link_loss must be ≥ 0 s and heartbeat_timeout > 0 s".into());
+    }
+    let mut s = Supervisor::new(SupervisorConfig {
+        heartbeat_timeout_s: timeout_s,
+        ..SupervisorConfig::default()
+    });
+    let horizon = link_loss_s + timeout_s + 1.0;
+    let n = (horizon / 0.01).ceil() as u64;
+    for k in 0..=n {
+        let t = k as f64 * 0.01;
+        let events = LinkEvents {
+            heartbeat: t < link_loss_s,
+            arm: k == 0,
+            disarm: false,
+        };
+        s.update(t, &events, true);
+        if matches!(s.state(), SupervisorState::Failsafe(_)) {
+            return Ok(t);
+        }
+    }
+    Err("the supervisor never tripped".into())
+}
+
+/// Every exercise function.
+pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
+    ExerciseFn {
+        name: "newton_euler::world_from_body_eq1",
+        doc: "entries of the corrected eq. (1), its determinant, and max |RᵀR − I|",
+        inputs: ANGLES,
+        outputs: MATRIX_OUT,
+        eval: |x| {
+            Ok(matrix_outputs(&newton_euler::world_from_body_eq1(&trig(
+                x,
+            )?)))
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::world_from_body_eq1_printed",
+        doc: "entries of eq. (1) as printed, its determinant, and max |RᵀR − I|",
+        inputs: ANGLES,
+        outputs: MATRIX_OUT,
+        eval: |x| {
+            Ok(matrix_outputs(&newton_euler::world_from_body_eq1_printed(
+                &trig(x)?,
+            )))
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::rotor_thrust_eq2",
+        doc: "thrust of one rotor, T = k ω²",
+        inputs: &[q("k", "N s²"), q("omega", "rad/s")],
+        outputs: &[q("thrust", "N")],
+        eval: |x| match x {
+            [k, omega] => Ok(vec![newton_euler::rotor_thrust_eq2(*k, *omega)]),
+            _ => Err(arity(2, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::thrust_in_body_eq3",
+        doc: "total thrust k Σ ωᵢ² along body +z, eq. (3)",
+        inputs: &[
+            q("k", "N s²"),
+            q("omega1", "rad/s"),
+            q("omega2", "rad/s"),
+            q("omega3", "rad/s"),
+            q("omega4", "rad/s"),
+        ],
+        outputs: &[q("thrust_z", "N")],
+        eval: |x| match x {
+            [k, w1, w2, w3, w4] => Ok(vec![
+                newton_euler::thrust_in_body_eq3(*k, &[*w1, *w2, *w3, *w4]).z,
+            ]),
+            _ => Err(arity(5, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::linear_drag_in_world_eq4",
+        doc: "linear drag force −k_d v, eq. (4)",
+        inputs: &[
+            q("kd", "kg/s"),
+            q("vx", "m/s"),
+            q("vy", "m/s"),
+            q("vz", "m/s"),
+        ],
+        outputs: &[q("fx", "N"), q("fy", "N"), q("fz", "N")],
+        eval: |x| match x {
+            [kd, vx, vy, vz] => {
+                let f = newton_euler::linear_drag_in_world_eq4(*kd, &Vector3::new(*vx, *vy, *vz));
+                Ok(vec![f.x, f.y, f.z])
+            }
+            _ => Err(arity(4, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "params::VehicleParams::hover_rotor_speed_rad_s",
+        doc: "hover rotor speed √(m g / 4k) of the default vehicle with this m, g and k",
+        inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("k", "N s²")],
+        outputs: &[q("omega", "rad/s")],
+        eval: |x| match x {
+            [mass, gravity, k] => {
+                let mut spec = VehicleSpec::with_default_values(LayoutPreset::PaperEq9);
+                spec.mass_kg = *mass;
+                spec.gravity_m_s2 = *gravity;
+                spec.thrust_coefficient = *k;
+                let params = VehicleParams::new(spec).map_err(|e| e.to_string())?;
+                Ok(vec![params.hover_rotor_speed_rad_s()])
+            }
+            _ => Err(arity(3, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::torque_in_body",
+        doc: "body torque Σ rᵢ × Fᵢ + reaction torques of the default vehicle with layout \
+              1 (paper-eq9), 2 (plus) or 3 (x)",
+        inputs: LAYOUT_OMEGAS,
+        outputs: TORQUE_OUT,
+        eval: |x| match x {
+            [layout, rest @ ..] => {
+                let p = layout_from_code(*layout)?;
+                let tau = newton_euler::torque_in_body(&p, &speeds4(rest)?);
+                Ok(vec![tau.x, tau.y, tau.z])
+            }
+            _ => Err(arity(5, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::torque_in_body_eq9_printed",
+        doc: "body torque of eq. (9) as printed, with the default L, k and b",
+        inputs: OMEGAS,
+        outputs: TORQUE_OUT,
+        eval: |x| {
+            let p = default_params()?;
+            let tau = newton_euler::torque_in_body_eq9_printed(
+                p.arm_length_m(),
+                p.thrust_coefficient(),
+                p.torque_coefficient(),
+                &speeds4(x)?,
+            );
+            Ok(vec![tau.x, tau.y, tau.z])
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::acceleration_in_world_eq10",
+        doc: "acceleration of eq. (10) at rest (no drag) for a total thrust along body +z",
+        inputs: &[
+            q("mass", "kg"),
+            q("gravity", "m/s²"),
+            q("phi", "deg"),
+            q("theta", "deg"),
+            q("psi", "deg"),
+            q("thrust", "N"),
+        ],
+        outputs: &[q("ax", "m/s²"), q("ay", "m/s²"), q("az", "m/s²")],
+        eval: |x| match x {
+            [mass, gravity, angles @ .., thrust] if angles.len() == 3 => {
+                if mass.is_nan() || *mass <= 0.0 {
+                    return Err("mass must be > 0".into());
+                }
+                let r = newton_euler::world_from_body_eq1(&trig(angles)?);
+                let a = newton_euler::acceleration_in_world_eq10(
+                    *mass,
+                    *gravity,
+                    &r,
+                    &Vector3::new(0.0, 0.0, *thrust),
+                    &Vector3::zeros(),
+                );
+                Ok(vec![a.x, a.y, a.z])
+            }
+            _ => Err(arity(6, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::body_rates_derivative_eq13",
+        doc: "ω̇ = I⁻¹(τ − ω × Iω), eq. (13)",
+        inputs: &[
+            q("ixx", "kg m²"),
+            q("iyy", "kg m²"),
+            q("izz", "kg m²"),
+            q("p", "rad/s"),
+            q("q", "rad/s"),
+            q("r", "rad/s"),
+            q("tau_x", "N m"),
+            q("tau_y", "N m"),
+            q("tau_z", "N m"),
+        ],
+        outputs: &[
+            q("p_dot", "rad/s²"),
+            q("q_dot", "rad/s²"),
+            q("r_dot", "rad/s²"),
+        ],
+        eval: |x| match x {
+            [ixx, iyy, izz, p, qq, r, tx, ty, tz] => {
+                if !(*ixx > 0.0 && *iyy > 0.0 && *izz > 0.0) {
+                    return Err("inertias must be > 0".into());
+                }
+                let d = newton_euler::body_rates_derivative_eq13(
+                    &Vector3::new(*ixx, *iyy, *izz),
+                    &Vector3::new(*p, *qq, *r),
+                    &Vector3::new(*tx, *ty, *tz),
+                );
+                Ok(vec![d.x, d.y, d.z])
+            }
+            _ => Err(arity(9, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::euler_rates_from_body_rates",
+        doc: "Euler-angle rates η̇ = W⁻¹ ω, eq. (24) corrected",
+        inputs: BODY_RATES_IN,
+        outputs: EULER_RATES_OUT,
+        eval: |x| match x {
+            [angles @ .., p, qq, r] if angles.len() == 3 => {
+                let d = newton_euler::euler_rates_from_body_rates(
+                    &trig(angles)?,
+                    &Vector3::new(*p, *qq, *r),
+                )
+                .map_err(|e| e.to_string())?;
+                Ok(vec![d.x, d.y, d.z])
+            }
+            _ => Err(arity(6, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "newton_euler::euler_rates_eq24_printed",
+        doc: "Euler-angle rates as eq. (24) prints them, η̇ = W ω",
+        inputs: BODY_RATES_IN,
+        outputs: EULER_RATES_OUT,
+        eval: |x| match x {
+            [angles @ .., p, qq, r] if angles.len() == 3 => {
+                let d = newton_euler::euler_rates_eq24_printed(
+                    &trig(angles)?,
+                    &Vector3::new(*p, *qq, *r),
+                );
+                Ok(vec![d.x, d.y, d.z])
+            }
+            _ => Err(arity(6, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "dh::table1_rotation_eq15",
+        doc: "entries of the rotation Table 1 computes, Rz(q1) Ry(q2) Rz(q3) (eq. 15 corrected)",
+        inputs: JOINTS,
+        outputs: MATRIX_OUT,
+        eval: |x| Ok(matrix_outputs(&dh::table1_rotation_eq15(&joints(x)?))),
+    },
+    ExerciseFn {
+        name: "dh::table1_rotation_eq15_printed",
+        doc: "entries of eq. (15) as printed (sums where products belong)",
+        inputs: JOINTS,
+        outputs: MATRIX_OUT,
+        eval: |x| {
+            Ok(matrix_outputs(&dh::table1_rotation_eq15_printed(&joints(
+                x,
+            )?)))
+        },
+    },
+    ExerciseFn {
+        name: "dh::zyx_equivalent_of_table1",
+        doc: "the ZYX angles with R_chain = R_zyx(φ, θ, ψ) · Ry(−90°)",
+        inputs: JOINTS,
+        outputs: &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")],
+        eval: |x| {
+            let e = dh::zyx_equivalent_of_table1(&joints(x)?);
+            Ok(vec![e.x.to_degrees(), e.y.to_degrees(), e.z.to_degrees()])
+        },
+    },
+    ExerciseFn {
+        name: "lagrange::kinetic_energy",
+        doc: "rotational kinetic energy ½ η̇ᵀ M η̇ with the derived M = Wᵀ I W",
+        inputs: &[
+            q("ixx", "kg m²"),
+            q("iyy", "kg m²"),
+            q("izz", "kg m²"),
+            q("phi", "deg"),
+            q("theta", "deg"),
+            q("psi", "deg"),
+            q("phi_dot", "rad/s"),
+            q("theta_dot", "rad/s"),
+            q("psi_dot", "rad/s"),
+        ],
+        outputs: &[q("energy", "J")],
+        eval: |x| match x {
+            [ixx, iyy, izz, phi, theta, psi, a, b, c] => {
+                let eta = Vector3::new(*phi, *theta, *psi).map(f64::to_radians);
+                let m = lagrange::mass_matrix(&Vector3::new(*ixx, *iyy, *izz), &eta);
+                Ok(vec![lagrange::kinetic_energy(
+                    &m,
+                    &Vector3::new(*a, *b, *c),
+                )])
+            }
+            _ => Err(arity(9, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "lagrange::mass_matrix",
+        doc: "entries of the derived M(η) = Wᵀ I W, its determinant, max |M − Mᵀ| and the \
+              smallest eigenvalue of its symmetric part",
+        inputs: &[
+            q("ixx", "kg m²"),
+            q("iyy", "kg m²"),
+            q("izz", "kg m²"),
+            q("phi", "deg"),
+            q("theta", "deg"),
+            q("psi", "deg"),
+        ],
+        outputs: MASS_OUT,
+        eval: |x| match x {
+            [ixx, iyy, izz, phi, theta, psi] => {
+                let eta = Vector3::new(*phi, *theta, *psi).map(f64::to_radians);
+                Ok(mass_outputs(&lagrange::mass_matrix(
+                    &Vector3::new(*ixx, *iyy, *izz),
+                    &eta,
+                )))
+            }
+            _ => Err(arity(6, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "lagrange::mass_matrix_eq22_printed",
+        doc: "the same for M of eq. (22) as printed, point motors of mass motor_mass at arm_length",
+        inputs: &[
+            q("motor_mass", "kg"),
+            q("arm_length", "m"),
+            q("phi", "deg"),
+            q("theta", "deg"),
+            q("psi", "deg"),
+        ],
+        outputs: MASS_OUT,
+        eval: |x| match x {
+            [mm, l, phi, theta, psi] => {
+                let eta = Vector3::new(*phi, *theta, *psi).map(f64::to_radians);
+                Ok(mass_outputs(&lagrange::mass_matrix_eq22_printed(
+                    *mm, *l, &eta,
+                )))
+            }
+            _ => Err(arity(5, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "sim::Simulator::step",
+        doc: "a torque-free tumble of the default vehicle (ω along (0.3, −0.2, 1) of size rate) \
+              with integrator 1 (explicit Euler) or 4 (RK4) at step dt for duration: the final \
+              angles, the largest attitude error against RK4 at dt/10, the energy drift",
+        inputs: &[
+            q("integrator", "1"),
+            q("dt", "s"),
+            q("duration", "s"),
+            q("rate", "rad/s"),
+        ],
+        outputs: &[
+            q("phi", "deg"),
+            q("theta", "deg"),
+            q("psi", "deg"),
+            q("attitude_error", "deg"),
+            q("energy_drift", "%"),
+        ],
+        eval: |x| match x {
+            [integrator, dt, duration, rate] => {
+                let integrator = match *integrator {
+                    1.0 => Integrator::Euler,
+                    4.0 => Integrator::Rk4,
+                    _ => return Err("integrator must be 1 (explicit Euler) or 4 (RK4)".into()),
+                };
+                if !(*dt >= 1e-4 && *dt <= 0.1 && *duration > 0.0 && *duration <= 10.0) {
+                    return Err("dt must be in 1e-4..=0.1 s and duration in (0, 10] s".into());
+                }
+                let reference = reference_tumble(*dt, *rate, *duration)?;
+                let (err, drift, last) =
+                    integrator_error(integrator, *dt, *rate, *duration, &reference)?;
+                let worst = err.iter().fold(0.0_f64, |m, e| m.max(*e));
+                let d = rad_vec_to_deg(&last);
+                Ok(vec![d.x, d.y, d.z, worst, drift])
+            }
+            _ => Err(arity(4, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "actuator::ThrustCurve::fit_csv",
+        doc: "least-squares Throttle2AV fit of the six points (0, 20, …, 100 %) with this degree: \
+              coefficients c0…c4 of x = u/100 (0 above the degree), R², RMS and largest residual",
+        inputs: THRUST_POINTS_IN,
+        outputs: &[
+            q("c0", "N"),
+            q("c1", "N"),
+            q("c2", "N"),
+            q("c3", "N"),
+            q("c4", "N"),
+            q("r_squared", "1"),
+            q("rms_residual", "N"),
+            q("max_residual", "N"),
+        ],
+        eval: |x| match x {
+            [degree, t0, t20, t40, t60, t80, t100] => {
+                if degree.fract() != 0.0 || !(1.0..=4.0).contains(degree) {
+                    return Err("degree must be 1, 2, 3 or 4".into());
+                }
+                let csv = points_csv(&[*t0, *t20, *t40, *t60, *t80, *t100]);
+                let fit =
+                    ThrustCurve::fit_csv(&csv, *degree as usize).map_err(|e| e.to_string())?;
+                let mut out = [0.0; 5];
+                for (o, c) in out.iter_mut().zip(fit.curve.coefficients()) {
+                    *o = *c;
+                }
+                let mut v = out.to_vec();
+                v.extend([fit.r_squared, fit.rms_residual_n, fit.max_abs_residual_n]);
+                Ok(v)
+            }
+            _ => Err(arity(7, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "actuator::ThrustCurve::command_for_thrust",
+        doc: "the command that gives this thrust on the shipped example curve",
+        inputs: &[q("thrust", "N")],
+        outputs: &[q("command", "%")],
+        eval: |x| match x {
+            [t] => Ok(vec![ThrustCurve::example().command_for_thrust(*t)]),
+            _ => Err(arity(1, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "mixer::Mixer::mix",
+        doc: "motor commands for a thrust and torque request, default vehicle with layout \
+              1 (paper-eq9), 2 (plus) or 3 (x) and the example thrust curve",
+        inputs: &[
+            q("layout", "1"),
+            q("thrust", "N"),
+            q("tau_x", "N m"),
+            q("tau_y", "N m"),
+            q("tau_z", "N m"),
+        ],
+        outputs: &[
+            q("u1", "%"),
+            q("u2", "%"),
+            q("u3", "%"),
+            q("u4", "%"),
+            q("n_clamped", "1"),
+        ],
+        eval: |x| match x {
+            [layout, thrust, tx, ty, tz] => {
+                let p = layout_from_code(*layout)?;
+                let mix = Mixer::new(&p, ThrustCurve::example()).map_err(|e| e.to_string())?;
+                let c = mix.mix(&quadlab_core::stabilizer::Control {
+                    thrust_n: *thrust,
+                    torque_in_body_n_m: Vector3::new(*tx, *ty, *tz),
+                });
+                let mut v = c.commands_pct.to_vec();
+                v.push(f64::from(c.n_clamped));
+                Ok(v)
+            }
+            _ => Err(arity(5, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "autotune::tune_axis",
+        doc: "auto-tune of the default vehicle's roll PID for a crossover and phase margin: \
+              gains, achieved margins and the predicted overshoot",
+        inputs: &[q("crossover", "rad/s"), q("phase_margin", "deg")],
+        outputs: &[
+            q("kp", "N m/rad"),
+            q("ki", "N m/(rad s)"),
+            q("kd", "N m s/rad"),
+            q("achieved_crossover", "rad/s"),
+            q("achieved_phase_margin", "deg"),
+            q("overshoot", "%"),
+        ],
+        eval: |x| match x {
+            [wc, pm] => {
+                let f = flight()?;
+                let mut spec = TuneSpec::default_for(Axis::Roll);
+                spec.crossover_rad_s = *wc;
+                spec.phase_margin_deg = *pm;
+                let mut setup = f.setup;
+                setup.base = f.tuned;
+                let (t, _) = tune_axis(&setup, Axis::Roll, &spec).map_err(|e| e.to_string())?;
+                Ok(vec![
+                    t.gains.kp,
+                    t.gains.ki,
+                    t.gains.kd,
+                    t.crossover_rad_s,
+                    t.phase_margin_deg,
+                    t.predicted.overshoot_pct,
+                ])
+            }
+            _ => Err(arity(2, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "closed_loop::ClosedLoop::step",
+        doc: "a roll step at t = 0.5 s of the hovering default vehicle flown for 3 s with these \
+              roll gains (other axes auto-tuned): overshoot, rise and settling time, final roll",
+        inputs: &[
+            q("kp", "N m/rad"),
+            q("ki", "N m/(rad s)"),
+            q("kd", "N m s/rad"),
+            q("step", "deg"),
+        ],
+        outputs: &[
+            q("overshoot", "%"),
+            q("rise_time", "s"),
+            q("settling_time", "s"),
+            q("final_roll", "deg"),
+        ],
+        eval: |x| match x {
+            [kp, ki, kd, step] => {
+                let f = flight()?;
+                let c = with_roll_gains(&f.tuned, *kp, *ki, *kd);
+                let (_, roll, m, stopped) = roll_step(&f, c, step.to_radians())?;
+                if let Some(why) = stopped {
+                    return Err(why);
+                }
+                Ok(vec![
+                    m.overshoot_pct,
+                    m.rise_time_s.unwrap_or(f64::NAN),
+                    m.settling_time_s.unwrap_or(f64::NAN),
+                    roll.last().copied().unwrap_or(f64::NAN),
+                ])
+            }
+            _ => Err(arity(4, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "disturbance::Disturbances::add",
+        doc: "a roll-torque disturbance from t = 1 s (pulse of this length, or a step if 0) on \
+              the hovering auto-tuned vehicle, with the roll Ki scaled by ki_scale: largest and \
+              final roll over 4 s",
+        inputs: &[q("torque", "N m"), q("pulse", "s"), q("ki_scale", "1")],
+        outputs: &[q("peak_roll", "deg"), q("final_roll", "deg")],
+        eval: |x| match x {
+            [torque, pulse, ki_scale] => {
+                if !(*pulse >= 0.0 && *ki_scale >= 0.0) {
+                    return Err("pulse and ki_scale must be ≥ 0".into());
+                }
+                let f = flight()?;
+                let mut c = f.tuned;
+                c.angle[0].ki *= *ki_scale;
+                let p = if *pulse > 0.0 { Some(*pulse) } else { None };
+                let (_, roll, stopped) = disturbed_hover(&f, c, *torque, p)?;
+                if let Some(why) = stopped {
+                    return Err(why);
+                }
+                let peak = roll.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                Ok(vec![peak, roll.last().copied().unwrap_or(f64::NAN)])
+            }
+            _ => Err(arity(3, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "estimator::complementary::time_constant_from_alpha",
+        doc: "the complementary filter's time constant τ = α Δt / (1 − α)",
+        inputs: &[q("alpha", "1"), q("dt", "s")],
+        outputs: &[q("tau", "s")],
+        eval: |x| match x {
+            [alpha, dt] if (0.0..1.0).contains(alpha) && *dt > 0.0 => {
+                Ok(vec![complementary::time_constant_from_alpha(*alpha, *dt)])
+            }
+            [_, _] => Err("alpha must be in [0, 1) and dt > 0".into()),
+            _ => Err(arity(2, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "estimator::complementary::alpha_from_time_constant",
+        doc: "the blend factor α = τ / (τ + Δt) for a time constant",
+        inputs: &[q("tau", "s"), q("dt", "s")],
+        outputs: &[q("alpha", "1")],
+        eval: |x| match x {
+            [tau, dt] if *tau >= 0.0 && *dt > 0.0 => {
+                Ok(vec![complementary::alpha_from_time_constant(*tau, *dt)])
+            }
+            [_, _] => Err("tau must be ≥ 0 and dt > 0".into()),
+            _ => Err(arity(2, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "sysid::identify_second_order",
+        doc: "20 s of the rig's square-wave run (amplitude on motors 3 and 1, centre of mass \
+              com_offset below the pivot, viscous friction), identified as a second-order \
+              model of the estimated roll on the first 70 %",
+        inputs: &[
+            q("amplitude", "%"),
+            q("com_offset", "m"),
+            q("friction", "N m s"),
+        ],
+        outputs: &[
+            q("natural_frequency", "rad/s"),
+            q("damping_ratio", "1"),
+            q("gain", "rad/%"),
+            q("nrmse", "1"),
+        ],
+        eval: |x| match x {
+            [amplitude, d, c] => {
+                if !(*amplitude > 0.0 && *amplitude <= 10.0) {
+                    return Err("amplitude must be in (0, 10] %".into());
+                }
+                let rig = rig_params(*d, *c)?;
+                let (_, u, y) = rig_record(*amplitude, rig, false, 20.0)?;
+                match identify(&u, &y, 2)? {
+                    (Identified::SecondOrder(m), nrmse) => Ok(vec![
+                        m.natural_frequency_rad_s,
+                        m.damping_ratio,
+                        m.gain,
+                        nrmse,
+                    ]),
+                    _ => Err("not a second-order model".into()),
+                }
+            }
+            _ => Err(arity(3, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "rig::RigParams::gravity_stiffness_n_m",
+        doc: "the rig's gravity stiffness m g d",
+        inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("com_offset", "m")],
+        outputs: &[q("stiffness", "N m/rad")],
+        eval: |x| match x {
+            [mass, gravity, d] => {
+                let mut rig = RigParams::for_vehicle(&default_params()?);
+                rig.mass_kg = *mass;
+                rig.gravity_m_s2 = *gravity;
+                rig.com_offset_m = *d;
+                rig.validate().map_err(|e| e.to_string())?;
+                Ok(vec![rig.gravity_stiffness_n_m()])
+            }
+            _ => Err(arity(3, x.len())),
+        },
+    },
+    ExerciseFn {
+        name: "supervisor::Supervisor::update",
+        doc: "the supervisor updated every 10 ms, armed at t = 0, heartbeats until link_loss: \
+              the time it cuts the motors",
+        inputs: &[q("link_loss", "s"), q("heartbeat_timeout", "s")],
+        outputs: &[q("motors_cut_at", "s")],
+        eval: |x| match x {
+            [loss, timeout] => Ok(vec![supervisor_cut_time(*loss, *timeout)?]),
+            _ => Err(arity(2, x.len())),
+        },
+    },
+];
+
+fn arity(expected: usize, got: usize) -> String {
+    format!("expected {expected} inputs, got {got}")
+}
+
+fn trig(x: &[f64]) -> Result<EulerTrig, String> {
+    match x {
+        [phi, theta, psi] => Ok(EulerTrig::new(&Vector3::new(
+            phi.to_radians(),
+            theta.to_radians(),
+            psi.to_radians(),
+        ))),
+        _ => Err(arity(3, x.len())),
+    }
+}
+
+fn joints(x: &[f64]) -> Result<Vector3<f64>, String> {
+    match x {
+        [a, b, c] => Ok(Vector3::new(*a, *b, *c).map(f64::to_radians)),
+        _ => Err(arity(3, x.len())),
+    }
+}
+
+fn matrix_outputs(r: &Matrix3<f64>) -> Vec<f64> {
+    let mut out = row_major(r);
+    out.push(r.determinant());
+    let gram_error = r.transpose() * r - Matrix3::identity();
+    out.push(gram_error.amax());
+    out
+}
