@@ -211,7 +211,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
         }
         Some(Command::Lessons {
             action: LessonsAction::Check { dir },
-        }) => lessons::check_command(&dir, out),
+        }) => Ok(lessons::check_command(&dir, out)?),
         Some(Command::Lessons {
             action: LessonsAction::Build { dir, out: out_dir },
         }) => {

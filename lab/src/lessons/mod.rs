@@ -11,17 +11,19 @@ use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use math_core::{LatexToMathML, MathCoreConfig, MathDisplay};
 use pulldown_cmark::{CodeBlockKind, Event, Options, Parser, Tag, TagEnd};
 use serde::Deserialize;
 use toml::Spanned;
 
+pub mod error;
 pub mod html;
 pub mod mathml;
 pub mod registry;
 pub mod render;
 pub mod view;
+
+pub use error::{ComputeError, LessonsError};
 
 /// The paper's equations are numbered 1 to 24.
 pub const EQUATIONS: std::ops::RangeInclusive<i64> = 1..=24;
@@ -126,18 +128,16 @@ pub fn slug_of(file_name: &str) -> Option<&str> {
 /// Checks every `*.md` lesson in `dir` (not `README.md`) and returns the
 /// problems, sorted by file, line and column. `Err` only if the folder or a
 /// file cannot be read.
-pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>> {
+pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>, LessonsError> {
     let mut files = Vec::new();
-    let entries =
-        std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+    let entries = std::fs::read_dir(dir).map_err(|source| read_error(dir, source))?;
     for entry in entries {
-        let path = entry
-            .with_context(|| format!("cannot read {}", dir.display()))?
-            .path();
+        let path = entry.map_err(|source| read_error(dir, source))?.path();
         let is_md = path.extension().is_some_and(|e| e == "md");
         let is_readme = path.file_name().is_some_and(|n| n == "README.md");
         if is_md && !is_readme {
-            let text = crate::read(&path)?;
+            let text =
+                std::fs::read_to_string(&path).map_err(|source| read_error(&path, source))?;
             files.push(LessonFile { path, text });
         }
     }
@@ -149,7 +149,7 @@ pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>> {
         .map(str::to_owned)
         .collect();
     let converter = LatexToMathML::new(MathCoreConfig::default())
-        .map_err(|(e, _, _)| anyhow::anyhow!("math-core: {e}"))?;
+        .map_err(|(e, _, _)| LessonsError::MathCore(e.to_string()))?;
     let mut out = Vec::new();
     // The first file (in name order) to use each slug and each `order`.
     let mut slug_owner: BTreeMap<String, String> = BTreeMap::new();
@@ -563,7 +563,7 @@ fn check_widget_params(
             } else {
                 at
             };
-            report.at(pos, message);
+            report.at(pos, message.to_string());
             continue;
         }
         pairs.push((key.to_owned(), value.to_owned(), at, value_at));
@@ -588,7 +588,7 @@ fn check_widget_params(
         }
         Err((idx, message)) => {
             let at = pairs.get(idx).map_or(block_at, |(_, _, _, v)| *v);
-            report.at(at, message);
+            report.at(at, message.to_string());
         }
     }
 }
@@ -696,7 +696,7 @@ fn check_exercise(report: &mut Report<'_>, base: usize, start: usize, parts: &[(
 
 /// `quadlab lessons check DIR`: prints each problem as `file:line:col:
 /// message` and fails if there is any; prints one summary line otherwise.
-pub fn check_command(dir: &Path, out: &mut dyn std::io::Write) -> Result<()> {
+pub fn check_command(dir: &Path, out: &mut dyn std::io::Write) -> Result<(), LessonsError> {
     let diagnostics = check_dir(dir)?;
     for d in &diagnostics {
         writeln!(out, "{d}")?;
@@ -704,11 +704,18 @@ pub fn check_command(dir: &Path, out: &mut dyn std::io::Write) -> Result<()> {
     if diagnostics.is_empty() {
         Ok(())
     } else {
-        anyhow::bail!(
-            "{} problem(s) in the lessons in {}",
-            diagnostics.len(),
-            dir.display()
-        )
+        Err(LessonsError::Problems {
+            count: diagnostics.len(),
+            dir: dir.to_path_buf(),
+        })
+    }
+}
+
+/// The error for `path` that cannot be read.
+pub(crate) fn read_error(path: &Path, source: std::io::Error) -> LessonsError {
+    LessonsError::Read {
+        path: path.to_path_buf(),
+        source,
     }
 }
 

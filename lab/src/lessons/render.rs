@@ -15,7 +15,9 @@ use std::ops::Range;
 use math_core::{LatexToMathML, MathCoreConfig, MathDisplay};
 use pulldown_cmark::{Alignment, CodeBlockKind, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
 
+use super::error::{ComputeError, LessonsError};
 use super::mathml;
+use super::read_error;
 use super::registry::{self, ParamKind};
 use super::view::ParamValue;
 use super::{CALLOUTS, Diagnostic, ExerciseBlock, LessonMeta, check_text, lesson_meta};
@@ -160,29 +162,35 @@ pub fn exercise_answer(
     function: &str,
     inputs: &[(String, f64)],
     answer: &str,
-) -> Result<f64, String> {
+) -> Result<f64, ComputeError> {
     let f = registry::exercise_fn(function)
-        .ok_or_else(|| format!("unknown exercise function `{function}`"))?;
+        .ok_or_else(|| ComputeError::UnknownFunction(function.to_owned()))?;
     let mut args = Vec::with_capacity(f.inputs.len());
     for input in f.inputs {
         let value = inputs
             .iter()
             .find(|(k, _)| k == input.name)
             .map(|(_, v)| *v)
-            .ok_or_else(|| format!("missing input `{}` [{}]", input.name, input.unit))?;
+            .ok_or(ComputeError::MissingInput {
+                name: input.name,
+                unit: input.unit,
+            })?;
         args.push(value);
     }
     let idx = f
         .outputs
         .iter()
         .position(|o| o.name == answer)
-        .ok_or_else(|| format!("`{function}` has no output `{answer}`"))?;
+        .ok_or_else(|| ComputeError::NoOutput {
+            function: function.to_owned(),
+            answer: answer.to_owned(),
+        })?;
     let values = (f.eval)(&args)?;
     values
         .get(idx)
         .copied()
         .filter(|v| v.is_finite())
-        .ok_or_else(|| "the core function gave no finite answer".to_owned())
+        .ok_or(ComputeError::NoFiniteAnswer)
 }
 
 /// Whether `given` is within `tolerance` of `right` (both finite).
@@ -817,31 +825,29 @@ pub fn build_static(
     out_dir: &std::path::Path,
     css: &str,
     out: &mut dyn std::io::Write,
-) -> anyhow::Result<Vec<std::path::PathBuf>> {
-    use anyhow::Context as _;
+) -> Result<Vec<std::path::PathBuf>, LessonsError> {
     let diagnostics = super::check_dir(dir)?;
     if !diagnostics.is_empty() {
         for d in &diagnostics {
             writeln!(out, "{d}")?;
         }
-        anyhow::bail!(
-            "{} problem(s) in the lessons in {}; no pages written",
-            diagnostics.len(),
-            dir.display()
-        );
+        return Err(LessonsError::NoPagesWritten {
+            count: diagnostics.len(),
+            dir: dir.to_path_buf(),
+        });
     }
     let mut files = Vec::new();
-    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry
-            .with_context(|| format!("cannot read {}", dir.display()))?
-            .path();
+    for entry in std::fs::read_dir(dir).map_err(|source| read_error(dir, source))? {
+        let path = entry.map_err(|source| read_error(dir, source))?.path();
         let name = path
             .file_name()
             .and_then(|n| n.to_str())
             .unwrap_or("")
             .to_owned();
         if name.ends_with(".md") && name != "README.md" {
-            files.push((name, crate::read(&path)?));
+            let text =
+                std::fs::read_to_string(&path).map_err(|source| read_error(&path, source))?;
+            files.push((name, text));
         }
     }
     files.sort();
@@ -851,18 +857,28 @@ pub fn build_static(
         .map(|(name, text)| render_lesson(name, text, &index))
         .collect();
     rendered.sort_by_key(|r| r.meta.order);
-    std::fs::create_dir_all(out_dir)
-        .with_context(|| format!("cannot create {}", out_dir.display()))?;
+    std::fs::create_dir_all(out_dir).map_err(|source| LessonsError::Create {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::new();
     for lesson in &rendered {
         let path = out_dir.join(format!("{}.html", lesson.meta.slug));
-        std::fs::write(&path, static_page(lesson, css))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(&path, static_page(lesson, css)).map_err(|source| {
+            LessonsError::WritePage {
+                path: path.clone(),
+                source,
+            }
+        })?;
         written.push(path);
     }
     let path = out_dir.join("index.html");
-    std::fs::write(&path, static_index(&rendered, css))
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::write(&path, static_index(&rendered, css)).map_err(|source| {
+        LessonsError::WritePage {
+            path: path.clone(),
+            source,
+        }
+    })?;
     written.push(path);
     Ok(written)
 }

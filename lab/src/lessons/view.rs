@@ -6,6 +6,8 @@
 //! checks, plots, 2D arrow diagrams, 3D poses), so no widget has a second
 //! implementation in JavaScript and every widget is testable natively.
 
+use super::error::ComputeError;
+
 /// The value of one widget parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamValue {
@@ -25,20 +27,20 @@ pub struct WidgetInputs {
 
 impl WidgetInputs {
     /// The number named `name`, or `Err` naming it if it is missing or not a number.
-    pub fn number(&self, name: &str) -> Result<f64, String> {
+    pub fn number(&self, name: &str) -> Result<f64, ComputeError> {
         match self.values.iter().find(|(n, _)| *n == name) {
             Some((_, ParamValue::Number(x))) => Ok(*x),
-            Some(_) => Err(format!("`{name}` is not a number")),
-            None => Err(format!("missing parameter `{name}`")),
+            Some(_) => Err(ComputeError::NotANumber(name.to_owned())),
+            None => Err(ComputeError::MissingParam(name.to_owned())),
         }
     }
 
     /// The choice named `name`, or `Err` naming it if it is missing or not a choice.
-    pub fn choice(&self, name: &str) -> Result<&'static str, String> {
+    pub fn choice(&self, name: &str) -> Result<&'static str, ComputeError> {
         match self.values.iter().find(|(n, _)| *n == name) {
             Some((_, ParamValue::Choice(c))) => Ok(c),
-            Some(_) => Err(format!("`{name}` is not a choice")),
-            None => Err(format!("missing parameter `{name}`")),
+            Some(_) => Err(ComputeError::NotAChoice(name.to_owned())),
+            None => Err(ComputeError::MissingParam(name.to_owned())),
         }
     }
 }

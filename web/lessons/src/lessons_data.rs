@@ -74,7 +74,7 @@ pub fn exercise_answer(slug: &str, index: usize) -> Result<f64, String> {
         .iter()
         .map(|(k, v)| ((*k).to_owned(), *v))
         .collect();
-    render::exercise_answer(ex.function, &inputs, ex.answer)
+    render::exercise_answer(ex.function, &inputs, ex.answer).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

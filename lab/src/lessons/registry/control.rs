@@ -21,6 +21,7 @@ use quadlab_core::state::State;
 use quadlab_core::supervisor::{SupervisorConfig, SupervisorState};
 
 use super::helpers::{Stopped, default_params, plot, series, text, value, view_ending_with};
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 
 // Lessons 13–17: the flight stack.
@@ -36,8 +37,8 @@ pub(super) struct Flight {
     pub(super) tuned: ControllerConfig,
 }
 
-pub(super) fn flight() -> Result<Flight, String> {
-    static FLIGHT: OnceLock<Result<Flight, String>> = OnceLock::new();
+pub(super) fn flight() -> Result<Flight, ComputeError> {
+    static FLIGHT: OnceLock<Result<Flight, ComputeError>> = OnceLock::new();
     FLIGHT
         .get_or_init(|| {
             let params = default_params()?;
@@ -45,16 +46,16 @@ pub(super) fn flight() -> Result<Flight, String> {
             let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
             let curve = ThrustCurve::example();
             let base = default_controller_config(&params, &curve);
-            let xv = plant.vector_from_state(&x0).map_err(|e| e.to_string())?;
+            let xv = plant.vector_from_state(&x0).map_err(ComputeError::core)?;
             let setup = TuneSetup::hover(&plant, &params, curve, &xv, 0.01, None, base)
-                .map_err(|e| e.to_string())?;
+                .map_err(ComputeError::core)?;
             let mut reports = [None; 4];
             let tuned = tune_axes(
                 &setup,
                 &Axis::ALL.map(|a| (a, TuneSpec::default_for(a))),
                 &mut reports,
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(ComputeError::core)?;
             Ok(Flight {
                 params,
                 plant,
@@ -101,7 +102,7 @@ fn closed_loop(
     supervisor: SupervisorConfig,
     reference: Reference,
     config: ClosedLoopConfig,
-) -> Result<ClosedLoop, String> {
+) -> Result<ClosedLoop, ComputeError> {
     ClosedLoop::new(
         f.plant,
         f.params,
@@ -116,7 +117,7 @@ fn closed_loop(
         config,
         &f.x0,
     )
-    .map_err(|e| e.to_string())
+    .map_err(ComputeError::core)
 }
 
 /// A roll step of `step_rad` at t = 0.5 s flown for 3 s with `controller`:
@@ -125,7 +126,7 @@ pub(super) fn roll_step(
     f: &Flight,
     controller: ControllerConfig,
     step_rad: f64,
-) -> Result<(Vec<f64>, Vec<f64>, StepMetrics, Stopped), String> {
+) -> Result<(Vec<f64>, Vec<f64>, StepMetrics, Stopped), ComputeError> {
     let mut reference = hover_reference(f);
     reference.add_step(ReferenceStep {
         t_s: 0.5,
@@ -179,14 +180,14 @@ fn metric_items(name: &str, m: &StepMetrics) -> Vec<ViewItem> {
     items
 }
 
-pub(super) fn pid_step(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn pid_step(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let f = flight()?;
     let step = i.number("step")?.to_radians();
     let mut spec = TuneSpec::default_for(Axis::Roll);
     spec.crossover_rad_s = i.number("crossover")?;
     let mut setup = f.setup;
     setup.base = f.tuned;
-    let (report, tuned) = tune_axis(&setup, Axis::Roll, &spec).map_err(|e| e.to_string())?;
+    let (report, tuned) = tune_axis(&setup, Axis::Roll, &spec).map_err(ComputeError::core)?;
     let mine = with_roll_gains(&f.tuned, i.number("kp")?, i.number("ki")?, i.number("kd")?);
     let (t, roll_mine, m_mine, stop_mine) = roll_step(&f, mine, step)?;
     let (_, roll_tuned, m_tuned, stop_tuned) = roll_step(&f, tuned, step)?;
@@ -229,7 +230,7 @@ pub(super) fn disturbed_hover(
     controller: ControllerConfig,
     torque_n_m: f64,
     pulse_s: Option<f64>,
-) -> Result<(Vec<f64>, Vec<f64>, Stopped), String> {
+) -> Result<(Vec<f64>, Vec<f64>, Stopped), ComputeError> {
     let mut disturbances = Disturbances::none();
     disturbances.add(Disturbance {
         profile: match pulse_s {
@@ -261,7 +262,7 @@ pub(super) fn disturbed_hover(
     Ok((t, roll, stopped))
 }
 
-pub(super) fn disturbance_rejection(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn disturbance_rejection(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let f = flight()?;
     let torque = i.number("torque")?;
     let pulse = match i.choice("kind")? {
@@ -299,7 +300,7 @@ pub(super) fn disturbance_rejection(i: &WidgetInputs) -> Result<WidgetView, Stri
     Ok(view_ending_with(items, [stop_a, stop_b]))
 }
 
-pub(super) fn connection_check(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn connection_check(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let f = flight()?;
     let loss = i.number("link_loss")?;
     let timeout = i.number("timeout")?;

@@ -5,6 +5,7 @@ use quadlab_core::dh::{self, DhLink, DhTable, JointKind};
 use quadlab_core::newton_euler::{self, EulerTrig};
 
 use super::helpers::{check, frame, matrix3, rad_vec_to_deg, row_major, value};
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 
 // Lesson 7: Denavit–Hartenberg.
@@ -13,7 +14,7 @@ fn ry(angle_rad: f64) -> Matrix3<f64> {
     Rotation3::from_axis_angle(&Vector3::y_axis(), angle_rad).into_inner()
 }
 
-pub(super) fn dh_chain(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn dh_chain(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let q = Vector3::new(i.number("q1")?, i.number("q2")?, i.number("q3")?).map(f64::to_radians);
     let alphas = [
         i.number("alpha1")?.to_radians(),
@@ -27,10 +28,10 @@ pub(super) fn dh_chain(i: &WidgetInputs) -> Result<WidgetView, String> {
         alpha_rad,
         joint: JointKind::Revolute,
     });
-    let table = DhTable::new(&links).map_err(|e| e.to_string())?;
+    let table = DhTable::new(&links).map_err(ComputeError::core)?;
     let frames = table
         .forward_kinematics(q.as_slice())
-        .map_err(|e| e.to_string())?;
+        .map_err(ComputeError::core)?;
     let chain = frames.base_from_tool().rotation.into_inner();
     let zyz = dh::table1_rotation_eq15(&q);
     let printed = dh::table1_rotation_eq15_printed(&q);

@@ -12,11 +12,12 @@ use super::helpers::{
     Traces3, arrow, check, default_params, euler_from, fmt_vec, frame, named, plot, run_sim,
     series, text, value, view_ending_with,
 };
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 
 // Lesson 4: translational dynamics.
 
-pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let e = euler_from(i, "phi", "theta", None)?;
     let duration = i.number("duration")?;
@@ -33,7 +34,7 @@ pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
         &Vector3::zeros(),
     );
     let mut sim = Simulator::new(ModelKind::NewtonEuler.build(p), Integrator::Rk4, 1e-3, &s0)
-        .map_err(|e| e.to_string())?;
+        .map_err(ComputeError::core)?;
     let (mut t, mut x, mut y, mut z) = (vec![], vec![], vec![], vec![]);
     let stopped = run_sim(&mut sim, duration, 20, |s| {
         let st = s.state();
@@ -92,7 +93,7 @@ pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
 // ---------------------------------------------------------------------------
 // Lesson 5: rotational dynamics.
 
-pub(super) fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let r0 = i.number("r")?;
     let tau = Vector3::new(i.number("torque_x")?, 0.0, 0.0);
@@ -100,12 +101,14 @@ pub(super) fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, String
     let weight = p.mass_kg() * p.gravity_m_s2();
     let speeds = p
         .rotor_speeds_for(weight, &tau)
-        .ok_or("this torque needs a negative rotor speed")?;
+        .ok_or(ComputeError::Invalid(
+            "this torque needs a negative rotor speed",
+        ))?;
     let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
     s0.rotor_speeds = speeds;
     s0.body_rates = Vector3::new(0.0, 0.0, r0);
     let mut sim = Simulator::new(ModelKind::NewtonEuler.build(p), Integrator::Rk4, 1e-3, &s0)
-        .map_err(|e| e.to_string())?;
+        .map_err(ComputeError::core)?;
     let (mut t, mut ps, mut qs, mut rs) = (vec![], vec![], vec![], vec![]);
     let stopped = run_sim(&mut sim, duration, 10, |s| {
         let w = s.state().body_rates;
@@ -163,12 +166,12 @@ fn tumble(
     every: u64,
     rate_rad_s: f64,
     duration_s: f64,
-) -> Result<(Vec<Vector3<f64>>, Vec<f64>), String> {
+) -> Result<(Vec<Vector3<f64>>, Vec<f64>), ComputeError> {
     let p = default_params()?;
     let mut s0 = hover_state(&p, Vector3::zeros());
     s0.body_rates = Vector3::new(0.3, -0.2, 1.0).normalize() * rate_rad_s;
     let model = ModelKind::NewtonEuler.build(p);
-    let mut sim = Simulator::new(model, integrator, dt_s, &s0).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(model, integrator, dt_s, &s0).map_err(ComputeError::core)?;
     let inertia = Matrix3::from_diagonal(&p.inertia_kg_m2());
     let (mut angles, mut energy) = (vec![], vec![]);
     let _ = run_sim(&mut sim, duration_s, every, |s| {
@@ -184,7 +187,7 @@ pub(super) fn reference_tumble(
     dt_s: f64,
     rate_rad_s: f64,
     duration_s: f64,
-) -> Result<Vec<Vector3<f64>>, String> {
+) -> Result<Vec<Vector3<f64>>, ComputeError> {
     Ok(tumble(Integrator::Rk4, dt_s / 10.0, 10, rate_rad_s, duration_s)?.0)
 }
 
@@ -197,7 +200,7 @@ pub(super) fn integrator_error(
     rate_rad_s: f64,
     duration_s: f64,
     reference: &[Vector3<f64>],
-) -> Result<(Vec<f64>, f64, Vector3<f64>), String> {
+) -> Result<(Vec<f64>, f64, Vector3<f64>), ComputeError> {
     let (coarse, energy) = tumble(integrator, dt_s, 1, rate_rad_s, duration_s)?;
     let err: Vec<f64> = coarse
         .iter()
@@ -212,7 +215,7 @@ pub(super) fn integrator_error(
     Ok((err, drift, last))
 }
 
-pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let dt = i.number("dt")? * 1e-3;
     let rate = i.number("rate")?;
     let duration = 2.0;
@@ -274,15 +277,15 @@ pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, String
     Ok(WidgetView { items })
 }
 
-pub(super) fn yawing_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn yawing_hover(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let yaw_rate = i.number("yaw_rate")?.to_radians();
     let duration = i.number("duration")?;
     let mut s0 = hover_state(&p, Vector3::zeros());
     s0.body_rates = Vector3::new(0.0, 0.0, yaw_rate);
-    let run = |kind: ModelKind| -> Result<Traces3, String> {
-        let mut sim =
-            Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0).map_err(|e| e.to_string())?;
+    let run = |kind: ModelKind| -> Result<Traces3, ComputeError> {
+        let mut sim = Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0)
+            .map_err(ComputeError::core)?;
         let (mut t, mut drift, mut height) = (vec![], vec![], vec![]);
         let stopped = run_sim(&mut sim, duration, 20, |s| {
             let st = s.state();

@@ -17,6 +17,7 @@ use quadlab_core::sysid::{Identified, identify_first_order, identify_second_orde
 
 use super::control::fly;
 use super::helpers::{Trace3, default_params, plot, series, text, value};
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{WidgetInputs, WidgetView};
 
 /// The single-axis rig of `examples/scenarios/square-wave-identification.toml`:
@@ -27,7 +28,7 @@ fn rig_run(
     rig: RigParams,
     imu: ImuConfig,
     alpha: f64,
-) -> Result<ClosedLoop, String> {
+) -> Result<ClosedLoop, ComputeError> {
     let params = default_params()?;
     let curve = ThrustCurve::example();
     let plant = Plant::Rig(RigModel {
@@ -77,14 +78,17 @@ fn rig_run(
         config,
         &initial,
     )
-    .map_err(|e| e.to_string())
+    .map_err(ComputeError::core)
 }
 
-pub(super) fn rig_params(com_offset_m: f64, friction_n_m_s: f64) -> Result<RigParams, String> {
+pub(super) fn rig_params(
+    com_offset_m: f64,
+    friction_n_m_s: f64,
+) -> Result<RigParams, ComputeError> {
     let mut rig = RigParams::for_vehicle(&default_params()?);
     rig.com_offset_m = com_offset_m;
     rig.viscous_friction_n_m_s = friction_n_m_s;
-    rig.validate().map_err(|e| e.to_string())?;
+    rig.validate().map_err(ComputeError::core)?;
     Ok(rig)
 }
 
@@ -93,7 +97,7 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
 }
 
-pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let alpha = i.number("alpha")?;
     let bias = i.number("bias")?;
     let accel_noise = i.number("accel_noise")?;
@@ -105,7 +109,7 @@ pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, Strin
     };
     let rig = rig_params(0.1, 5e-3)?;
     let duration = 6.0;
-    let estimate_of = |a: f64| -> Result<Trace3, String> {
+    let estimate_of = |a: f64| -> Result<Trace3, ComputeError> {
         let sim = rig_run(5.0, rig, imu, a)?;
         let (mut t, mut truth, mut est) = (vec![], vec![], vec![]);
         if let Some(why) = fly(sim, duration, |s| {
@@ -113,7 +117,7 @@ pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, Strin
             truth.push(s.state().euler.x.to_degrees());
             est.push(s.stabilizer().estimate().euler_rad.x.to_degrees());
         }) {
-            return Err(why);
+            return Err(ComputeError::Stopped(why));
         }
         Ok((t, truth, est))
     };
@@ -156,7 +160,7 @@ pub(super) fn rig_record(
     rig: RigParams,
     rate: bool,
     duration_s: f64,
-) -> Result<Trace3, String> {
+) -> Result<Trace3, ComputeError> {
     let sim = rig_run(
         amplitude_pct,
         rig,
@@ -176,21 +180,25 @@ pub(super) fn rig_record(
             e.euler_rad.x
         });
     }) {
-        return Err(why);
+        return Err(ComputeError::Stopped(why));
     }
     Ok((t, u, y))
 }
 
 /// What identification found: (model, NRMSE on the held-out last 30 %).
-pub(super) fn identify(u: &[f64], y: &[f64], order: usize) -> Result<(Identified, f64), String> {
+pub(super) fn identify(
+    u: &[f64],
+    y: &[f64],
+    order: usize,
+) -> Result<(Identified, f64), ComputeError> {
     let n_fit = u.len() * 7 / 10;
     let dt = 0.01;
     let model = match order {
         1 => Identified::FirstOrder(
-            identify_first_order(&u[..n_fit], &y[..n_fit], dt).map_err(|e| e.to_string())?,
+            identify_first_order(&u[..n_fit], &y[..n_fit], dt).map_err(ComputeError::core)?,
         ),
         _ => Identified::SecondOrder(
-            identify_second_order(&u[..n_fit], &y[..n_fit], dt).map_err(|e| e.to_string())?,
+            identify_second_order(&u[..n_fit], &y[..n_fit], dt).map_err(ComputeError::core)?,
         ),
     };
     let nrmse = model.nrmse(u, y, n_fit..u.len());
@@ -198,7 +206,7 @@ pub(super) fn identify(u: &[f64], y: &[f64], order: usize) -> Result<(Identified
 }
 
 /// The rig's small-angle truth: (ωn [rad/s], ζ, gain [rad per % of u3 − u1]).
-fn rig_truth(rig: &RigParams) -> Result<(f64, f64, f64), String> {
+fn rig_truth(rig: &RigParams) -> Result<(f64, f64, f64), ComputeError> {
     let p = default_params()?;
     let k = rig.gravity_stiffness_n_m();
     let i = rig.inertia_kg_m2;
@@ -210,13 +218,13 @@ fn rig_truth(rig: &RigParams) -> Result<(f64, f64, f64), String> {
     ))
 }
 
-pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let amplitude = i.number("amplitude")?;
     let rig = rig_params(i.number("com_offset")?, i.number("friction")?)?;
     let order: usize = i
         .choice("order")?
         .parse()
-        .map_err(|_| "order must be 1 or 2".to_string())?;
+        .map_err(|_| ComputeError::Invalid("order must be 1 or 2"))?;
     let (t, u, y) = rig_record(amplitude, rig, order == 1, 20.0)?;
     let (model, nrmse) = identify(&u, &y, order)?;
     let (wn, zeta, gain) = rig_truth(&rig)?;

@@ -22,6 +22,7 @@ use super::helpers::{default_params, layout_params, rad_vec_to_deg, row_major};
 use super::lagrange::min_eigenvalue_of_symmetric_part;
 use super::thrust::points_csv;
 use super::{ExerciseFn, Quantity};
+use crate::lessons::error::ComputeError;
 
 const fn q(name: &'static str, unit: &'static str) -> Quantity {
     Quantity { name, unit }
@@ -93,21 +94,19 @@ const THRUST_POINTS_IN: &[Quantity] = &[
     q("t100", "N"),
 ];
 
-fn layout_from_code(code: f64) -> Result<VehicleParams, String> {
+fn layout_from_code(code: f64) -> Result<VehicleParams, ComputeError> {
     let name = match code {
         1.0 => "paper-eq9",
         2.0 => "plus",
         3.0 => "x",
         _ => {
-            return Err(format!(
-                "layout must be 1 (paper-eq9), 2 (plus) or 3 (x), got {code}"
-            ));
+            return Err(ComputeError::LayoutCode(code));
         }
     };
     layout_params(name)
 }
 
-fn speeds4(x: &[f64]) -> Result<[f64; 4], String> {
+fn speeds4(x: &[f64]) -> Result<[f64; 4], ComputeError> {
     match x {
         [a, b, c, d] => Ok([*a, *b, *c, *d]),
         _ => Err(arity(4, x.len())),
@@ -124,10 +123,12 @@ fn mass_outputs(m: &Matrix3<f64>) -> Vec<f64> {
 
 /// The supervisor alone, updated every 10 ms with heartbeats until
 /// `link_loss_s`: the time [s] it forces the motors to 0.
-fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, String> {
+fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, ComputeError> {
     if !(timeout_s.is_finite() && timeout_s > 0.0 && link_loss_s.is_finite() && link_loss_s >= 0.0)
     {
-        return Err("link_loss must be ≥ 0 s and heartbeat_timeout > 0 s".into());
+        return Err(ComputeError::Invalid(
+            "link_loss must be ≥ 0 s and heartbeat_timeout > 0 s",
+        ));
     }
     let mut s = Supervisor::new(SupervisorConfig {
         heartbeat_timeout_s: timeout_s,
@@ -147,7 +148,7 @@ fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, String> 
             return Ok(t);
         }
     }
-    Err("the supervisor never tripped".into())
+    Err(ComputeError::Invalid("the supervisor never tripped"))
 }
 
 /// Every exercise function.
@@ -231,7 +232,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 spec.mass_kg = *mass;
                 spec.gravity_m_s2 = *gravity;
                 spec.thrust_coefficient = *k;
-                let params = VehicleParams::new(spec).map_err(|e| e.to_string())?;
+                let params = VehicleParams::new(spec).map_err(ComputeError::core)?;
                 Ok(vec![params.hover_rotor_speed_rad_s()])
             }
             _ => Err(arity(3, x.len())),
@@ -283,7 +284,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [mass, gravity, angles @ .., thrust] if angles.len() == 3 => {
                 if mass.is_nan() || *mass <= 0.0 {
-                    return Err("mass must be > 0".into());
+                    return Err(ComputeError::Invalid("mass must be > 0"));
                 }
                 let r = newton_euler::world_from_body_eq1(&trig(angles)?);
                 let a = newton_euler::acceleration_in_world_eq10(
@@ -320,7 +321,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [ixx, iyy, izz, p, qq, r, tx, ty, tz] => {
                 if !(*ixx > 0.0 && *iyy > 0.0 && *izz > 0.0) {
-                    return Err("inertias must be > 0".into());
+                    return Err(ComputeError::Invalid("inertias must be > 0"));
                 }
                 let d = newton_euler::body_rates_derivative_eq13(
                     &Vector3::new(*ixx, *iyy, *izz),
@@ -343,7 +344,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                     &trig(angles)?,
                     &Vector3::new(*p, *qq, *r),
                 )
-                .map_err(|e| e.to_string())?;
+                .map_err(ComputeError::core)?;
                 Ok(vec![d.x, d.y, d.z])
             }
             _ => Err(arity(6, x.len())),
@@ -488,10 +489,16 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 let integrator = match *integrator {
                     1.0 => Integrator::Euler,
                     4.0 => Integrator::Rk4,
-                    _ => return Err("integrator must be 1 (explicit Euler) or 4 (RK4)".into()),
+                    _ => {
+                        return Err(ComputeError::Invalid(
+                            "integrator must be 1 (explicit Euler) or 4 (RK4)",
+                        ));
+                    }
                 };
                 if !(*dt >= 1e-4 && *dt <= 0.1 && *duration > 0.0 && *duration <= 10.0) {
-                    return Err("dt must be in 1e-4..=0.1 s and duration in (0, 10] s".into());
+                    return Err(ComputeError::Invalid(
+                        "dt must be in 1e-4..=0.1 s and duration in (0, 10] s",
+                    ));
                 }
                 let reference = reference_tumble(*dt, *rate, *duration)?;
                 let (err, drift, last) =
@@ -521,11 +528,11 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [degree, t0, t20, t40, t60, t80, t100] => {
                 if degree.fract() != 0.0 || !(1.0..=4.0).contains(degree) {
-                    return Err("degree must be 1, 2, 3 or 4".into());
+                    return Err(ComputeError::Invalid("degree must be 1, 2, 3 or 4"));
                 }
                 let csv = points_csv(&[*t0, *t20, *t40, *t60, *t80, *t100]);
                 let fit =
-                    ThrustCurve::fit_csv(&csv, *degree as usize).map_err(|e| e.to_string())?;
+                    ThrustCurve::fit_csv(&csv, *degree as usize).map_err(ComputeError::core)?;
                 let mut out = [0.0; 5];
                 for (o, c) in out.iter_mut().zip(fit.curve.coefficients()) {
                     *o = *c;
@@ -568,7 +575,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [layout, thrust, tx, ty, tz] => {
                 let p = layout_from_code(*layout)?;
-                let mix = Mixer::new(&p, ThrustCurve::example()).map_err(|e| e.to_string())?;
+                let mix = Mixer::new(&p, ThrustCurve::example()).map_err(ComputeError::core)?;
                 let c = mix.mix(&quadlab_core::stabilizer::Control {
                     thrust_n: *thrust,
                     torque_in_body_n_m: Vector3::new(*tx, *ty, *tz),
@@ -601,7 +608,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 spec.phase_margin_deg = *pm;
                 let mut setup = f.setup;
                 setup.base = f.tuned;
-                let (t, _) = tune_axis(&setup, Axis::Roll, &spec).map_err(|e| e.to_string())?;
+                let (t, _) = tune_axis(&setup, Axis::Roll, &spec).map_err(ComputeError::core)?;
                 Ok(vec![
                     t.gains.kp,
                     t.gains.ki,
@@ -636,7 +643,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 let c = with_roll_gains(&f.tuned, *kp, *ki, *kd);
                 let (_, roll, m, stopped) = roll_step(&f, c, step.to_radians())?;
                 if let Some(why) = stopped {
-                    return Err(why);
+                    return Err(ComputeError::Stopped(why));
                 }
                 Ok(vec![
                     m.overshoot_pct,
@@ -658,7 +665,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [torque, pulse, ki_scale] => {
                 if !(*pulse >= 0.0 && *ki_scale >= 0.0) {
-                    return Err("pulse and ki_scale must be ≥ 0".into());
+                    return Err(ComputeError::Invalid("pulse and ki_scale must be ≥ 0"));
                 }
                 let f = flight()?;
                 let mut c = f.tuned;
@@ -666,7 +673,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 let p = if *pulse > 0.0 { Some(*pulse) } else { None };
                 let (_, roll, stopped) = disturbed_hover(&f, c, *torque, p)?;
                 if let Some(why) = stopped {
-                    return Err(why);
+                    return Err(ComputeError::Stopped(why));
                 }
                 let peak = roll.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
                 Ok(vec![peak, roll.last().copied().unwrap_or(f64::NAN)])
@@ -683,7 +690,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             [alpha, dt] if (0.0..1.0).contains(alpha) && *dt > 0.0 => {
                 Ok(vec![complementary::time_constant_from_alpha(*alpha, *dt)])
             }
-            [_, _] => Err("alpha must be in [0, 1) and dt > 0".into()),
+            [_, _] => Err(ComputeError::Invalid("alpha must be in [0, 1) and dt > 0")),
             _ => Err(arity(2, x.len())),
         },
     },
@@ -696,7 +703,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             [tau, dt] if *tau >= 0.0 && *dt > 0.0 => {
                 Ok(vec![complementary::alpha_from_time_constant(*tau, *dt)])
             }
-            [_, _] => Err("tau must be ≥ 0 and dt > 0".into()),
+            [_, _] => Err(ComputeError::Invalid("tau must be ≥ 0 and dt > 0")),
             _ => Err(arity(2, x.len())),
         },
     },
@@ -719,7 +726,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         eval: |x| match x {
             [amplitude, d, c] => {
                 if !(*amplitude > 0.0 && *amplitude <= 10.0) {
-                    return Err("amplitude must be in (0, 10] %".into());
+                    return Err(ComputeError::Invalid("amplitude must be in (0, 10] %"));
                 }
                 let rig = rig_params(*d, *c)?;
                 let (_, u, y) = rig_record(*amplitude, rig, false, 20.0)?;
@@ -730,7 +737,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                         m.gain,
                         nrmse,
                     ]),
-                    _ => Err("not a second-order model".into()),
+                    _ => Err(ComputeError::Invalid("not a second-order model")),
                 }
             }
             _ => Err(arity(3, x.len())),
@@ -747,7 +754,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 rig.mass_kg = *mass;
                 rig.gravity_m_s2 = *gravity;
                 rig.com_offset_m = *d;
-                rig.validate().map_err(|e| e.to_string())?;
+                rig.validate().map_err(ComputeError::core)?;
                 Ok(vec![rig.gravity_stiffness_n_m()])
             }
             _ => Err(arity(3, x.len())),
@@ -766,11 +773,11 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
     },
 ];
 
-fn arity(expected: usize, got: usize) -> String {
-    format!("expected {expected} inputs, got {got}")
+fn arity(expected: usize, got: usize) -> ComputeError {
+    ComputeError::Arity { expected, got }
 }
 
-fn trig(x: &[f64]) -> Result<EulerTrig, String> {
+fn trig(x: &[f64]) -> Result<EulerTrig, ComputeError> {
     match x {
         [phi, theta, psi] => Ok(EulerTrig::new(&Vector3::new(
             phi.to_radians(),
@@ -781,7 +788,7 @@ fn trig(x: &[f64]) -> Result<EulerTrig, String> {
     }
 }
 
-fn joints(x: &[f64]) -> Result<Vector3<f64>, String> {
+fn joints(x: &[f64]) -> Result<Vector3<f64>, ComputeError> {
     match x {
         [a, b, c] => Ok(Vector3::new(*a, *b, *c).map(f64::to_radians)),
         _ => Err(arity(3, x.len())),

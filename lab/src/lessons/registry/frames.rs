@@ -7,11 +7,12 @@ use quadlab_core::newton_euler::{self, EulerTrig};
 use super::helpers::{
     check, euler_from, frame, matrix3, max_abs, plot, rad_vec_to_deg, series, text, value,
 };
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 
 // Lessons 1–2.
 
-pub(super) fn rotation_matrix(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn rotation_matrix(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let e = euler_from(i, "phi", "theta", Some("psi"))?;
     let t = EulerTrig::new(&e);
     let corrected = newton_euler::world_from_body_eq1(&t);
@@ -62,11 +63,12 @@ pub(super) fn rotation_matrix(i: &WidgetInputs) -> Result<WidgetView, String> {
 // ---------------------------------------------------------------------------
 // Lesson 6: Euler-angle rates.
 
-pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let e = euler_from(i, "phi", "theta", None)?;
     let w = Vector3::new(i.number("p")?, i.number("q")?, i.number("r")?).map(f64::to_radians);
     let t = EulerTrig::new(&e);
-    let corrected = newton_euler::euler_rates_from_body_rates(&t, &w).map_err(|e| e.to_string())?;
+    let corrected =
+        newton_euler::euler_rates_from_body_rates(&t, &w).map_err(ComputeError::core)?;
     let printed = newton_euler::euler_rates_eq24_printed(&t, &w);
     let w_matrix = newton_euler::body_rates_from_euler_rates_matrix(&t);
     let w_printed = newton_euler::body_rates_from_euler_rates_matrix_eq14_printed(&t);
@@ -78,7 +80,7 @@ pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
     let mut psi_dot_printed = Vec::new();
     for th in &thetas {
         let tt = EulerTrig::new(&Vector3::new(e.x, th.to_radians(), 0.0));
-        let c = newton_euler::euler_rates_from_body_rates(&tt, &w).map_err(|e| e.to_string())?;
+        let c = newton_euler::euler_rates_from_body_rates(&tt, &w).map_err(ComputeError::core)?;
         psi_dot.push(c.z.to_degrees());
         psi_dot_printed.push(
             newton_euler::euler_rates_eq24_printed(&tt, &w)

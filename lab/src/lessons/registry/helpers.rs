@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use quadlab_core::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
 use quadlab_core::sim::Simulator;
 
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{Arrow2d, Frame3d, Series, ViewItem, WidgetInputs, WidgetView};
 
 /// Why a run stopped early (`None`: it ran to the end).
@@ -162,7 +163,7 @@ pub(super) fn euler_from(
     phi: &str,
     theta: &str,
     psi: Option<&str>,
-) -> Result<Vector3<f64>, String> {
+) -> Result<Vector3<f64>, ComputeError> {
     let psi = match psi {
         Some(name) => i.number(name)?,
         None => 0.0,
@@ -178,19 +179,20 @@ pub(super) fn rad_vec_to_deg(v: &Vector3<f64>) -> Vector3<f64> {
     v.map(f64::to_degrees)
 }
 
-pub(super) fn layout_params(name: &str) -> Result<VehicleParams, String> {
-    let preset = LayoutPreset::from_name(name).ok_or_else(|| format!("unknown layout `{name}`"))?;
-    VehicleParams::new(VehicleSpec::with_default_values(preset)).map_err(|e| e.to_string())
+pub(super) fn layout_params(name: &str) -> Result<VehicleParams, ComputeError> {
+    let preset = LayoutPreset::from_name(name)
+        .ok_or_else(|| ComputeError::UnknownLayout(name.to_owned()))?;
+    VehicleParams::new(VehicleSpec::with_default_values(preset)).map_err(ComputeError::core)
 }
 
-pub(super) fn vehicle_params(name: &str) -> Result<VehicleParams, String> {
-    let preset =
-        VehiclePreset::from_name(name).ok_or_else(|| format!("unknown vehicle `{name}`"))?;
-    VehicleParams::new(preset.spec()).map_err(|e| e.to_string())
+pub(super) fn vehicle_params(name: &str) -> Result<VehicleParams, ComputeError> {
+    let preset = VehiclePreset::from_name(name)
+        .ok_or_else(|| ComputeError::UnknownVehicle(name.to_owned()))?;
+    VehicleParams::new(preset.spec()).map_err(ComputeError::core)
 }
 
-pub(super) fn default_params() -> Result<VehicleParams, String> {
-    VehicleParams::new(VehiclePreset::PaperEq9.spec()).map_err(|e| e.to_string())
+pub(super) fn default_params() -> Result<VehicleParams, ComputeError> {
+    VehicleParams::new(VehiclePreset::PaperEq9.spec()).map_err(ComputeError::core)
 }
 
 pub(super) fn max_abs(m: &Matrix3<f64>) -> f64 {

@@ -12,6 +12,7 @@ use super::helpers::{
     Traces3, check, default_params, euler_from, matrix3, named, plot, row_major, run_sim, series,
     value, view_ending_with,
 };
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 
 // Lesson 8: energy.
@@ -21,7 +22,7 @@ fn eta_dot_of(sim: &Simulator) -> Vector3<f64> {
     Vector3::new(x[9], x[10], x[11])
 }
 
-pub(super) fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let vz = i.number("vz")?;
     let roll_rate = i.number("roll_rate")?.to_radians();
@@ -32,7 +33,7 @@ pub(super) fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, String> 
         newton_euler::body_rates_from_euler_rates(&s0.euler, &Vector3::new(roll_rate, 0.0, 0.0));
     let dt = 1e-3;
     let mut sim = Simulator::new(ModelKind::Lagrange.build(p), Integrator::Rk4, dt, &s0)
-        .map_err(|e| e.to_string())?;
+        .map_err(ComputeError::core)?;
     let (m, g, kd) = (p.mass_kg(), p.gravity_m_s2(), p.linear_drag());
     let inertia = p.inertia_kg_m2();
     let energies = |s: &Simulator| {
@@ -155,7 +156,7 @@ fn matrix_checks(
     ]
 }
 
-pub(super) fn mass_coriolis(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn mass_coriolis(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let eta = euler_from(i, "phi", "theta", Some("psi"))?;
     let eta_dot = Vector3::new(
@@ -209,7 +210,7 @@ pub(super) fn mass_coriolis(i: &WidgetInputs) -> Result<WidgetView, String> {
     Ok(WidgetView { items })
 }
 
-pub(super) fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = default_params()?;
     let eta_dot0 = Vector3::new(
         i.number("phi_rate")?,
@@ -224,9 +225,9 @@ pub(super) fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, String> {
     let printed_model = lagrange::LagrangePrinted { params: p };
     let (mm, l) = (printed_model.motor_mass_kg(), p.arm_length_m());
     let inertia = p.inertia_kg_m2();
-    let run = |kind: ModelKind| -> Result<Traces3, String> {
-        let mut sim =
-            Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0).map_err(|e| e.to_string())?;
+    let run = |kind: ModelKind| -> Result<Traces3, ComputeError> {
+        let mut sim = Simulator::new(kind.build(p), Integrator::Rk4, 1e-3, &s0)
+            .map_err(ComputeError::core)?;
         let energy = |s: &Simulator| {
             let eta = s.state().euler;
             let m = match kind {

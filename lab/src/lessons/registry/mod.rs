@@ -23,6 +23,7 @@ mod tests;
 mod thrust;
 mod widgets;
 
+pub use super::error::ComputeError;
 pub use core_functions::CORE_FUNCTIONS;
 pub use exercises::EXERCISE_FUNCTIONS;
 pub use widgets::WIDGETS;
@@ -63,15 +64,17 @@ impl WidgetParam {
     /// Parses `text` (a number in the parameter's unit, or a choice by name,
     /// optionally quoted) and checks it against the range; the error is the
     /// checker's message.
-    pub fn parse(&self, text: &str) -> Result<ParamValue, String> {
+    pub fn parse(&self, text: &str) -> Result<ParamValue, ComputeError> {
         let text = text.trim();
         match self.kind {
             ParamKind::Number { min, max, unit } => match text.parse::<f64>() {
                 Ok(v) if (min..=max).contains(&v) => Ok(ParamValue::Number(v)),
-                _ => Err(format!(
-                    "`{}` must be a number in {min}..={max} [{unit}]",
-                    self.name
-                )),
+                _ => Err(ComputeError::OutOfRange {
+                    name: self.name,
+                    min,
+                    max,
+                    unit,
+                }),
             },
             ParamKind::Choice(choices) => {
                 let unquoted = text.trim_matches('"');
@@ -79,8 +82,9 @@ impl WidgetParam {
                     .iter()
                     .find(|c| **c == unquoted)
                     .map(|c| ParamValue::Choice(c))
-                    .ok_or_else(|| {
-                        format!("`{}` must be one of: {}", self.name, choices.join(", "))
+                    .ok_or(ComputeError::NotOneOf {
+                        name: self.name,
+                        choices,
                     })
             }
         }
@@ -88,7 +92,7 @@ impl WidgetParam {
 }
 
 /// Maps a widget's parameter values to what it shows, through the core.
-pub type ComputeFn = fn(&WidgetInputs) -> Result<WidgetView, String>;
+pub type ComputeFn = fn(&WidgetInputs) -> Result<WidgetView, ComputeError>;
 
 /// A widget a lesson can embed with a ```` ```widget NAME ```` block.
 #[derive(Clone, Copy, Debug)]
@@ -115,7 +119,7 @@ impl Widget {
     /// is checked against its [`ParamKind`]; parameters not given take their
     /// default. The error is the index into `given` of the first bad pair and
     /// the checker's message for it.
-    pub fn inputs(&self, given: &[(&str, &str)]) -> Result<WidgetInputs, (usize, String)> {
+    pub fn inputs(&self, given: &[(&str, &str)]) -> Result<WidgetInputs, (usize, ComputeError)> {
         let mut values: Vec<(&'static str, ParamValue)> = self
             .params
             .iter()
@@ -124,14 +128,14 @@ impl Widget {
         for (idx, (key, text)) in given.iter().enumerate() {
             let key = key.trim();
             let Some(slot) = self.params.iter().position(|p| p.name == key) else {
-                let known: Vec<&str> = self.params.iter().map(|p| p.name).collect();
+                let known = self.params.iter().map(|p| p.name).collect();
                 return Err((
                     idx,
-                    format!(
-                        "unknown parameter `{key}` of widget `{}` (known: {})",
-                        self.name,
-                        known.join(", ")
-                    ),
+                    ComputeError::UnknownParam {
+                        key: key.to_owned(),
+                        widget: self.name,
+                        known,
+                    },
                 ));
             };
             let value = self.params[slot].parse(text).map_err(|m| (idx, m))?;
@@ -141,7 +145,7 @@ impl Widget {
     }
 
     /// The view for the default values.
-    pub fn compute_defaults(&self) -> Result<WidgetView, String> {
+    pub fn compute_defaults(&self) -> Result<WidgetView, ComputeError> {
         self.inputs(&[])
             .map_err(|(_, m)| m)
             .and_then(|inputs| (self.compute)(&inputs))
@@ -176,7 +180,7 @@ pub struct ExerciseFn {
     pub outputs: &'static [Quantity],
     /// Evaluates the core function: inputs in `inputs` order, outputs in
     /// `outputs` order, or why the inputs are invalid.
-    pub eval: fn(&[f64]) -> Result<Vec<f64>, String>,
+    pub eval: fn(&[f64]) -> Result<Vec<f64>, ComputeError>,
 }
 
 /// Looks an exercise function up by name.

@@ -176,23 +176,25 @@ fn inputs_parse_fill_defaults_and_reject_bad_values() {
     assert_eq!(i.number("phi"), Ok(0.0));
     assert_eq!(i.choice("show"), Ok("both"));
     assert_eq!(i.values.len(), w.params.len());
+    // The checker shows the error's text: compare that.
+    let inputs = |given: &[(&str, &str)]| w.inputs(given).map_err(|(idx, e)| (idx, e.to_string()));
     assert_eq!(
-        w.inputs(&[("phi", "1"), ("theta", "120")]),
+        inputs(&[("phi", "1"), ("theta", "120")]),
         Err((1, "`theta` must be a number in -90..=90 [deg]".to_string()))
     );
     assert_eq!(
-        w.inputs(&[("theta", "NaN")]),
+        inputs(&[("theta", "NaN")]),
         Err((0, "`theta` must be a number in -90..=90 [deg]".to_string()))
     );
     assert_eq!(
-        w.inputs(&[("show", "sideways")]),
+        inputs(&[("show", "sideways")]),
         Err((
             0,
             "`show` must be one of: corrected, printed, both".to_string()
         ))
     );
     assert_eq!(
-        w.inputs(&[("gamma", "3")]),
+        inputs(&[("gamma", "3")]),
         Err((
             0,
             "unknown parameter `gamma` of widget `rotation-matrix` (known: phi, theta, psi, show)"

@@ -11,9 +11,10 @@ use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
 use super::helpers::{
     arrow, check, column, default_params, layout_params, plot, series, text, value, vehicle_params,
 };
+use crate::lessons::error::ComputeError;
 use crate::lessons::view::{Marker2d, ViewItem, WidgetInputs, WidgetView};
 
-pub(super) fn rotor_thrust(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn rotor_thrust(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = vehicle_params(i.choice("vehicle")?)?;
     let omega = i.number("omega")?;
     let k = p.thrust_coefficient();
@@ -61,11 +62,11 @@ pub(super) fn rotor_thrust(i: &WidgetInputs) -> Result<WidgetView, String> {
     Ok(WidgetView { items })
 }
 
-pub(super) fn hover_speed(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn hover_speed(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let mut spec = VehicleSpec::with_default_values(LayoutPreset::PaperEq9);
     spec.mass_kg = i.number("mass")?;
     spec.thrust_coefficient = i.number("k")?;
-    let p = VehicleParams::new(spec).map_err(|e| e.to_string())?;
+    let p = VehicleParams::new(spec).map_err(ComputeError::core)?;
     let w = p.hover_rotor_speed_rad_s();
     let per_rotor = newton_euler::rotor_thrust_eq2(p.thrust_coefficient(), w);
     Ok(WidgetView {
@@ -82,7 +83,7 @@ pub(super) fn hover_speed(i: &WidgetInputs) -> Result<WidgetView, String> {
     })
 }
 
-pub(super) fn linear_drag(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn linear_drag(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let kd = i.number("kd")?;
     let speed = i.number("speed")?;
     let (s, c) = 30f64.to_radians().sin_cos();
@@ -110,7 +111,7 @@ pub(super) fn linear_drag(i: &WidgetInputs) -> Result<WidgetView, String> {
 // ---------------------------------------------------------------------------
 // Lesson 3: torques.
 
-pub(super) fn rotor_torques(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn rotor_torques(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let layout = i.choice("layout")?;
     let p = layout_params(layout)?;
     let w = [
@@ -204,11 +205,11 @@ pub(super) fn points_csv(thrusts: &[f64; 6]) -> String {
     csv
 }
 
-pub(super) fn throttle_fit(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn throttle_fit(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let degree: usize = i
         .choice("degree")?
         .parse()
-        .map_err(|_| "degree must be a whole number".to_string())?;
+        .map_err(|_| ComputeError::Invalid("degree must be a whole number"))?;
     let thrusts = [
         i.number("t0")?,
         i.number("t20")?,
@@ -217,7 +218,7 @@ pub(super) fn throttle_fit(i: &WidgetInputs) -> Result<WidgetView, String> {
         i.number("t80")?,
         i.number("t100")?,
     ];
-    let fit = ThrustCurve::fit_csv(&points_csv(&thrusts), degree).map_err(|e| e.to_string())?;
+    let fit = ThrustCurve::fit_csv(&points_csv(&thrusts), degree).map_err(ComputeError::core)?;
     let curve = fit.curve;
     let mut items: Vec<ViewItem> = curve
         .coefficients()
@@ -275,10 +276,10 @@ pub(super) fn throttle_fit(i: &WidgetInputs) -> Result<WidgetView, String> {
 // ---------------------------------------------------------------------------
 // Lesson 12: mixing.
 
-pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, String> {
+pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let layout = i.choice("layout")?;
     let p = layout_params(layout)?;
-    let mix = Mixer::new(&p, ThrustCurve::example()).map_err(|e| e.to_string())?;
+    let mix = Mixer::new(&p, ThrustCurve::example()).map_err(ComputeError::core)?;
     let control = quadlab_core::stabilizer::Control {
         thrust_n: i.number("thrust")?,
         torque_in_body_n_m: Vector3::new(
