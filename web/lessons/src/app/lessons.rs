@@ -6,7 +6,7 @@
 //! compile time, or rendered here for a preview), which escapes every text;
 //! everything else is put in the page as text, never as HTML.
 
-use super::{dom, lessons_widget};
+use super::{dom, widget};
 use crate::lessons_data::{self, BuiltLesson, LESSONS};
 use crate::page::LessonsPage;
 use crate::progress::{PROGRESS_KEY, Progress};
@@ -253,7 +253,7 @@ fn show_lesson(state: &Shared, lesson: &'static BuiltLesson, anchor: Option<&str
 /// preview (whose solved exercises do not count as progress).
 fn mount(document: &Document, root: &Element, slug: Option<&'static str>) {
     for holder in query(root, ".widget[data-widget]") {
-        lessons_widget::mount(document, &holder);
+        widget::mount(document, &holder);
     }
     for form in query(root, "form.exercise") {
         mount_exercise(&form, slug);

@@ -5,7 +5,7 @@
 
 mod dom;
 mod lessons;
-mod lessons_widget;
+mod widget;
 
 use wasm_bindgen::prelude::*;
 
