@@ -773,6 +773,13 @@ impl<'a> Writer<'a> {
     }
 }
 
+/// The Content-Security-Policy of the static pages: they need no script at
+/// all, so none may run, whatever a lesson smuggled in (a second wall behind
+/// the escaping and the MathML allow-list).
+pub const STATIC_CSP: &str = "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; \
+     script-src 'none'; style-src 'unsafe-inline'; font-src 'self'; img-src 'self' data: https:; \
+     base-uri 'none'; form-action 'none'\">";
+
 /// One standalone HTML page for a lesson (readable and printable without
 /// the wasm); `css` is inlined.
 pub fn static_page(lesson: &RenderedLesson, css: &str) -> String {
@@ -783,7 +790,7 @@ pub fn static_page(lesson: &RenderedLesson, css: &str) -> String {
         &meta.title
     };
     format!(
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n{STATIC_CSP}\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>{} — QuadLab lessons</title>\n<style>\n{}\n</style>\n</head>\n<body class=\"lesson-static\">\n\
          <nav class=\"lesson-static-nav\"><a href=\"index.html\">All lessons</a> · <a href=\"../#/lessons/{}\">Open in the lab</a></nav>\n\
@@ -809,7 +816,7 @@ pub fn static_index(lessons: &[RenderedLesson], css: &str) -> String {
         ));
     }
     format!(
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n{STATIC_CSP}\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>QuadLab lessons</title>\n<style>\n{css}\n</style>\n</head>\n<body class=\"lesson-static\">\n\
          <main class=\"lesson-body\">\n<h1>QuadLab lessons</h1>\n<ol class=\"lesson-list\">\n{items}</ol>\n</main>\n</body>\n</html>\n"
@@ -1117,6 +1124,10 @@ mod tests {
             assert!(r.html.contains("<math"), "{name}");
             let page = static_page(&r, "");
             assert!(page.contains("<!doctype html>"));
+            assert!(
+                page.contains("script-src 'none'"),
+                "static page without its policy"
+            );
         }
     }
 }
