@@ -12,9 +12,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use nalgebra::{IsometryMatrix3, Matrix3, Vector3};
 use quadlab_core::bench::Workload;
-use quadlab_core::dh::{DhLink, DhTable, JointKind};
-use quadlab_core::lagrange;
-use quadlab_core::params::VehicleParams;
+use quadlab_core::kinematics::dh::{DhLink, DhTable, JointKind};
+use quadlab_core::model::lagrange;
+use quadlab_core::model::params::VehicleParams;
 use serde::Deserialize;
 use serde_json::json;
 use toml::Spanned;
@@ -699,7 +699,7 @@ mod tests {
         };
         assert_eq!(v["frames"].as_array().map(Vec::len), Some(4));
         let q = Vector3::new(-0.3, 0.2, -0.1);
-        let r = quadlab_core::dh::table1_rotation_eq15(&q);
+        let r = quadlab_core::kinematics::dh::table1_rotation_eq15(&q);
         for i in 0..3 {
             for j in 0..3 {
                 let got = v["rotation"][i][j].as_f64().unwrap_or(f64::NAN);
@@ -919,7 +919,7 @@ mod tests {
         let step = 10f64.to_radians();
         assert_eq!(c["phi_ref"][499], 0.0);
         assert!((c["phi_ref"][500] - step).abs() < 1e-15);
-        let m = quadlab_core::metrics::step_metrics(
+        let m = quadlab_core::analysis::metrics::step_metrics(
             t.iter().copied().zip(phi.iter().copied()),
             0.5,
             0.0,
@@ -958,10 +958,10 @@ mod tests {
         let Ok((cfg, _)) = spec.tuned(&scn, true) else {
             panic!()
         };
-        assert_eq!(Ok(cfg), quadlab_core::flight_bench::autotune_all_axes());
+        assert_eq!(Ok(cfg), quadlab_core::bench::flight::autotune_all_axes());
         let (Ok(a), Ok(b)) = (
             spec.simulator(&scn, cfg),
-            quadlab_core::flight_bench::roll_step_simulator(cfg),
+            quadlab_core::bench::flight::roll_step_simulator(cfg),
         ) else {
             panic!()
         };
@@ -982,7 +982,7 @@ mod tests {
                 .copied()
                 .zip(c["phi"].iter().copied())
                 .filter(|(t, _)| *t < t1 - 1e-9);
-            let m = quadlab_core::metrics::step_metrics(samples, t0, 0.0, step);
+            let m = quadlab_core::analysis::metrics::step_metrics(samples, t0, 0.0, step);
             assert!(m.settling_time_s.is_some(), "window from {t0}: {m:?}");
         }
         let last = c["phi"].last().copied().unwrap_or(f64::NAN);
@@ -1010,7 +1010,7 @@ mod tests {
         let b = check_ok(&["simulate", &p.to_string_lossy()]);
         assert_eq!(a, b);
         let c = csv_columns(&a);
-        let m = quadlab_core::metrics::step_metrics(
+        let m = quadlab_core::analysis::metrics::step_metrics(
             c["t"].iter().copied().zip(c["z"].iter().copied()),
             0.5,
             1.0,
@@ -1046,7 +1046,8 @@ mod tests {
             (k / 4.856e-3_f64).sqrt(),
             5e-3 / (2.0 * (k * 4.856e-3_f64).sqrt()),
         );
-        let gain = 0.225 * quadlab_core::actuator::ThrustCurve::example().slope_n_per_pct(50.0) / k;
+        let gain =
+            0.225 * quadlab_core::model::actuator::ThrustCurve::example().slope_n_per_pct(50.0) / k;
         let m = &v["model"];
         let rel = |key: &str, truth: f64| (m[key].as_f64().unwrap_or(f64::NAN) / truth - 1.0).abs();
         assert!(rel("natural_frequency_rad_s", wn) < 0.1, "{out}");

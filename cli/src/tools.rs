@@ -5,11 +5,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Result, anyhow, bail};
-use quadlab_core::autotune::AxisTune;
-use quadlab_core::commander::Axis;
-use quadlab_core::controller::AttitudeMode;
-use quadlab_core::metrics::StepMetrics;
-use quadlab_core::sysid::{Identified, identify_first_order, identify_second_order};
+use quadlab_core::analysis::autotune::AxisTune;
+use quadlab_core::analysis::metrics::StepMetrics;
+use quadlab_core::analysis::sysid::{Identified, identify_first_order, identify_second_order};
+use quadlab_core::flight::commander::Axis;
+use quadlab_core::flight::controller::AttitudeMode;
 use serde_json::{Value, json};
 
 use crate::read;
@@ -217,7 +217,7 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
         bail!(
             "{name}: {} data rows, need at least {}",
             t.len(),
-            quadlab_core::sysid::MIN_SAMPLES
+            quadlab_core::analysis::sysid::MIN_SAMPLES
         );
     }
     let dt_row = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
@@ -228,7 +228,7 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
     let dt = every as f64 * dt_row;
     let u: Vec<f64> = u_all.iter().step_by(every).copied().collect();
     let y: Vec<f64> = y_all.iter().step_by(every).copied().collect();
-    let min = quadlab_core::sysid::MIN_SAMPLES;
+    let min = quadlab_core::analysis::sysid::MIN_SAMPLES;
     if u.len() < min {
         bail!("{name}: identify: {} samples, need at least {min}", u.len());
     }
@@ -301,11 +301,11 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
     Ok(())
 }
 
-/// Closed-loop benchmarks ([`quadlab_core::flight_bench`], the Fig. 8 setup):
+/// Closed-loop benchmarks ([`quadlab_core::bench::flight`], the Fig. 8 setup):
 /// one auto-tune of all four axes, and the 5 s roll step at dt = 1 ms (time
 /// for 10 000 runs, extrapolated from as many as fit in `seconds`).
 pub fn bench_closed_loop(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
-    use quadlab_core::flight_bench::{
+    use quadlab_core::bench::flight::{
         ROLL_STEP_STEPS, autotune_all_axes, roll_step_simulator, run_roll_step,
     };
     let wanted = |n: &str| n.starts_with(only);

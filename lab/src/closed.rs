@@ -7,25 +7,26 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::Vector3;
-use quadlab_core::actuator::{DEFAULT_DEGREE, EXAMPLE_THRUST_CSV, ThrustCurve, ThrustFit};
-use quadlab_core::autotune::{AxisTune, TuneSetup, TuneSpec, tune_axis};
-use quadlab_core::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
-use quadlab_core::commander::{Axis, Reference, ReferenceStep, SquareTarget, SquareWave};
-use quadlab_core::controller::pid::PidGains;
-use quadlab_core::controller::{AttitudeMode, ControllerConfig};
-use quadlab_core::disturbance::{Disturbance, Disturbances, Profile};
-use quadlab_core::estimator::Estimator;
-use quadlab_core::estimator::complementary::{
+use quadlab_core::analysis::autotune::{AxisTune, TuneSetup, TuneSpec, tune_axis};
+use quadlab_core::flight::commander::{Axis, Reference, ReferenceStep, SquareTarget, SquareWave};
+use quadlab_core::flight::controller::pid::PidGains;
+use quadlab_core::flight::controller::{AttitudeMode, ControllerConfig};
+use quadlab_core::flight::estimator::Estimator;
+use quadlab_core::flight::estimator::complementary::{
     ComplementaryFilter, DEFAULT_ALPHA, alpha_from_time_constant,
 };
-use quadlab_core::newton_euler::Dynamics;
-use quadlab_core::params::VehicleParams;
-use quadlab_core::rig::{RigModel, RigParams};
-use quadlab_core::sensors::imu::ImuConfig;
-use quadlab_core::sensors::sonar::SonarConfig;
-use quadlab_core::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
-use quadlab_core::state::State;
-use quadlab_core::supervisor::SupervisorConfig;
+use quadlab_core::flight::stabilizer::{StabilizerConfig, default_controller_config};
+use quadlab_core::flight::supervisor::SupervisorConfig;
+use quadlab_core::flight::types::{FlightMode, Setpoint};
+use quadlab_core::model::actuator::{DEFAULT_DEGREE, EXAMPLE_THRUST_CSV, ThrustCurve, ThrustFit};
+use quadlab_core::model::newton_euler::Dynamics;
+use quadlab_core::model::params::VehicleParams;
+use quadlab_core::model::rig::{RigModel, RigParams};
+use quadlab_core::model::state::State;
+use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
+use quadlab_core::sim::disturbance::{Disturbance, Disturbances, Profile};
+use quadlab_core::sim::sensors::imu::ImuConfig;
+use quadlab_core::sim::sensors::sonar::SonarConfig;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -598,7 +599,7 @@ fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) ->
             bail!(
                 "{}: reference.steps: at most {} steps {}",
                 src.name,
-                quadlab_core::commander::MAX_STEPS,
+                quadlab_core::flight::commander::MAX_STEPS,
                 at(src, &st.t.span())
             );
         }
@@ -829,7 +830,7 @@ fn parse_disturbances(src: &Source, list: &[DisturbanceTable]) -> Result<Disturb
             bail!(
                 "{}: disturbance: at most {} entries {}",
                 src.name,
-                quadlab_core::disturbance::MAX_DISTURBANCES,
+                quadlab_core::sim::disturbance::MAX_DISTURBANCES,
                 at(src, &d.kind.span())
             );
         }

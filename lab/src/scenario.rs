@@ -6,12 +6,12 @@ use std::ops::Range;
 
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::Vector3;
-use quadlab_core::integrate::Integrator;
-use quadlab_core::params::{
+use quadlab_core::model::params::{
     LayoutPreset, Motor, MotorLayout, ParamError, Spin, VehicleParams, VehiclePreset, VehicleSpec,
 };
+use quadlab_core::model::state::{N_MOTORS, State};
+use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{MAX_ABS_PITCH_RAD, ModelKind, Simulator};
-use quadlab_core::state::{N_MOTORS, State};
 use serde::Deserialize;
 use toml::Spanned;
 

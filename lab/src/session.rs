@@ -13,14 +13,14 @@
 //! difference and not a second controller's reaction. Disturbance forces and
 //! torques act on the primary only.
 
-use quadlab_core::autotune::AxisTune;
-use quadlab_core::closed_loop::ClosedLoop;
-use quadlab_core::commander::{Axis, Reference};
-use quadlab_core::disturbance::{Disturbance, Profile};
-use quadlab_core::metrics::{StepMetrics, StepMetricsBuilder};
-use quadlab_core::params::{MotorLayout, VehicleParams};
+use quadlab_core::analysis::autotune::AxisTune;
+use quadlab_core::analysis::metrics::{StepMetrics, StepMetricsBuilder};
+use quadlab_core::flight::commander::{Axis, Reference};
+use quadlab_core::model::params::{MotorLayout, VehicleParams};
+use quadlab_core::model::state::{N_MOTORS, State};
+use quadlab_core::sim::closed_loop::ClosedLoop;
+use quadlab_core::sim::disturbance::{Disturbance, Profile};
 use quadlab_core::sim::{ModelKind, Simulator};
-use quadlab_core::state::{N_MOTORS, State};
 
 use crate::scenario::{Scenario, Source};
 use crate::setup::Setup;

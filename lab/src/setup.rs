@@ -17,7 +17,7 @@
 
 use std::collections::BTreeMap;
 
-use quadlab_core::params::VehiclePreset;
+use quadlab_core::model::params::VehiclePreset;
 use quadlab_core::sim::ModelKind;
 use toml::{Table, Value};
 

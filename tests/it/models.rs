@@ -1,8 +1,8 @@
 //! The paper's models through `quadlab-core`'s public API, as the web app and
 //! the firmware use them (issue 3).
 
-use quadlab_core::integrate::Integrator;
 use quadlab_core::nalgebra::Vector3;
+use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{ModelKind, hover_state};
 use quadlab_core::{LayoutPreset, MotorLayout, Simulator, Spin, VehicleParams, VehiclePreset};
 

@@ -12,30 +12,33 @@
 use std::sync::OnceLock;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use quadlab_core::actuator::ThrustCurve;
-use quadlab_core::autotune::{TuneSetup, TuneSpec, tune_axes, tune_axis};
-use quadlab_core::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
-use quadlab_core::commander::{Axis, Reference, ReferenceStep, SquareTarget, SquareWave};
-use quadlab_core::controller::ControllerConfig;
-use quadlab_core::controller::pid::PidGains;
-use quadlab_core::dh::{self, DhLink, DhTable, JointKind};
-use quadlab_core::disturbance::{Disturbance, Disturbances, Profile};
-use quadlab_core::estimator::Estimator;
-use quadlab_core::estimator::complementary::{self, ComplementaryFilter};
-use quadlab_core::integrate::Integrator;
-use quadlab_core::lagrange;
-use quadlab_core::metrics::{StepMetrics, StepMetricsBuilder};
-use quadlab_core::mixer::Mixer;
-use quadlab_core::newton_euler::{self, Dynamics, EulerTrig};
-use quadlab_core::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
-use quadlab_core::rig::{RigModel, RigParams};
-use quadlab_core::sensors::imu::ImuConfig;
-use quadlab_core::sensors::sonar::SonarConfig;
+use quadlab_core::analysis::autotune::{TuneSetup, TuneSpec, tune_axes, tune_axis};
+use quadlab_core::analysis::metrics::{StepMetrics, StepMetricsBuilder};
+use quadlab_core::analysis::sysid::{Identified, identify_first_order, identify_second_order};
+use quadlab_core::flight::commander::{Axis, Reference, ReferenceStep, SquareTarget, SquareWave};
+use quadlab_core::flight::controller::ControllerConfig;
+use quadlab_core::flight::controller::pid::PidGains;
+use quadlab_core::flight::estimator::Estimator;
+use quadlab_core::flight::estimator::complementary::{self, ComplementaryFilter};
+use quadlab_core::flight::mixer::Mixer;
+use quadlab_core::flight::stabilizer::{StabilizerConfig, default_controller_config};
+use quadlab_core::flight::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
+use quadlab_core::flight::types::{FlightMode, Setpoint};
+use quadlab_core::kinematics::dh::{self, DhLink, DhTable, JointKind};
+use quadlab_core::kinematics::euler_rates;
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::model::lagrange;
+use quadlab_core::model::newton_euler::{self, Dynamics};
+use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
+use quadlab_core::model::rig::{RigModel, RigParams};
+use quadlab_core::model::state::State;
+use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
+use quadlab_core::sim::disturbance::{Disturbance, Disturbances, Profile};
+use quadlab_core::sim::integrate::Integrator;
+use quadlab_core::sim::sensors::imu::ImuConfig;
+use quadlab_core::sim::sensors::sonar::SonarConfig;
 use quadlab_core::sim::{ModelKind, Simulator, hover_state};
-use quadlab_core::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
-use quadlab_core::state::State;
-use quadlab_core::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
-use quadlab_core::sysid::{Identified, identify_first_order, identify_second_order};
 
 use super::view::{
     Arrow2d, Frame3d, Marker2d, ParamValue, Series, ViewItem, WidgetInputs, WidgetView,
@@ -198,7 +201,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotation-matrix",
         doc: "φ, θ, ψ sliders turning the body frame; the matrix of eq. (1) live, \
-              printed against corrected, with RᵀR − I (newton_euler::world_from_body_eq1)",
+              printed against corrected, with RᵀR − I (kinematics::rotation::world_from_body_eq1)",
         params: &[
             num("phi", -DEG, DEG, "deg", 0.0, "roll φ"),
             num("theta", -90.0, 90.0, "deg", 0.0, "pitch θ"),
@@ -214,7 +217,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotor-thrust",
         doc: "rotor speed ω → thrust T = k ω² of one rotor and of all four, against the \
-              weight m g of the vehicle (newton_euler::rotor_thrust_eq2)",
+              weight m g of the vehicle (model::newton_euler::rotor_thrust_eq2)",
         params: &[
             num("omega", 0.0, 2000.0, "rad/s", 620.0, "rotor speed ω"),
             choice(
@@ -228,7 +231,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "hover-speed",
         doc: "mass and thrust coefficient → the hover rotor speed √(m g / 4k) \
-              (params::VehicleParams::hover_rotor_speed_rad_s)",
+              (model::params::VehicleParams::hover_rotor_speed_rad_s)",
         params: &[
             num("mass", 0.05, 10.0, "kg", 0.468, "vehicle mass m"),
             num("k", 1e-7, 1e-3, "N s²", 2.98e-6, "thrust coefficient k"),
@@ -238,7 +241,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "linear-drag",
         doc: "a velocity vector and k_d → the drag force −k_d v drawn against it \
-              (newton_euler::linear_drag_in_world_eq4)",
+              (model::newton_euler::linear_drag_in_world_eq4)",
         params: &[
             num("kd", 0.0, 5.0, "kg/s", 0.25, "linear drag coefficient k_d"),
             num("speed", 0.0, 20.0, "m/s", 4.0, "initial speed |v|"),
@@ -248,7 +251,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotor-torques",
         doc: "motor layout and four rotor speeds → the body torque from Σ r × F drawn on the \
-              frame, against eq. (9) as printed (newton_euler::torque_in_body)",
+              frame, against eq. (9) as printed (model::newton_euler::torque_in_body)",
         params: &[
             choice("layout", LAYOUTS, "motor layout preset"),
             num("omega1", 0.0, 1000.0, "rad/s", 650.0, "speed of motor 1"),
@@ -261,7 +264,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "tilted-hover",
         doc: "the default vehicle at hover rotor speeds but tilted: thrust decomposed by R \
-              (eq. 10) and the drift of a short simulation (newton_euler::acceleration_in_world_eq10)",
+              (eq. 10) and the drift of a short simulation (model::newton_euler::acceleration_in_world_eq10)",
         params: &[
             num("phi", -45.0, 45.0, "deg", 0.0, "roll φ"),
             num("theta", -45.0, 45.0, "deg", 10.0, "pitch θ"),
@@ -272,7 +275,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "gyroscopic-coupling",
         doc: "spin about body z plus a constant torque about x → body rates p, q, r over time \
-              from a Newton–Euler simulation (newton_euler::body_rates_derivative_eq13)",
+              from a Newton–Euler simulation (model::newton_euler::body_rates_derivative_eq13)",
         params: &[
             num("r", 0.0, 30.0, "rad/s", 10.0, "initial spin r about body z"),
             num(
@@ -291,7 +294,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "euler-rates",
         doc: "body rates p, q, r at an attitude → the Euler-angle rates by eq. (24) corrected \
               (W⁻¹ ω) and as printed (W ω), with W of eq. (14) and the blow-up near θ = 90° \
-              (newton_euler::euler_rates_from_body_rates)",
+              (kinematics::euler_rates::euler_rates_from_body_rates)",
         params: &[
             num("phi", -DEG, DEG, "deg", 0.0, "roll φ"),
             num("theta", -89.9, 89.9, "deg", 30.0, "pitch θ"),
@@ -305,7 +308,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "dh-chain",
         doc: "Table 1 with editable joint angles and twists → every DH frame, the chain's \
               rotation against eq. (15) printed and corrected and against ZYX \
-              (dh::DhTable::forward_kinematics)",
+              (kinematics::dh::DhTable::forward_kinematics)",
         params: &[
             num("q1", -DEG, DEG, "deg", 30.0, "joint 1 angle q1"),
             num("q2", -DEG, DEG, "deg", 20.0, "joint 2 angle q2"),
@@ -321,7 +324,7 @@ pub const WIDGETS: &[Widget] = &[
         doc: "the default vehicle thrown upwards, rotors off, spinning: translational and \
               rotational kinetic energy, potential energy and their sum along the trajectory of \
               the corrected Euler–Lagrange model, against the work of drag \
-              (lagrange::kinetic_energy)",
+              (model::lagrange::kinetic_energy)",
         params: &[
             num("vz", 0.0, 10.0, "m/s", 4.0, "initial upward speed"),
             num(
@@ -340,7 +343,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "mass-coriolis",
         doc: "M(η) and C(η, η̇) derived (WᵀIW and Christoffel symbols) against eqs. (22)–(23) \
               as printed, with live symmetry, positive-definiteness and Ṁ − 2C skew checks \
-              (lagrange::mass_matrix)",
+              (model::lagrange::mass_matrix)",
         params: &[
             num("phi", -DEG, DEG, "deg", 20.0, "roll φ"),
             num("theta", -89.0, 89.0, "deg", 30.0, "pitch θ"),
@@ -354,7 +357,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "lagrange-drift",
         doc: "a torque-free tumble simulated with the derived and with the printed M and C: \
-              roll angle and kinetic-energy drift over time (lagrange::coriolis_matrix_eq23_printed)",
+              roll angle and kinetic-energy drift over time (model::lagrange::coriolis_matrix_eq23_printed)",
         params: &[
             num(
                 "phi_rate",
@@ -416,7 +419,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "throttle-fit",
         doc: "six editable thrust-stand points and a polynomial degree → the Throttle2AV least \
-              squares fit, its residuals and the hover command (actuator::ThrustCurve::fit_csv)",
+              squares fit, its residuals and the hover command (model::actuator::ThrustCurve::fit_csv)",
         params: &[
             choice("degree", &["2", "1", "3", "4"], "polynomial degree of T(u)"),
             num("t0", 0.0, 0.5, "N", 0.008, "thrust measured at 0 %"),
@@ -431,7 +434,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "mixer",
         doc: "a layout and a requested thrust and torque → the allocation matrix and the four \
-              motor commands 0–100 %, with saturation (mixer::Mixer::mix)",
+              motor commands 0–100 %, with saturation (flight::mixer::Mixer::mix)",
         params: &[
             choice("layout", LAYOUTS, "motor layout preset"),
             num("thrust", 0.0, 16.0, "N", 4.591, "requested total thrust T"),
@@ -444,7 +447,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "pid-step",
         doc: "roll PID gains → the closed-loop roll step of the default vehicle, against the \
-              auto-tuned gains for a target crossover (autotune::tune_axis)",
+              auto-tuned gains for a target crossover (analysis::autotune::tune_axis)",
         params: &[
             num("kp", 0.0, 0.5, "N m/rad", 0.1, "proportional gain Kp"),
             num("ki", 0.0, 0.5, "N m/(rad s)", 0.05, "integral gain Ki"),
@@ -465,7 +468,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "disturbance-rejection",
         doc: "a roll-torque disturbance (step or 0.1 s pulse at t = 1 s) on the hovering, \
               auto-tuned vehicle, with and without integral action \
-              (disturbance::Disturbances::add)",
+              (sim::disturbance::Disturbances::add)",
         params: &[
             choice("kind", &["step", "impulse"], "disturbance profile"),
             num(
@@ -483,7 +486,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "complementary-filter",
         doc: "the single-axis rig swinging under a motor square wave; its simulated noisy, biased \
               IMU fused by the complementary filter with α, against the truth, gyro only and \
-              accelerometer only (estimator::complementary::ComplementaryFilter::update)",
+              accelerometer only (flight::estimator::complementary::ComplementaryFilter::update)",
         params: &[
             num("alpha", 0.0, 0.999, "1", 0.98, "blend factor α"),
             num("bias", 0.0, 0.05, "rad/s", 0.002, "gyro bias"),
@@ -502,7 +505,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "square-wave-id",
         doc: "the firmware's 1 s square wave on motors 3 and 1 of the single-axis rig → \
               identified model (least squares on the recorded run) against the rig's truth \
-              (sysid::identify_second_order)",
+              (analysis::sysid::identify_second_order)",
         params: &[
             num(
                 "amplitude",
@@ -539,7 +542,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "connection-check",
         doc: "the hovering vehicle loses its link: the supervisor's heartbeat timeout cuts the \
-              motors, and the vehicle falls (supervisor::Supervisor::update)",
+              motors, and the vehicle falls (flight::supervisor::Supervisor::update)",
         params: &[
             num("link_loss", 0.5, 4.0, "s", 2.0, "time the heartbeats stop"),
             num("timeout", 0.2, 2.0, "s", 1.0, "heartbeat timeout"),
@@ -732,8 +735,8 @@ fn max_abs(m: &Matrix3<f64>) -> f64 {
 fn rotation_matrix(i: &WidgetInputs) -> Result<WidgetView, String> {
     let e = euler_from(i, "phi", "theta", Some("psi"))?;
     let t = EulerTrig::new(&e);
-    let corrected = newton_euler::world_from_body_eq1(&t);
-    let printed = newton_euler::world_from_body_eq1_printed(&t);
+    let corrected = rotation::world_from_body_eq1(&t);
+    let printed = rotation::world_from_body_eq1_printed(&t);
     // The two entries the paper prints wrong: (1,3) and (2,2).
     let wrong: Vec<bool> = (0..9).map(|k| k == 2 || k == 4).collect();
     let mut items = vec![ViewItem::Scene3d {
@@ -908,7 +911,7 @@ fn rotor_torques(i: &WidgetInputs) -> Result<WidgetView, String> {
         .map(|(idx, (m, wi))| Marker2d {
             label: format!("motor {}: {wi:.0} rad/s", idx + 1),
             at: m.position_m,
-            ccw: Some(m.spin == quadlab_core::params::Spin::Ccw),
+            ccw: Some(m.spin == quadlab_core::model::params::Spin::Ccw),
         })
         .collect();
     let items = vec![
@@ -984,7 +987,7 @@ fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, String> {
     let duration = i.number("duration")?;
     let mut s0 = hover_state(&p, Vector3::zeros());
     s0.euler = e;
-    let r = newton_euler::world_from_body_eq1(&EulerTrig::new(&e));
+    let r = rotation::world_from_body_eq1(&EulerTrig::new(&e));
     let thrust_body = newton_euler::thrust_in_body_eq3(p.thrust_coefficient(), &s0.rotor_speeds);
     let thrust_world = r * thrust_body;
     let a0 = newton_euler::acceleration_in_world_eq10(
@@ -1121,10 +1124,10 @@ fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
     let e = euler_from(i, "phi", "theta", None)?;
     let w = Vector3::new(i.number("p")?, i.number("q")?, i.number("r")?).map(f64::to_radians);
     let t = EulerTrig::new(&e);
-    let corrected = newton_euler::euler_rates_from_body_rates(&t, &w).map_err(|e| e.to_string())?;
-    let printed = newton_euler::euler_rates_eq24_printed(&t, &w);
-    let w_matrix = newton_euler::body_rates_from_euler_rates_matrix(&t);
-    let w_printed = newton_euler::body_rates_from_euler_rates_matrix_eq14_printed(&t);
+    let corrected = euler_rates::euler_rates_from_body_rates(&t, &w).map_err(|e| e.to_string())?;
+    let printed = euler_rates::euler_rates_eq24_printed(&t, &w);
+    let w_matrix = euler_rates::body_rates_from_euler_rates_matrix(&t);
+    let w_printed = euler_rates::body_rates_from_euler_rates_matrix_eq14_printed(&t);
     let sign_entry: Vec<bool> = (0..9).map(|k| k == 2).collect();
     let back = w_matrix * corrected;
     let back_printed = w_matrix * printed;
@@ -1133,10 +1136,10 @@ fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
     let mut psi_dot_printed = Vec::new();
     for th in &thetas {
         let tt = EulerTrig::new(&Vector3::new(e.x, th.to_radians(), 0.0));
-        let c = newton_euler::euler_rates_from_body_rates(&tt, &w).map_err(|e| e.to_string())?;
+        let c = euler_rates::euler_rates_from_body_rates(&tt, &w).map_err(|e| e.to_string())?;
         psi_dot.push(c.z.to_degrees());
         psi_dot_printed.push(
-            newton_euler::euler_rates_eq24_printed(&tt, &w)
+            euler_rates::euler_rates_eq24_printed(&tt, &w)
                 .z
                 .to_degrees(),
         );
@@ -1147,11 +1150,7 @@ fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, String> {
         ViewItem::Scene3d {
             label: "the vehicle at this roll and pitch".into(),
             euler_rad: [e.x, e.y, e.z],
-            frames: vec![frame(
-                "body",
-                &newton_euler::world_from_body_eq1(&t),
-                [0.0; 3],
-            )],
+            frames: vec![frame("body", &rotation::world_from_body_eq1(&t), [0.0; 3])],
         },
         value("φ̇ corrected (W⁻¹ ω)", cd.x, "deg/s"),
         value("θ̇ corrected", cd.y, "deg/s"),
@@ -1229,10 +1228,10 @@ fn dh_chain(i: &WidgetInputs) -> Result<WidgetView, String> {
     let chain = frames.base_from_tool().rotation.into_inner();
     let zyz = dh::table1_rotation_eq15(&q);
     let printed = dh::table1_rotation_eq15_printed(&q);
-    let literal = newton_euler::world_from_body_eq1(&EulerTrig::new(&Vector3::new(q.y, q.x, q.z)));
+    let literal = rotation::world_from_body_eq1(&EulerTrig::new(&Vector3::new(q.y, q.x, q.z)));
     let zyx = dh::zyx_equivalent_of_table1(&q);
-    let via_zyx = newton_euler::world_from_body_eq1(&EulerTrig::new(&zyx))
-        * ry(-core::f64::consts::FRAC_PI_2);
+    let via_zyx =
+        rotation::world_from_body_eq1(&EulerTrig::new(&zyx)) * ry(-core::f64::consts::FRAC_PI_2);
     let differs = |m: &Matrix3<f64>| -> Vec<bool> {
         row_major(&(m - chain))
             .iter()
@@ -1328,7 +1327,7 @@ fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, String> {
     let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
     s0.velocity = Vector3::new(0.0, 0.0, vz);
     s0.body_rates =
-        newton_euler::body_rates_from_euler_rates(&s0.euler, &Vector3::new(roll_rate, 0.0, 0.0));
+        euler_rates::body_rates_from_euler_rates(&s0.euler, &Vector3::new(roll_rate, 0.0, 0.0));
     let dt = 1e-3;
     let mut sim = Simulator::new(ModelKind::Lagrange.build(p), Integrator::Rk4, dt, &s0)
         .map_err(|e| e.to_string())?;
@@ -1519,7 +1518,7 @@ fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, String> {
     let duration = i.number("duration")?;
     let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
     s0.euler = Vector3::new(0.1, -0.2, 0.3);
-    s0.body_rates = newton_euler::body_rates_from_euler_rates(&s0.euler, &eta_dot0);
+    s0.body_rates = euler_rates::body_rates_from_euler_rates(&s0.euler, &eta_dot0);
     let printed_model = lagrange::LagrangePrinted { params: p };
     let (mm, l) = (printed_model.motor_mass_kg(), p.arm_length_m());
     let inertia = p.inertia_kg_m2();
@@ -1859,7 +1858,7 @@ fn mixer(i: &WidgetInputs) -> Result<WidgetView, String> {
     let layout = i.choice("layout")?;
     let p = layout_params(layout)?;
     let mix = Mixer::new(&p, ThrustCurve::example()).map_err(|e| e.to_string())?;
-    let control = quadlab_core::stabilizer::Control {
+    let control = quadlab_core::flight::types::Control {
         thrust_n: i.number("thrust")?,
         torque_in_body_n_m: Vector3::new(
             i.number("tau_x")?,
@@ -1916,7 +1915,7 @@ fn mixer(i: &WidgetInputs) -> Result<WidgetView, String> {
             .map(|(k, (m, u))| Marker2d {
                 label: format!("motor {}: {u:.1} %", k + 1),
                 at: m.position_m,
-                ccw: Some(m.spin == quadlab_core::params::Spin::Ccw),
+                ccw: Some(m.spin == quadlab_core::model::params::Spin::Ccw),
             })
             .collect(),
     });
@@ -2236,7 +2235,7 @@ fn rig_run(
         },
         ..ClosedLoopConfig::default()
     };
-    let speed = quadlab_core::actuator::rotor_speed_for_thrust_eq2(
+    let speed = quadlab_core::model::actuator::rotor_speed_for_thrust_eq2(
         params.thrust_coefficient(),
         curve.thrust_n(base),
     );
@@ -2339,7 +2338,7 @@ fn rig_record(
         amplitude_pct,
         rig,
         ImuConfig::default(),
-        quadlab_core::estimator::complementary::DEFAULT_ALPHA,
+        quadlab_core::flight::estimator::complementary::DEFAULT_ALPHA,
     )?;
     let (mut t, mut u, mut y) = (vec![], vec![], vec![]);
     if let Some(why) = fly(sim, duration_s, |s| {
@@ -2525,7 +2524,7 @@ fn connection_check(i: &WidgetInputs) -> Result<WidgetView, String> {
 macro_rules! core_functions {
     ($( $first:ident $(:: $rest:ident)* ),* $(,)?) => {
         /// The core functions a lesson's `code` key may name, as paths under
-        /// `quadlab_core` (e.g. `newton_euler::world_from_body_eq1`). The
+        /// `quadlab_core` (e.g. `kinematics::rotation::world_from_body_eq1`). The
         /// compiler resolves every one, so a listed name provably exists.
         pub const CORE_FUNCTIONS: &[&str] = &[
             $( concat!(stringify!($first) $(, "::", stringify!($rest))*) ),*
@@ -2537,86 +2536,86 @@ macro_rules! core_functions {
 }
 
 core_functions!(
-    newton_euler::EulerTrig::new,
-    newton_euler::world_from_body_eq1,
-    newton_euler::world_from_body_eq1_printed,
-    newton_euler::rotor_thrust_eq2,
-    newton_euler::thrust_in_body_eq3,
-    newton_euler::thrust_in_body_dh_text_printed,
-    newton_euler::linear_drag_in_world_eq4,
-    newton_euler::yaw_torque_eq5_printed,
-    newton_euler::yaw_torque_eq6,
-    newton_euler::pitch_torque_eq7,
-    newton_euler::roll_torque_eq8_printed,
-    newton_euler::torque_in_body_eq9_printed,
-    newton_euler::torque_in_body,
-    newton_euler::acceleration_in_world_eq10,
-    newton_euler::body_rates_derivative_eq13,
-    newton_euler::body_rates_from_euler_rates_matrix_eq14_printed,
-    newton_euler::body_rates_from_euler_rates_matrix,
-    newton_euler::body_rates_from_euler_rates_eq14_printed,
-    newton_euler::body_rates_from_euler_rates,
-    newton_euler::euler_rates_eq24_printed,
-    newton_euler::euler_rates_from_body_rates,
-    newton_euler::Wrench::from_rotor_speeds,
-    newton_euler::Wrench::from_rotor_speeds_printed,
-    newton_euler::NewtonEuler::new,
-    params::VehicleParams::new,
-    params::VehicleParams::thrust_coefficient,
-    params::VehicleParams::linear_drag,
-    params::VehicleParams::mixer,
-    params::VehicleParams::rotor_speeds_for,
-    params::VehicleParams::hover_rotor_speeds,
-    params::VehicleParams::hover_rotor_speed_rad_s,
-    params::VehicleSpec::with_default_values,
-    params::MotorLayout::preset,
-    dh::DhTable::paper_table1,
-    dh::DhTable::forward_kinematics,
-    dh::link_transform,
-    dh::table1_rotation_eq15_printed,
-    dh::table1_rotation_eq15_as_products,
-    dh::table1_rotation_eq15,
-    dh::zyx_equivalent_of_table1,
-    dh::table1_joints_for_zyx,
-    lagrange::mass_matrix_eq22_printed,
-    lagrange::coriolis_matrix_eq23_printed,
-    lagrange::mass_matrix,
-    lagrange::mass_matrix_partials,
-    lagrange::coriolis_matrix,
-    lagrange::generalized_torque,
-    lagrange::kinetic_energy,
+    kinematics::rotation::EulerTrig::new,
+    kinematics::rotation::world_from_body_eq1,
+    kinematics::rotation::world_from_body_eq1_printed,
+    model::newton_euler::rotor_thrust_eq2,
+    model::newton_euler::thrust_in_body_eq3,
+    model::newton_euler::thrust_in_body_dh_text_printed,
+    model::newton_euler::linear_drag_in_world_eq4,
+    model::newton_euler::yaw_torque_eq5_printed,
+    model::newton_euler::yaw_torque_eq6,
+    model::newton_euler::pitch_torque_eq7,
+    model::newton_euler::roll_torque_eq8_printed,
+    model::newton_euler::torque_in_body_eq9_printed,
+    model::newton_euler::torque_in_body,
+    model::newton_euler::acceleration_in_world_eq10,
+    model::newton_euler::body_rates_derivative_eq13,
+    kinematics::euler_rates::body_rates_from_euler_rates_matrix_eq14_printed,
+    kinematics::euler_rates::body_rates_from_euler_rates_matrix,
+    kinematics::euler_rates::body_rates_from_euler_rates_eq14_printed,
+    kinematics::euler_rates::body_rates_from_euler_rates,
+    kinematics::euler_rates::euler_rates_eq24_printed,
+    kinematics::euler_rates::euler_rates_from_body_rates,
+    model::newton_euler::Wrench::from_rotor_speeds,
+    model::newton_euler::Wrench::from_rotor_speeds_printed,
+    model::newton_euler::NewtonEuler::new,
+    model::params::VehicleParams::new,
+    model::params::VehicleParams::thrust_coefficient,
+    model::params::VehicleParams::linear_drag,
+    model::params::VehicleParams::mixer,
+    model::params::VehicleParams::rotor_speeds_for,
+    model::params::VehicleParams::hover_rotor_speeds,
+    model::params::VehicleParams::hover_rotor_speed_rad_s,
+    model::params::VehicleSpec::with_default_values,
+    model::params::MotorLayout::preset,
+    kinematics::dh::DhTable::paper_table1,
+    kinematics::dh::DhTable::forward_kinematics,
+    kinematics::dh::link_transform,
+    kinematics::dh::table1_rotation_eq15_printed,
+    kinematics::dh::table1_rotation_eq15_as_products,
+    kinematics::dh::table1_rotation_eq15,
+    kinematics::dh::zyx_equivalent_of_table1,
+    kinematics::dh::table1_joints_for_zyx,
+    model::lagrange::mass_matrix_eq22_printed,
+    model::lagrange::coriolis_matrix_eq23_printed,
+    model::lagrange::mass_matrix,
+    model::lagrange::mass_matrix_partials,
+    model::lagrange::coriolis_matrix,
+    model::lagrange::generalized_torque,
+    model::lagrange::kinetic_energy,
     sim::Simulator::new,
     sim::Simulator::step,
     sim::hover_state,
-    actuator::ThrustCurve::fit_csv,
-    actuator::ThrustCurve::thrust_n,
-    actuator::ThrustCurve::command_for_thrust,
-    actuator::rotor_speed_for_thrust_eq2,
-    actuator::Motors::set_commands,
-    mixer::Mixer::new,
-    mixer::Mixer::mix,
-    controller::pid::Pid::update,
-    controller::Controller::update,
-    autotune::tune_axis,
-    autotune::tune_axes,
-    autotune::predicted_step,
-    metrics::StepMetricsBuilder::push,
-    closed_loop::ClosedLoop::new,
-    closed_loop::ClosedLoop::step,
-    disturbance::Disturbances::add,
-    disturbance::Disturbances::at,
-    estimator::complementary::ComplementaryFilter::update,
-    estimator::complementary::ComplementaryFilter::tilt_from_accel,
-    estimator::complementary::time_constant_from_alpha,
-    estimator::complementary::alpha_from_time_constant,
-    sensors::imu::Imu::sample,
-    commander::SquareWave::sign,
-    sysid::identify_first_order,
-    sysid::identify_second_order,
-    sysid::Identified::nrmse,
-    rig::RigParams::gravity_stiffness_n_m,
-    supervisor::Supervisor::update,
-    stabilizer::Stabilizer::step,
+    model::actuator::ThrustCurve::fit_csv,
+    model::actuator::ThrustCurve::thrust_n,
+    model::actuator::ThrustCurve::command_for_thrust,
+    model::actuator::rotor_speed_for_thrust_eq2,
+    model::actuator::Motors::set_commands,
+    flight::mixer::Mixer::new,
+    flight::mixer::Mixer::mix,
+    flight::controller::pid::Pid::update,
+    flight::controller::Controller::update,
+    analysis::autotune::tune_axis,
+    analysis::autotune::tune_axes,
+    analysis::autotune::predicted_step,
+    analysis::metrics::StepMetricsBuilder::push,
+    sim::closed_loop::ClosedLoop::new,
+    sim::closed_loop::ClosedLoop::step,
+    sim::disturbance::Disturbances::add,
+    sim::disturbance::Disturbances::at,
+    flight::estimator::complementary::ComplementaryFilter::update,
+    flight::estimator::complementary::ComplementaryFilter::tilt_from_accel,
+    flight::estimator::complementary::time_constant_from_alpha,
+    flight::estimator::complementary::alpha_from_time_constant,
+    sim::sensors::imu::Imu::sample,
+    flight::commander::SquareWave::sign,
+    analysis::sysid::identify_first_order,
+    analysis::sysid::identify_second_order,
+    analysis::sysid::Identified::nrmse,
+    model::rig::RigParams::gravity_stiffness_n_m,
+    flight::supervisor::Supervisor::update,
+    flight::stabilizer::Stabilizer::step,
 );
 
 /// A named quantity: an exercise input or output.
@@ -2775,29 +2774,25 @@ fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, String> 
 /// Every exercise function.
 pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
     ExerciseFn {
-        name: "newton_euler::world_from_body_eq1",
+        name: "kinematics::rotation::world_from_body_eq1",
         doc: "entries of the corrected eq. (1), its determinant, and max |RᵀR − I|",
         inputs: ANGLES,
         outputs: MATRIX_OUT,
-        eval: |x| {
-            Ok(matrix_outputs(&newton_euler::world_from_body_eq1(&trig(
-                x,
-            )?)))
-        },
+        eval: |x| Ok(matrix_outputs(&rotation::world_from_body_eq1(&trig(x)?))),
     },
     ExerciseFn {
-        name: "newton_euler::world_from_body_eq1_printed",
+        name: "kinematics::rotation::world_from_body_eq1_printed",
         doc: "entries of eq. (1) as printed, its determinant, and max |RᵀR − I|",
         inputs: ANGLES,
         outputs: MATRIX_OUT,
         eval: |x| {
-            Ok(matrix_outputs(&newton_euler::world_from_body_eq1_printed(
+            Ok(matrix_outputs(&rotation::world_from_body_eq1_printed(
                 &trig(x)?,
             )))
         },
     },
     ExerciseFn {
-        name: "newton_euler::rotor_thrust_eq2",
+        name: "model::newton_euler::rotor_thrust_eq2",
         doc: "thrust of one rotor, T = k ω²",
         inputs: &[q("k", "N s²"), q("omega", "rad/s")],
         outputs: &[q("thrust", "N")],
@@ -2807,7 +2802,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::thrust_in_body_eq3",
+        name: "model::newton_euler::thrust_in_body_eq3",
         doc: "total thrust k Σ ωᵢ² along body +z, eq. (3)",
         inputs: &[
             q("k", "N s²"),
@@ -2825,7 +2820,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::linear_drag_in_world_eq4",
+        name: "model::newton_euler::linear_drag_in_world_eq4",
         doc: "linear drag force −k_d v, eq. (4)",
         inputs: &[
             q("kd", "kg/s"),
@@ -2843,7 +2838,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "params::VehicleParams::hover_rotor_speed_rad_s",
+        name: "model::params::VehicleParams::hover_rotor_speed_rad_s",
         doc: "hover rotor speed √(m g / 4k) of the default vehicle with this m, g and k",
         inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("k", "N s²")],
         outputs: &[q("omega", "rad/s")],
@@ -2860,7 +2855,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::torque_in_body",
+        name: "model::newton_euler::torque_in_body",
         doc: "body torque Σ rᵢ × Fᵢ + reaction torques of the default vehicle with layout \
               1 (paper-eq9), 2 (plus) or 3 (x)",
         inputs: LAYOUT_OMEGAS,
@@ -2875,7 +2870,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::torque_in_body_eq9_printed",
+        name: "model::newton_euler::torque_in_body_eq9_printed",
         doc: "body torque of eq. (9) as printed, with the default L, k and b",
         inputs: OMEGAS,
         outputs: TORQUE_OUT,
@@ -2891,7 +2886,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::acceleration_in_world_eq10",
+        name: "model::newton_euler::acceleration_in_world_eq10",
         doc: "acceleration of eq. (10) at rest (no drag) for a total thrust along body +z",
         inputs: &[
             q("mass", "kg"),
@@ -2907,7 +2902,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 if mass.is_nan() || *mass <= 0.0 {
                     return Err("mass must be > 0".into());
                 }
-                let r = newton_euler::world_from_body_eq1(&trig(angles)?);
+                let r = rotation::world_from_body_eq1(&trig(angles)?);
                 let a = newton_euler::acceleration_in_world_eq10(
                     *mass,
                     *gravity,
@@ -2921,7 +2916,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::body_rates_derivative_eq13",
+        name: "model::newton_euler::body_rates_derivative_eq13",
         doc: "ω̇ = I⁻¹(τ − ω × Iω), eq. (13)",
         inputs: &[
             q("ixx", "kg m²"),
@@ -2955,13 +2950,13 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::euler_rates_from_body_rates",
+        name: "kinematics::euler_rates::euler_rates_from_body_rates",
         doc: "Euler-angle rates η̇ = W⁻¹ ω, eq. (24) corrected",
         inputs: BODY_RATES_IN,
         outputs: EULER_RATES_OUT,
         eval: |x| match x {
             [angles @ .., p, qq, r] if angles.len() == 3 => {
-                let d = newton_euler::euler_rates_from_body_rates(
+                let d = euler_rates::euler_rates_from_body_rates(
                     &trig(angles)?,
                     &Vector3::new(*p, *qq, *r),
                 )
@@ -2972,13 +2967,13 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::euler_rates_eq24_printed",
+        name: "kinematics::euler_rates::euler_rates_eq24_printed",
         doc: "Euler-angle rates as eq. (24) prints them, η̇ = W ω",
         inputs: BODY_RATES_IN,
         outputs: EULER_RATES_OUT,
         eval: |x| match x {
             [angles @ .., p, qq, r] if angles.len() == 3 => {
-                let d = newton_euler::euler_rates_eq24_printed(
+                let d = euler_rates::euler_rates_eq24_printed(
                     &trig(angles)?,
                     &Vector3::new(*p, *qq, *r),
                 );
@@ -2988,14 +2983,14 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "dh::table1_rotation_eq15",
+        name: "kinematics::dh::table1_rotation_eq15",
         doc: "entries of the rotation Table 1 computes, Rz(q1) Ry(q2) Rz(q3) (eq. 15 corrected)",
         inputs: JOINTS,
         outputs: MATRIX_OUT,
         eval: |x| Ok(matrix_outputs(&dh::table1_rotation_eq15(&joints(x)?))),
     },
     ExerciseFn {
-        name: "dh::table1_rotation_eq15_printed",
+        name: "kinematics::dh::table1_rotation_eq15_printed",
         doc: "entries of eq. (15) as printed (sums where products belong)",
         inputs: JOINTS,
         outputs: MATRIX_OUT,
@@ -3006,7 +3001,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "dh::zyx_equivalent_of_table1",
+        name: "kinematics::dh::zyx_equivalent_of_table1",
         doc: "the ZYX angles with R_chain = R_zyx(φ, θ, ψ) · Ry(−90°)",
         inputs: JOINTS,
         outputs: &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")],
@@ -3016,7 +3011,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::kinetic_energy",
+        name: "model::lagrange::kinetic_energy",
         doc: "rotational kinetic energy ½ η̇ᵀ M η̇ with the derived M = Wᵀ I W",
         inputs: &[
             q("ixx", "kg m²"),
@@ -3043,7 +3038,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::mass_matrix",
+        name: "model::lagrange::mass_matrix",
         doc: "entries of the derived M(η) = Wᵀ I W, its determinant, max |M − Mᵀ| and the \
               smallest eigenvalue of its symmetric part",
         inputs: &[
@@ -3067,7 +3062,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::mass_matrix_eq22_printed",
+        name: "model::lagrange::mass_matrix_eq22_printed",
         doc: "the same for M of eq. (22) as printed, point motors of mass motor_mass at arm_length",
         inputs: &[
             q("motor_mass", "kg"),
@@ -3126,7 +3121,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "actuator::ThrustCurve::fit_csv",
+        name: "model::actuator::ThrustCurve::fit_csv",
         doc: "least-squares Throttle2AV fit of the six points (0, 20, …, 100 %) with this degree: \
               coefficients c0…c4 of x = u/100 (0 above the degree), R², RMS and largest residual",
         inputs: THRUST_POINTS_IN,
@@ -3160,7 +3155,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "actuator::ThrustCurve::command_for_thrust",
+        name: "model::actuator::ThrustCurve::command_for_thrust",
         doc: "the command that gives this thrust on the shipped example curve",
         inputs: &[q("thrust", "N")],
         outputs: &[q("command", "%")],
@@ -3170,7 +3165,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "mixer::Mixer::mix",
+        name: "flight::mixer::Mixer::mix",
         doc: "motor commands for a thrust and torque request, default vehicle with layout \
               1 (paper-eq9), 2 (plus) or 3 (x) and the example thrust curve",
         inputs: &[
@@ -3191,7 +3186,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             [layout, thrust, tx, ty, tz] => {
                 let p = layout_from_code(*layout)?;
                 let mix = Mixer::new(&p, ThrustCurve::example()).map_err(|e| e.to_string())?;
-                let c = mix.mix(&quadlab_core::stabilizer::Control {
+                let c = mix.mix(&quadlab_core::flight::types::Control {
                     thrust_n: *thrust,
                     torque_in_body_n_m: Vector3::new(*tx, *ty, *tz),
                 });
@@ -3203,7 +3198,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "autotune::tune_axis",
+        name: "analysis::autotune::tune_axis",
         doc: "auto-tune of the default vehicle's roll PID for a crossover and phase margin: \
               gains, achieved margins and the predicted overshoot",
         inputs: &[q("crossover", "rad/s"), q("phase_margin", "deg")],
@@ -3237,7 +3232,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "closed_loop::ClosedLoop::step",
+        name: "sim::closed_loop::ClosedLoop::step",
         doc: "a roll step at t = 0.5 s of the hovering default vehicle flown for 3 s with these \
               roll gains (other axes auto-tuned): overshoot, rise and settling time, final roll",
         inputs: &[
@@ -3271,7 +3266,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "disturbance::Disturbances::add",
+        name: "sim::disturbance::Disturbances::add",
         doc: "a roll-torque disturbance from t = 1 s (pulse of this length, or a step if 0) on \
               the hovering auto-tuned vehicle, with the roll Ki scaled by ki_scale: largest and \
               final roll over 4 s",
@@ -3297,7 +3292,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "estimator::complementary::time_constant_from_alpha",
+        name: "flight::estimator::complementary::time_constant_from_alpha",
         doc: "the complementary filter's time constant τ = α Δt / (1 − α)",
         inputs: &[q("alpha", "1"), q("dt", "s")],
         outputs: &[q("tau", "s")],
@@ -3310,7 +3305,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "estimator::complementary::alpha_from_time_constant",
+        name: "flight::estimator::complementary::alpha_from_time_constant",
         doc: "the blend factor α = τ / (τ + Δt) for a time constant",
         inputs: &[q("tau", "s"), q("dt", "s")],
         outputs: &[q("alpha", "1")],
@@ -3323,7 +3318,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "sysid::identify_second_order",
+        name: "analysis::sysid::identify_second_order",
         doc: "20 s of the rig's square-wave run (amplitude on motors 3 and 1, centre of mass \
               com_offset below the pivot, viscous friction), identified as a second-order \
               model of the estimated roll on the first 70 %",
@@ -3359,7 +3354,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "rig::RigParams::gravity_stiffness_n_m",
+        name: "model::rig::RigParams::gravity_stiffness_n_m",
         doc: "the rig's gravity stiffness m g d",
         inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("com_offset", "m")],
         outputs: &[q("stiffness", "N m/rad")],
@@ -3376,7 +3371,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "supervisor::Supervisor::update",
+        name: "flight::supervisor::Supervisor::update",
         doc: "the supervisor updated every 10 ms, armed at t = 0, heartbeats until link_loss: \
               the time it cuts the motors",
         inputs: &[q("link_loss", "s"), q("heartbeat_timeout", "s")],
@@ -3444,13 +3439,13 @@ mod tests {
 
     #[test]
     fn core_function_paths_are_written_without_spaces() {
-        assert!(CORE_FUNCTIONS.contains(&"newton_euler::world_from_body_eq1"));
+        assert!(CORE_FUNCTIONS.contains(&"kinematics::rotation::world_from_body_eq1"));
         assert!(CORE_FUNCTIONS.iter().all(|p| !p.contains(' ')));
     }
 
     #[test]
     fn printed_eq1_at_zero_angles_is_a_reflection() {
-        let f = exercise_fn("newton_euler::world_from_body_eq1_printed").unwrap();
+        let f = exercise_fn("kinematics::rotation::world_from_body_eq1_printed").unwrap();
         let out = (f.eval)(&[0.0, 0.0, 0.0]).unwrap();
         // Exact: every entry is a product of sin 0 = 0 and cos 0 = 1.
         assert_eq!(out[4], -1.0, "r22");
@@ -3464,7 +3459,7 @@ mod tests {
 
     #[test]
     fn hover_speed_of_the_default_vehicle() {
-        let f = exercise_fn("params::VehicleParams::hover_rotor_speed_rad_s").unwrap();
+        let f = exercise_fn("model::params::VehicleParams::hover_rotor_speed_rad_s").unwrap();
         let out = (f.eval)(&[0.468, 9.81, 2.98e-6]).unwrap();
         // √(0.468 · 9.81 / (4 · 2.98e-6)) = 620.62…; 0.01 rad/s is rounding.
         assert!((out[0] - 620.6).abs() < 0.05, "{}", out[0]);
@@ -3669,7 +3664,7 @@ mod tests {
         let eval = |name: &str, x: &[f64]| (exercise_fn(name).unwrap().eval)(x).unwrap();
         // Plus layout, motor 1 at (+L, 0) faster: τy = −L k (ω1² − ω3²).
         let tau = eval(
-            "newton_euler::torque_in_body",
+            "model::newton_euler::torque_in_body",
             &[2.0, 650.0, 600.0, 600.0, 600.0],
         );
         let expected = -0.225 * 2.98e-6 * (650.0_f64.powi(2) - 600.0_f64.powi(2));
@@ -3679,25 +3674,28 @@ mod tests {
         );
         // Complementary filter: α = 0.98 at 10 ms is τ = 0.49 s.
         let tau = eval(
-            "estimator::complementary::time_constant_from_alpha",
+            "flight::estimator::complementary::time_constant_from_alpha",
             &[0.98, 0.01],
         );
         assert!((tau[0] - 0.49).abs() < 1e-12);
         // Link lost at 2 s, timeout 1 s: last heartbeat at 1.99 s, cut at the
         // first 10 ms tick more than 1 s later.
-        let cut = eval("supervisor::Supervisor::update", &[2.0, 1.0]);
+        let cut = eval("flight::supervisor::Supervisor::update", &[2.0, 1.0]);
         assert!((cut[0] - 3.0).abs() < 0.0101, "{cut:?}");
         // Hover thrust m g / 4 = 1.148 N needs about half command on the example curve.
-        let u = eval("actuator::ThrustCurve::command_for_thrust", &[1.1478]);
+        let u = eval(
+            "model::actuator::ThrustCurve::command_for_thrust",
+            &[1.1478],
+        );
         assert!((45.0..60.0).contains(&u[0]), "{u:?}");
         // The printed M is not symmetric; the derived one is.
         let m = eval(
-            "lagrange::mass_matrix",
+            "model::lagrange::mass_matrix",
             &[4.856e-3, 4.856e-3, 8.801e-3, 20.0, 30.0, 40.0],
         );
         assert!(m[10] < 1e-15 && m[11] > 0.0, "{m:?}");
         let mp = eval(
-            "lagrange::mass_matrix_eq22_printed",
+            "model::lagrange::mass_matrix_eq22_printed",
             &[0.117, 0.225, 20.0, 30.0, 40.0],
         );
         assert!(mp[10] > 1e-3, "{mp:?}");

@@ -1049,14 +1049,14 @@ mod tests {
     #[test]
     fn exercises_become_forms_and_answers_come_from_the_core() {
         let r = render(
-            "```exercise\nfunction = \"newton_euler::rotor_thrust_eq2\"\ninputs = { k = 2e-6, omega = 500 }\n\
+            "```exercise\nfunction = \"model::newton_euler::rotor_thrust_eq2\"\ninputs = { k = 2e-6, omega = 500 }\n\
              answer = \"thrust\"\ntolerance = 0.01\nprompt = \"Thrust <now>\"\nhint = \"k ω²\"\n```\n",
         );
         assert!(r.diagnostics.is_empty(), "{:?}", r.diagnostics);
         assert!(r.html.contains("<form class=\"exercise\""), "{}", r.html);
         assert!(
             r.html
-                .contains("data-function=\"newton_euler::rotor_thrust_eq2\""),
+                .contains("data-function=\"model::newton_euler::rotor_thrust_eq2\""),
             "{}",
             r.html
         );

@@ -34,7 +34,7 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         .collect::<Vec<_>>()
         .join(", ");
     let unknown_fn = format!(
-        "04-exercises.md:11:12: unknown exercise function `newton_euler::no_such_function` (known: {known_fns})"
+        "04-exercises.md:11:12: unknown exercise function `model::newton_euler::no_such_function` (known: {known_fns})"
     );
     let known_widgets = registry::WIDGETS
         .iter()
@@ -53,7 +53,7 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         "02-math-and-links.md:5:18: unknown prerequisite lesson `no-such-lesson`",
         "02-math-and-links.md:6:14: equation 0 is outside 1–24",
         "02-math-and-links.md:6:20: equation 25 is outside 1–24",
-        "02-math-and-links.md:7:9: unknown core function `newton_euler::world_from_body_eq99`",
+        "02-math-and-links.md:7:9: unknown core function `model::newton_euler::world_from_body_eq99`",
         "02-math-and-links.md:10:33: bad LaTeX: Unknown command \"\\foo\".",
         "02-math-and-links.md:12:14: broken link: no lesson `nowhere`",
         "02-math-and-links.md:12:36: broken link: `eq:25` is not an equation 1–24",
@@ -64,8 +64,8 @@ fn broken_fixtures_give_exactly_these_diagnostics() {
         "03-missing-keys.md:1:1: missing front-matter key `summary`",
         unknown_fn.as_str(),
         "04-exercises.md:17:4: exercise is missing input `omega` [rad/s]",
-        "04-exercises.md:19:25: `newton_euler::rotor_thrust_eq2` takes no input `speed`",
-        "04-exercises.md:20:10: `newton_euler::rotor_thrust_eq2` has no output `power` (known: thrust)",
+        "04-exercises.md:19:25: `model::newton_euler::rotor_thrust_eq2` takes no input `speed`",
+        "04-exercises.md:20:10: `model::newton_euler::rotor_thrust_eq2` has no output `power` (known: thrust)",
         "04-exercises.md:21:13: tolerance must be a finite number > 0",
         "05-no-front-matter.md:1:1: missing front matter: the file must start with a `+++` line",
         "06-bad-values.md:4:9: front matter: invalid type: string \"first\", expected u32",

@@ -36,7 +36,7 @@ pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> 
     }
 }
 
-/// Time the core's auto-tune of all four axes (`flight_bench::
+/// Time the core's auto-tune of all four axes (`bench::flight::
 /// autotune_all_axes`, the `fig8-roll-step` vehicle) `runs` times and return
 /// the median wall time of one tune [ms].
 #[wasm_bindgen]
@@ -47,7 +47,7 @@ pub fn bench_autotune_ms(runs: u32) -> Result<f64, JsValue> {
     let mut times = Vec::new();
     for _ in 0..runs.max(1) {
         let t0 = perf.now();
-        let gains = quadlab_core::flight_bench::autotune_all_axes()
+        let gains = quadlab_core::bench::flight::autotune_all_axes()
             .map_err(|e| JsValue::from_str(&e.to_string()))?;
         times.push(perf.now() - t0);
         std::hint::black_box(gains);

@@ -15,7 +15,7 @@ use crate::render::{
 use crate::route::Route;
 use nalgebra::Vector3;
 use quadlab_core::State;
-use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
+use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehicleSpec};
 use std::cell::RefCell;
 use std::rc::Rc;
 use wasm_bindgen::JsCast;

@@ -6,7 +6,7 @@ use core::ops::Range;
 use glam::{Mat3, Mat4, Vec3};
 use nalgebra::{Matrix3, Vector3};
 use quadlab_core::State;
-use quadlab_core::state::N_MOTORS;
+use quadlab_core::model::state::N_MOTORS;
 use wgpu::util::DeviceExt;
 
 use super::camera::OrbitCamera;

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use quadlab_core::State;
-use quadlab_core::state::N_MOTORS;
+use quadlab_core::model::state::N_MOTORS;
 
 /// Spin direction of a rotor, seen from above (looking down the body −z axis).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,7 +9,7 @@ use crate::widget_format::{
     format_number, parse_number, position_of, slider_steps, value_at, with_unit,
 };
 use nalgebra::Vector3;
-use quadlab_core::newton_euler::{EulerTrig, world_from_body_eq1};
+use quadlab_core::kinematics::rotation::{EulerTrig, world_from_body_eq1};
 use quadlab_lab::lessons::registry::{self, ParamKind, Widget};
 use quadlab_lab::lessons::render::parse_pairs;
 use quadlab_lab::lessons::view::{Arrow2d, Frame3d, Marker2d, ParamValue, Series, ViewItem};

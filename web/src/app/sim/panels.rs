@@ -5,7 +5,7 @@
 
 use super::{Page, dom};
 use crate::simview::{fmt_unit, model_label};
-use quadlab_core::params::VehiclePreset;
+use quadlab_core::model::params::VehiclePreset;
 use quadlab_core::sim::ModelKind;
 use quadlab_lab::session::Session;
 use quadlab_lab::setup::{BUILTIN_SCENARIOS, CUSTOM, FIELDS, Field, Group, Kind, Setup};
@@ -307,7 +307,7 @@ pub fn show_tuning(doc: &Document, session: &Session) {
     if let Some(tr) = row(head, true) {
         let _ = table.append_child(&tr);
     }
-    type Metric = fn(&quadlab_core::autotune::AxisTune) -> String;
+    type Metric = fn(&quadlab_core::analysis::autotune::AxisTune) -> String;
     let rows: [(&str, Metric); 6] = [
         ("crossover [rad/s]", |t| {
             fmt_unit(t.crossover_rad_s, 2, "rad/s")

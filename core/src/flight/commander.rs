@@ -7,11 +7,9 @@
 //! system dynamics identification" (§III.B), either on a closed-loop axis
 //! reference or open loop on a motor pair. Fixed-size: no allocation.
 
-use nalgebra::Vector3;
-
-use crate::actuator::clamp_command;
-use crate::stabilizer::{FlightMode, Setpoint};
-use crate::state::N_MOTORS;
+use crate::flight::types::{FlightMode, Setpoint};
+use crate::model::actuator::clamp_command;
+use crate::model::state::N_MOTORS;
 
 /// Most step changes a reference holds.
 pub const MAX_STEPS: usize = 8;
@@ -207,17 +205,6 @@ impl Commander {
     /// The setpoint at `t_s` \[s\].
     pub fn setpoint(&self, t_s: f64) -> Setpoint {
         self.reference.setpoint(t_s)
-    }
-}
-
-impl Default for Setpoint {
-    /// Level, at 0 m, stabilized.
-    fn default() -> Self {
-        Setpoint {
-            euler_rad: Vector3::zeros(),
-            altitude_m: 0.0,
-            mode: FlightMode::Stabilize,
-        }
     }
 }
 

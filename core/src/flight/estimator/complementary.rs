@@ -20,9 +20,10 @@
 
 use nalgebra::Vector3;
 
+use crate::flight::types::{SensorData, StateEstimate};
+use crate::kinematics::euler_rates::euler_rates_from_body_rates;
+use crate::kinematics::rotation::{EulerTrig, world_from_body_eq1};
 use crate::math;
-use crate::newton_euler::{EulerTrig, euler_rates_from_body_rates};
-use crate::stabilizer::{SensorData, StateEstimate};
 
 /// Default blend factor α at 100 Hz.
 pub const DEFAULT_ALPHA: f64 = 0.98;
@@ -109,7 +110,7 @@ impl ComplementaryFilter {
         );
         // Vertical: world-frame acceleration from the specific force.
         let trig = EulerTrig::new(&self.euler);
-        let world_from_body = crate::newton_euler::world_from_body_eq1(&trig);
+        let world_from_body = world_from_body_eq1(&trig);
         let accel_up = (world_from_body * sensors.accel_m_s2).z - self.gravity_m_s2;
         self.altitude_m += self.vertical_velocity_m_s * dt_s + 0.5 * accel_up * dt_s * dt_s;
         self.vertical_velocity_m_s += accel_up * dt_s;
@@ -131,7 +132,7 @@ impl ComplementaryFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensors::imu::{Imu, ImuConfig};
+    use crate::sim::sensors::imu::{Imu, ImuConfig};
 
     /// A static tilt seen through a biased gyro: the filter converges to the
     /// true tilt, off by the predicted b τ.

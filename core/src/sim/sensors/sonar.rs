@@ -8,8 +8,8 @@
 //! it reports nothing.
 
 use crate::math;
-use crate::rng::Rng;
-use crate::sensors::quantize;
+use crate::sim::rng::Rng;
+use crate::sim::sensors::quantize;
 
 /// HC-SR04 settings.
 #[derive(Clone, Copy, Debug, PartialEq)]

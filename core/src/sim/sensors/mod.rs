@@ -2,7 +2,7 @@
 //! (STM32F3 Discovery, §III.A) carries an L3GD20 gyro and an LSM303DLHC
 //! accelerometer, sampled every 10 ms by Task 2, and an external HC-SR04
 //! ultrasonic range finder for height. Every random draw comes from an
-//! explicitly seeded [`crate::rng::Rng`].
+//! explicitly seeded [`crate::sim::rng::Rng`].
 
 pub mod imu;
 pub mod sonar;

@@ -2,6 +2,8 @@
 
 use nalgebra::{Rotation3, Vector3};
 
+use crate::kinematics::rotation;
+
 /// Number of rotors of the vehicle.
 pub const N_MOTORS: usize = 4;
 
@@ -51,9 +53,10 @@ impl State {
     }
 
     /// Rotation taking body-frame vectors into the earth frame, from the ZYX
-    /// Euler angles: `world_from_body = Rz(ψ) · Ry(θ) · Rx(φ)`.
+    /// Euler angles: `world_from_body = Rz(ψ) · Ry(θ) · Rx(φ)`, the corrected
+    /// eq. (1) of [`rotation::world_from_body_eq1`] (the same code path).
     pub fn world_from_body(&self) -> Rotation3<f64> {
-        Rotation3::from_euler_angles(self.euler.x, self.euler.y, self.euler.z)
+        rotation::world_from_body(&self.euler)
     }
 }
 

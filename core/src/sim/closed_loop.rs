@@ -15,22 +15,26 @@
 
 use nalgebra::Vector3;
 
-use crate::actuator::{Motors, ThrustCurve};
-use crate::commander::Reference;
-use crate::controller::ControllerConfig;
-use crate::disturbance::Disturbances;
-use crate::estimator::Estimator;
-use crate::integrate::Integrator;
-use crate::mixer::MixerError;
-use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench, linear_drag_in_world_eq4};
-use crate::params::VehicleParams;
-use crate::rig::RigModel;
-use crate::sensors::imu::{Imu, ImuConfig};
-use crate::sensors::sonar::{Sonar, SonarConfig};
+use crate::flight::commander::Reference;
+use crate::flight::controller::ControllerConfig;
+use crate::flight::estimator::Estimator;
+use crate::flight::mixer::MixerError;
+use crate::flight::stabilizer::{Stabilizer, StabilizerConfig};
+use crate::flight::supervisor::LinkEvents;
+use crate::flight::types::{SensorData, StateEstimate};
+use crate::kinematics::rotation;
+use crate::model::actuator::{Motors, ThrustCurve};
+use crate::model::newton_euler::{
+    Dynamics, ModelError, StateVector, Wrench, linear_drag_in_world_eq4,
+};
+use crate::model::params::VehicleParams;
+use crate::model::rig::RigModel;
+use crate::model::state::{N_MOTORS, State};
+use crate::sim::disturbance::Disturbances;
+use crate::sim::integrate::Integrator;
+use crate::sim::sensors::imu::{Imu, ImuConfig};
+use crate::sim::sensors::sonar::{Sonar, SonarConfig};
 use crate::sim::{DIVERGENCE_LIMIT, MAX_ABS_PITCH_RAD, Model};
-use crate::stabilizer::{SensorData, Stabilizer, StabilizerConfig, StateEstimate};
-use crate::state::{N_MOTORS, State};
-use crate::supervisor::LinkEvents;
 
 /// What is being flown.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -163,7 +167,7 @@ pub enum ClosedLoopError {
     },
 }
 
-const NAMES: [&str; 12] = crate::state::VARIABLE_NAMES;
+const NAMES: [&str; 12] = crate::model::state::VARIABLE_NAMES;
 
 /// A closed-loop run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -330,10 +334,9 @@ impl ClosedLoop {
         if let Plant::Free(_) = self.plant
             && *force_in_world != Vector3::zeros()
         {
-            let body_from_world =
-                nalgebra::Rotation3::from_euler_angles(state_euler.x, state_euler.y, state_euler.z)
-                    .inverse();
-            w.thrust_in_body += body_from_world * force_in_world;
+            let body_from_world = rotation::world_from_body(state_euler).inverse();
+            let disturbance_in_body = body_from_world * force_in_world;
+            w.force_in_body += disturbance_in_body;
         }
         w.torque_in_body += torque_in_body;
         w
@@ -348,7 +351,7 @@ impl ClosedLoop {
             Plant::Free(_) => {
                 let drag_in_world =
                     linear_drag_in_world_eq4(self.params.linear_drag(), &state.velocity);
-                (wrench.thrust_in_body + body_from_world * drag_in_world) / self.params.mass_kg()
+                (wrench.force_in_body + body_from_world * drag_in_world) / self.params.mass_kg()
             }
         };
         let truth = StateEstimate {
@@ -459,15 +462,16 @@ impl ClosedLoop {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::autotune::{AxisTune, TuneSetup, TuneSpec, tune_axes};
-    use crate::commander::{Axis, ReferenceStep};
-    use crate::controller::AttitudeMode;
-    use crate::disturbance::{Disturbance, Profile};
-    use crate::estimator::complementary::ComplementaryFilter;
-    use crate::metrics::{StepMetrics, StepMetricsBuilder};
+    use crate::analysis::autotune::{AxisTune, TuneSetup, TuneSpec, tune_axes};
+    use crate::analysis::metrics::{StepMetrics, StepMetricsBuilder};
+    use crate::flight::commander::{Axis, ReferenceStep};
+    use crate::flight::controller::AttitudeMode;
+    use crate::flight::estimator::complementary::ComplementaryFilter;
+    use crate::flight::stabilizer::default_controller_config;
+    use crate::flight::supervisor::{FailsafeReason, SupervisorConfig, SupervisorState};
+    use crate::flight::types::{FlightMode, Setpoint};
+    use crate::sim::disturbance::{Disturbance, Profile};
     use crate::sim::{ModelKind, hover_state};
-    use crate::stabilizer::{FlightMode, Setpoint, default_controller_config};
-    use crate::supervisor::{FailsafeReason, SupervisorConfig, SupervisorState};
 
     fn tuned(mode: AttitudeMode) -> (ControllerConfig, [Option<AxisTune>; 4]) {
         let params = VehicleParams::default();
@@ -819,7 +823,7 @@ mod tests {
         let params = VehicleParams::default();
         let rig = RigModel {
             vehicle: params,
-            rig: crate::rig::RigParams::for_vehicle(&params),
+            rig: crate::model::rig::RigParams::for_vehicle(&params),
         };
         let (cfg, _) = tuned(AttitudeMode::Angle);
         let mut prev: Option<(f64, f64)> = None;
@@ -863,12 +867,17 @@ mod tests {
     fn rig_square_wave(
         com_offset_m: f64,
         amplitude_pct: f64,
-    ) -> ([f64; 2000], [f64; 2000], [f64; 2000], crate::rig::RigParams) {
-        use crate::commander::{SquareTarget, SquareWave};
+    ) -> (
+        [f64; 2000],
+        [f64; 2000],
+        [f64; 2000],
+        crate::model::rig::RigParams,
+    ) {
+        use crate::flight::commander::{SquareTarget, SquareWave};
         let params = VehicleParams::default();
-        let rig = crate::rig::RigParams {
+        let rig = crate::model::rig::RigParams {
             com_offset_m,
-            ..crate::rig::RigParams::for_vehicle(&params)
+            ..crate::model::rig::RigParams::for_vehicle(&params)
         };
         let plant = Plant::Rig(RigModel {
             vehicle: params,
@@ -929,7 +938,7 @@ mod tests {
     /// simulated truth; the NRMSE on the held-out last 6 s is reported.
     #[test]
     fn square_wave_identification_recovers_the_rig() {
-        use crate::sysid::{Identified, identify_first_order, identify_second_order};
+        use crate::analysis::sysid::{Identified, identify_first_order, identify_second_order};
         let (u, phi, _, rig) = rig_square_wave(0.1, 1.0);
         let fit_n = 1400;
         let Ok(m) = identify_second_order(&u[..fit_n], &phi[..fit_n], 0.01) else {
@@ -1014,9 +1023,9 @@ mod tests {
     #[test]
     fn rig_roll_is_tuned_to_its_targets() {
         let params = VehicleParams::default();
-        let rig = crate::rig::RigParams {
+        let rig = crate::model::rig::RigParams {
             com_offset_m: 0.02,
-            ..crate::rig::RigParams::for_vehicle(&params)
+            ..crate::model::rig::RigParams::for_vehicle(&params)
         };
         let plant = Plant::Rig(RigModel {
             vehicle: params,
@@ -1032,7 +1041,7 @@ mod tests {
             panic!()
         };
         let spec = TuneSpec::default_for(Axis::Roll);
-        let Ok((t, _)) = crate::autotune::tune_axis(&setup, Axis::Roll, &spec) else {
+        let Ok((t, _)) = crate::analysis::autotune::tune_axis(&setup, Axis::Roll, &spec) else {
             panic!()
         };
         assert!(
@@ -1044,8 +1053,11 @@ mod tests {
             "{t:?}"
         );
         // Pitch has no dynamics on the rig: a clear error, not a NaN gain.
-        let pitch =
-            crate::autotune::tune_axis(&setup, Axis::Pitch, &TuneSpec::default_for(Axis::Pitch));
+        let pitch = crate::analysis::autotune::tune_axis(
+            &setup,
+            Axis::Pitch,
+            &TuneSpec::default_for(Axis::Pitch),
+        );
         assert!(pitch.is_err(), "{pitch:?}");
     }
 

@@ -8,7 +8,7 @@
 use nalgebra::{Matrix4, Vector3, Vector4};
 
 use crate::math;
-use crate::state::N_MOTORS;
+use crate::model::state::N_MOTORS;
 
 /// Direction a rotor spins, seen from above (looking down the body −z axis).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

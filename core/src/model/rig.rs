@@ -14,9 +14,11 @@
 use nalgebra::Vector3;
 
 use crate::math;
-use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench, join, state_from_parts};
-use crate::params::VehicleParams;
-use crate::state::{N_MOTORS, State};
+use crate::model::newton_euler::{
+    Dynamics, ModelError, StateVector, Wrench, join, state_from_parts,
+};
+use crate::model::params::VehicleParams;
+use crate::model::state::{N_MOTORS, State};
 
 /// Rig parameters, SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,7 +146,7 @@ impl Dynamics for RigModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::Integrator;
+    use crate::sim::integrate::Integrator;
 
     #[test]
     fn pendulum_frequency_and_friction_decay() {

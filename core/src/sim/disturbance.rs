@@ -7,7 +7,7 @@
 
 use nalgebra::Vector3;
 
-use crate::rng::Rng;
+use crate::sim::rng::Rng;
 
 /// Most disturbances a run holds.
 pub const MAX_DISTURBANCES: usize = 4;

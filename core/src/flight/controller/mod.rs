@@ -8,8 +8,8 @@ pub mod pid;
 
 use nalgebra::Vector3;
 
+use crate::flight::types::{Control, Setpoint, StateEstimate};
 use crate::math;
-use crate::stabilizer::{Control, Setpoint, StateEstimate};
 use pid::{Pid, PidGains};
 
 /// Attitude control structure.

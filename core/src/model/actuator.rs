@@ -17,7 +17,7 @@
 
 use crate::lsq::{LsqError, QrLeastSquares};
 use crate::math;
-use crate::state::N_MOTORS;
+use crate::model::state::N_MOTORS;
 
 /// Highest polynomial degree of a thrust curve.
 pub const MAX_DEGREE: usize = 5;
@@ -26,7 +26,7 @@ pub const MAX_DEGREE: usize = 5;
 pub const MAX_COMMAND_PCT: f64 = 100.0;
 
 /// The shipped example data set (synthetic, see the file's header).
-pub const EXAMPLE_THRUST_CSV: &str = include_str!("../data/throttle2av.csv");
+pub const EXAMPLE_THRUST_CSV: &str = include_str!("../../data/throttle2av.csv");
 
 /// Default polynomial degree of the thrust fit (thrust grows about as the
 /// square of the command).

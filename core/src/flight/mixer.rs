@@ -24,10 +24,10 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use crate::actuator::{MAX_COMMAND_PCT, ThrustCurve};
-use crate::params::VehicleParams;
-use crate::stabilizer::{Control, MotorCommands};
-use crate::state::N_MOTORS;
+use crate::flight::types::{Control, MotorCommands};
+use crate::model::actuator::{MAX_COMMAND_PCT, ThrustCurve};
+use crate::model::params::VehicleParams;
+use crate::model::state::N_MOTORS;
 
 /// Why a mixer cannot be built.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -156,7 +156,7 @@ impl Mixer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::VehiclePreset;
+    use crate::model::params::VehiclePreset;
     use nalgebra::Vector3;
 
     fn mixers() -> impl Iterator<Item = (VehiclePreset, VehicleParams, Mixer)> {

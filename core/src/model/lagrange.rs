@@ -13,13 +13,14 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::math;
-use crate::newton_euler::{
-    self, Dynamics, EulerTrig, ModelError, StateVector, Wrench, body_rates_from_euler_rates_matrix,
-    join, split,
+use crate::kinematics::euler_rates::{
+    COS_THETA_MIN, body_rates_from_euler_rates_matrix, euler_rates_from_body_rates,
 };
-use crate::params::VehicleParams;
-use crate::state::{N_MOTORS, State};
+use crate::kinematics::rotation::{EulerTrig, world_from_body_eq1};
+use crate::math;
+use crate::model::newton_euler::{self, Dynamics, ModelError, StateVector, Wrench, join, split};
+use crate::model::params::VehicleParams;
+use crate::model::state::{N_MOTORS, State};
 
 /// Mass matrix, eq. (22) **as printed**, for point motors of mass
 /// `motor_mass_kg` \[kg\] at arm length `arm_length_m` \[m\], q = (φ, θ, ψ) \[rad\].
@@ -64,7 +65,9 @@ pub fn coriolis_matrix_eq23_printed(
     m
 }
 
-/// Mass matrix, corrected: M(η) = Wᵀ I W [kg m²], `inertia` = (Ixx, Iyy, Izz).
+/// Mass matrix, eq. (22) corrected: M(η) = Wᵀ I W [kg m²], `inertia` = (Ixx, Iyy, Izz).
+/// The rotational kinetic energy ½ ωᵀ I ω (eq. (20) sums it over point masses)
+/// written as the quadratic form ½ η̇ᵀ M η̇ of eq. (21), with ω = W η̇ (eq. 14).
 pub fn mass_matrix(inertia_kg_m2: &Vector3<f64>, eta: &Vector3<f64>) -> Matrix3<f64> {
     let w = body_rates_from_euler_rates_matrix(&EulerTrig::new(eta));
     w.transpose() * Matrix3::from_diagonal(inertia_kg_m2) * w
@@ -94,9 +97,12 @@ pub fn mass_matrix_partials(inertia_kg_m2: &Vector3<f64>, eta: &Vector3<f64>) ->
     [d(&dw_dphi), d(&dw_dtheta), Matrix3::zeros()]
 }
 
-/// Coriolis matrix, corrected, from the Christoffel symbols of the first kind:
-/// C_kj = Σᵢ ½(∂M_kj/∂qᵢ + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇ᵢ. With it, Ṁ − 2C is
-/// skew-symmetric and kinetic energy is conserved under zero torque.
+/// Coriolis matrix, eq. (23) corrected, from the Christoffel symbols of the first kind:
+/// C_kj = Σᵢ ½(∂M_kj/∂qᵢ + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇ᵢ. Working out the
+/// Euler–Lagrange equations, eq. (17) without and eq. (18) with generalized
+/// torques, for the Lagrangian of eq. (16) gives eq. (19), M η̈ + C η̇ = τ, with
+/// this C. With it, Ṁ − 2C is skew-symmetric and kinetic energy is conserved
+/// under zero torque.
 pub fn coriolis_matrix(
     inertia_kg_m2: &Vector3<f64>,
     eta: &Vector3<f64>,
@@ -116,12 +122,14 @@ pub fn coriolis_matrix(
     c
 }
 
-/// Generalized torque on η: Wᵀ τ_body [N m] (virtual work ωᵀτ = η̇ᵀ Wᵀ τ).
+/// Generalized torque on η, the τ of eqs. (18) and (19): Wᵀ τ_body [N m]
+/// (virtual work ωᵀτ = η̇ᵀ Wᵀ τ).
 pub fn generalized_torque(eta: &Vector3<f64>, torque_in_body: &Vector3<f64>) -> Vector3<f64> {
     body_rates_from_euler_rates_matrix(&EulerTrig::new(eta)).transpose() * torque_in_body
 }
 
-/// Rotational kinetic energy ½ η̇ᵀ M η̇ \[J\] for any mass matrix `m`.
+/// Rotational kinetic energy, eq. (21): K = ½ η̇ᵀ M η̇ \[J\] for any mass matrix
+/// `m`; the K of the Lagrangian L = K − P of eq. (16).
 pub fn kinetic_energy(m: &Matrix3<f64>, eta_dot: &Vector3<f64>) -> f64 {
     0.5 * eta_dot.dot(&(m * eta_dot))
 }
@@ -154,15 +162,15 @@ fn translational(
     newton_euler::acceleration_in_world_eq10(
         params.mass_kg(),
         params.gravity_m_s2(),
-        &newton_euler::world_from_body_eq1(t),
-        &wrench.thrust_in_body,
+        &world_from_body_eq1(t),
+        &wrench.force_in_body,
         &drag,
     )
 }
 
 fn euler_state_to_vector(s: &State) -> Result<StateVector, ModelError> {
     let t = EulerTrig::new(&s.euler);
-    let eta_dot = newton_euler::euler_rates_from_body_rates(&t, &s.body_rates)?;
+    let eta_dot = euler_rates_from_body_rates(&t, &s.body_rates)?;
     Ok(join(&s.position, &s.velocity, &s.euler, &eta_dot))
 }
 
@@ -199,7 +207,7 @@ impl Dynamics for Lagrange {
     fn derivative(&self, x: &StateVector, wrench: &Wrench) -> Result<StateVector, ModelError> {
         let [_, velocity, eta, eta_dot] = split(x);
         let t = EulerTrig::new(&eta);
-        if math::abs(t.c_theta) < newton_euler::COS_THETA_MIN {
+        if math::abs(t.c_theta) < COS_THETA_MIN {
             return Err(ModelError::EulerSingularity { theta_rad: eta.y });
         }
         let inertia = self.params.inertia_kg_m2();
@@ -260,8 +268,8 @@ impl Dynamics for LagrangePrinted {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::Integrator;
-    use crate::newton_euler::NewtonEuler;
+    use crate::model::newton_euler::NewtonEuler;
+    use crate::sim::integrate::Integrator;
     use crate::sim::{Model, Simulator};
     use crate::testutil::Rng;
 
@@ -302,7 +310,7 @@ mod tests {
                 rng.range(-2.0, 2.0),
                 rng.range(-2.0, 2.0),
             );
-            let w = newton_euler::body_rates_from_euler_rates(&eta, &eta_dot);
+            let w = crate::kinematics::euler_rates::body_rates_from_euler_rates(&eta, &eta_dot);
             let k_body = 0.5 * w.dot(&i.component_mul(&w));
             // Same quadratic form, two groupings: rounding at 1e-16 relative.
             assert!((kinetic_energy(&m, &eta_dot) - k_body).abs() < 1e-15);

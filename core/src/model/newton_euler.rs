@@ -1,4 +1,6 @@
-//! Newton–Euler model, paper eqs. (1)–(14) and (24).
+//! Newton–Euler model, paper eqs. (2)–(13) and (24), assembled with the
+//! rotation of eq. (1) and the Euler-rate maps of eqs. (14) and (24) from
+//! [`crate::kinematics`].
 //!
 //! Each equation is one function whose doc cites its number. Where the paper
 //! prints something wrong, the printed version is kept (suffix `_printed`)
@@ -9,18 +11,17 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
-use crate::math;
-use crate::params::VehicleParams;
-use crate::state::{N_MOTORS, State};
+use crate::kinematics::euler_rates::{
+    EulerSingularity, euler_rates_eq24_printed, euler_rates_from_body_rates,
+};
+use crate::kinematics::rotation::{EulerTrig, world_from_body_eq1, world_from_body_eq1_printed};
+use crate::model::params::VehicleParams;
+use crate::model::state::{N_MOTORS, State};
 
 /// The 12 integrated variables of a model. For Newton–Euler:
 /// `[x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r]`; for the Lagrange models the last
 /// three are the Euler-angle rates `[φ̇, θ̇, ψ̇]`.
 pub type StateVector = SVector<f64, 12>;
-
-/// Below this |cos θ| the Euler-angle rates are undefined (θ = ±90°, gimbal
-/// lock) and every model refuses to evaluate.
-pub const COS_THETA_MIN: f64 = 1e-6;
 
 /// Why a model could not evaluate its right-hand side.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -39,80 +40,12 @@ pub enum ModelError {
     },
 }
 
-/// Sines and cosines of the three Euler angles, computed once per evaluation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EulerTrig {
-    /// sin φ.
-    pub s_phi: f64,
-    /// cos φ.
-    pub c_phi: f64,
-    /// sin θ.
-    pub s_theta: f64,
-    /// cos θ.
-    pub c_theta: f64,
-    /// sin ψ.
-    pub s_psi: f64,
-    /// cos ψ.
-    pub c_psi: f64,
-}
-
-impl EulerTrig {
-    /// Trig of ZYX Euler angles `euler = (φ, θ, ψ)` \[rad\].
-    #[inline]
-    pub fn new(euler: &Vector3<f64>) -> EulerTrig {
-        let (s_phi, c_phi) = math::sin_cos(euler.x);
-        let (s_theta, c_theta) = math::sin_cos(euler.y);
-        let (s_psi, c_psi) = math::sin_cos(euler.z);
-        EulerTrig {
-            s_phi,
-            c_phi,
-            s_theta,
-            c_theta,
-            s_psi,
-            c_psi,
+impl From<EulerSingularity> for ModelError {
+    fn from(e: EulerSingularity) -> ModelError {
+        ModelError::EulerSingularity {
+            theta_rad: e.theta_rad,
         }
     }
-}
-
-/// Rotation matrix (1) **as printed**. Entry (1,3) reads `CψSθCφ − SψCφ` and
-/// (2,2) `SψSθSφ − CψCφ`; the result is not orthogonal (see tests).
-pub fn world_from_body_eq1_printed(t: &EulerTrig) -> Matrix3<f64> {
-    let EulerTrig {
-        s_phi: sf,
-        c_phi: cf,
-        s_theta: st,
-        c_theta: ct,
-        s_psi: ss,
-        c_psi: cs,
-    } = *t;
-    #[rustfmt::skip]
-    let r = Matrix3::new(
-        cs * ct, cs * st * sf - ss * cf, cs * st * cf - ss * cf,
-        ss * ct, ss * st * sf - cs * cf, ss * st * cf - cs * sf,
-        -st,     ct * sf,                ct * cf,
-    );
-    r
-}
-
-/// Rotation matrix (1), corrected: `world_from_body = Rz(ψ) Ry(θ) Rx(φ)`.
-/// Corrections: (1,3) = CψSθCφ **+ SψSφ**, (2,2) = SψSθSφ **+ CψCφ**.
-#[inline]
-pub fn world_from_body_eq1(t: &EulerTrig) -> Matrix3<f64> {
-    let EulerTrig {
-        s_phi: sf,
-        c_phi: cf,
-        s_theta: st,
-        c_theta: ct,
-        s_psi: ss,
-        c_psi: cs,
-    } = *t;
-    #[rustfmt::skip]
-    let r = Matrix3::new(
-        cs * ct, cs * st * sf - ss * cf, cs * st * cf + ss * sf,
-        ss * ct, ss * st * sf + cs * cf, ss * st * cf - cs * sf,
-        -st,     ct * sf,                ct * cf,
-    );
-    r
 }
 
 /// Thrust of one rotor, eq. (2): T = k ω² \[N\], `k` [N s²], `rotor_speed` [rad/s].
@@ -172,8 +105,8 @@ pub fn roll_torque_eq8_printed(l: f64, k: f64, rotor_speeds: &[f64; N_MOTORS]) -
 
 /// Body torque, eq. (9) **as printed**:
 /// `[L k(−ω1² + ω3²), L k(−ω2² + ω4²), b(−ω1² + ω2² − ω3² + ω4²)]` [N m].
-/// It equals Σ r × F only for [`crate::params::LayoutPreset::PaperEq9`], not
-/// for the layout of the text ([`crate::params::LayoutPreset::Plus`]).
+/// It equals Σ r × F only for [`crate::model::params::LayoutPreset::PaperEq9`], not
+/// for the layout of the text ([`crate::model::params::LayoutPreset::Plus`]).
 pub fn torque_in_body_eq9_printed(
     l: f64,
     k: f64,
@@ -195,20 +128,23 @@ pub fn torque_in_body(params: &VehicleParams, rotor_speeds: &[f64; N_MOTORS]) ->
 }
 
 /// Translational dynamics, eq. (10): ẍ = ([0, 0, −mg] + R T_B + F_D) / m [m/s²].
+/// `force_in_body` is T_B, the thrust of eq. (3), plus any external force
+/// in the body frame \[N\]; `drag_in_world` is F_D of eq. (4) \[N\].
 #[inline]
 pub fn acceleration_in_world_eq10(
     mass_kg: f64,
     gravity_m_s2: f64,
     world_from_body: &Matrix3<f64>,
-    thrust_in_body: &Vector3<f64>,
+    force_in_body: &Vector3<f64>,
     drag_in_world: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let thrust_in_world = world_from_body * thrust_in_body;
-    (thrust_in_world + drag_in_world) / mass_kg - Vector3::new(0.0, 0.0, gravity_m_s2)
+    let force_in_world = world_from_body * force_in_body;
+    (force_in_world + drag_in_world) / mass_kg - Vector3::new(0.0, 0.0, gravity_m_s2)
 }
 
-/// Euler's rotational equation, eqs. (11)–(13) with the diagonal inertia of
-/// eq. (12): ω̇ = I⁻¹(τ − ω × Iω) [rad/s²]; `inertia` = (Ixx, Iyy, Izz) [kg m²].
+/// Euler's rotational equation: eq. (11), I ω̇ + ω × Iω = τ, with the
+/// diagonal inertia of eq. (12), solved for the rates' derivative as eq. (13):
+/// ω̇ = I⁻¹(τ − ω × Iω) [rad/s²]; `inertia` = (Ixx, Iyy, Izz) [kg m²].
 #[inline]
 pub fn body_rates_derivative_eq13(
     inertia_kg_m2: &Vector3<f64>,
@@ -219,81 +155,13 @@ pub fn body_rates_derivative_eq13(
     (torque_in_body - body_rates.cross(&angular_momentum)).component_div(inertia_kg_m2)
 }
 
-/// W of eq. (14) **as printed** (with +Sθ in row 1).
-pub fn body_rates_from_euler_rates_matrix_eq14_printed(t: &EulerTrig) -> Matrix3<f64> {
-    #[rustfmt::skip]
-    let w = Matrix3::new(
-        1.0, 0.0,      t.s_theta,
-        0.0, t.c_phi,  t.c_theta * t.s_phi,
-        0.0, -t.s_phi, t.c_theta * t.c_phi,
-    );
-    w
-}
-
-/// W of eq. (14), corrected: body rates ω = W(φ, θ) η̇ for ZYX angles, with
-/// **−Sθ** in row 1 (as eq. 24 prints it). The paper's left side ω̇ should be ω.
-#[inline]
-pub fn body_rates_from_euler_rates_matrix(t: &EulerTrig) -> Matrix3<f64> {
-    #[rustfmt::skip]
-    let w = Matrix3::new(
-        1.0, 0.0,      -t.s_theta,
-        0.0, t.c_phi,  t.c_theta * t.s_phi,
-        0.0, -t.s_phi, t.c_theta * t.c_phi,
-    );
-    w
-}
-
-/// Eq. (14) **as printed**: ω = W₁₄ η̇ with +Sθ [rad/s].
-pub fn body_rates_from_euler_rates_eq14_printed(
-    euler: &Vector3<f64>,
-    euler_rates: &Vector3<f64>,
-) -> Vector3<f64> {
-    body_rates_from_euler_rates_matrix_eq14_printed(&EulerTrig::new(euler)) * euler_rates
-}
-
-/// Eq. (14) corrected: ω = W η̇ [rad/s].
-pub fn body_rates_from_euler_rates(
-    euler: &Vector3<f64>,
-    euler_rates: &Vector3<f64>,
-) -> Vector3<f64> {
-    body_rates_from_euler_rates_matrix(&EulerTrig::new(euler)) * euler_rates
-}
-
-/// The attitude line of eq. (24) **as printed**: η̇ = W ω, the *forward*
-/// map applied to body rates (wrong direction) [rad/s].
-pub fn euler_rates_eq24_printed(t: &EulerTrig, body_rates: &Vector3<f64>) -> Vector3<f64> {
-    body_rates_from_euler_rates_matrix(t) * body_rates
-}
-
-/// The attitude line of eq. (24), corrected: η̇ = W⁻¹ ω [rad/s], with
-/// `W⁻¹ = [[1, Sφ Tθ, Cφ Tθ], [0, Cφ, −Sφ], [0, Sφ/Cθ, Cφ/Cθ]]`.
-/// Fails at the singularity |cos θ| < [`COS_THETA_MIN`].
-#[inline]
-pub fn euler_rates_from_body_rates(
-    t: &EulerTrig,
-    body_rates: &Vector3<f64>,
-) -> Result<Vector3<f64>, ModelError> {
-    if math::abs(t.c_theta) < COS_THETA_MIN {
-        return Err(ModelError::EulerSingularity {
-            theta_rad: libm::atan2(t.s_theta, t.c_theta),
-        });
-    }
-    let (p, q, r) = (body_rates.x, body_rates.y, body_rates.z);
-    let sec = 1.0 / t.c_theta;
-    let a = q * t.s_phi + r * t.c_phi;
-    Ok(Vector3::new(
-        p + a * t.s_theta * sec,
-        q * t.c_phi - r * t.s_phi,
-        a * sec,
-    ))
-}
-
-/// Thrust and torque in the body frame, held constant over an integration
+/// Force and torque in the body frame, held constant over an integration
 /// step (the rotor speeds are held).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wrench {
-    /// Total thrust in the body frame \[N\].
-    pub thrust_in_body: Vector3<f64>,
+    /// Total force in the body frame \[N\]: the rotor thrust of eq. (3)
+    /// along body +z, plus any external force a closed loop adds.
+    pub force_in_body: Vector3<f64>,
     /// Total torque in the body frame [N m].
     pub torque_in_body: Vector3<f64>,
 }
@@ -304,7 +172,7 @@ impl Wrench {
         let w2 = nalgebra::Vector4::from(rotor_speeds.map(|w| w * w));
         let f = params.mixer() * w2;
         Wrench {
-            thrust_in_body: Vector3::new(0.0, 0.0, f[0]),
+            force_in_body: Vector3::new(0.0, 0.0, f[0]),
             torque_in_body: Vector3::new(f[1], f[2], f[3]),
         }
     }
@@ -315,7 +183,7 @@ impl Wrench {
         rotor_speeds: &[f64; N_MOTORS],
     ) -> Wrench {
         Wrench {
-            thrust_in_body: thrust_in_body_eq3(params.thrust_coefficient(), rotor_speeds),
+            force_in_body: thrust_in_body_eq3(params.thrust_coefficient(), rotor_speeds),
             torque_in_body: torque_in_body_eq9_printed(
                 params.arm_length_m(),
                 params.thrust_coefficient(),
@@ -420,7 +288,7 @@ impl Dynamics for NewtonEuler {
             p.mass_kg(),
             p.gravity_m_s2(),
             &world_from_body,
-            &wrench.thrust_in_body,
+            &wrench.force_in_body,
             &drag_in_world,
         );
         let angular_acceleration =
@@ -452,109 +320,8 @@ impl Dynamics for NewtonEuler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{LayoutPreset, MotorLayout, VehicleSpec};
+    use crate::model::params::{LayoutPreset, MotorLayout, VehicleSpec};
     use crate::testutil::Rng;
-    use nalgebra::Rotation3;
-
-    fn random_euler(rng: &mut Rng) -> Vector3<f64> {
-        // |θ| < 80°, away from the singularity.
-        Vector3::new(
-            rng.range(-3.0, 3.0),
-            rng.range(-1.4, 1.4),
-            rng.range(-3.0, 3.0),
-        )
-    }
-
-    #[test]
-    fn eq1_corrected_is_orthogonal_and_zyx_printed_is_not() {
-        let mut rng = Rng::new(1);
-        let mut worst_printed = 0.0_f64;
-        for _ in 0..200 {
-            let e = random_euler(&mut rng);
-            let t = EulerTrig::new(&e);
-            let r = world_from_body_eq1(&t);
-            let expected = Rotation3::from_euler_angles(e.x, e.y, e.z);
-            // Same products of sines and cosines: rounding, a few ulp.
-            assert!((r - expected.matrix()).norm() < 1e-14);
-            assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
-            assert!((r.determinant() - 1.0).abs() < 1e-14);
-            let rp = world_from_body_eq1_printed(&t);
-            worst_printed = worst_printed.max((rp.transpose() * rp - Matrix3::identity()).norm());
-        }
-        // The printed matrix is far from orthogonal (errors of order 1, not rounding).
-        assert!(worst_printed > 0.5, "worst = {worst_printed}");
-        // Even at φ = θ = ψ = 0 the printed (2,2) entry is −1: a reflection, det = −1.
-        let rp0 = world_from_body_eq1_printed(&EulerTrig::new(&Vector3::zeros()));
-        assert_eq!(rp0[(1, 1)], -1.0);
-        assert!((rp0.determinant() + 1.0).abs() < 1e-15);
-    }
-
-    /// Body rates from a finite-difference of R: [ω]× = Rᵀ Ṙ.
-    fn body_rates_by_differencing(e: &Vector3<f64>, e_dot: &Vector3<f64>) -> Vector3<f64> {
-        let h = 1e-6;
-        let r = |s: f64| world_from_body_eq1(&EulerTrig::new(&(e + e_dot * s)));
-        let r_dot = (r(h) - r(-h)) / (2.0 * h);
-        let w = r(0.0).transpose() * r_dot;
-        Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)])
-    }
-
-    #[test]
-    fn eq14_sign_of_s_theta_minus_is_right_plus_is_wrong() {
-        let mut rng = Rng::new(2);
-        for _ in 0..100 {
-            let e = random_euler(&mut rng);
-            let e_dot = Vector3::new(
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-            );
-            let truth = body_rates_by_differencing(&e, &e_dot);
-            // Central difference with h = 1e-6: O(h²) ≈ 1e-12 truncation, ~1e-10 rounding.
-            let err = (body_rates_from_euler_rates(&e, &e_dot) - truth).norm();
-            assert!(err < 1e-8, "corrected err = {err}");
-            // The printed +Sθ is off by 2 Sθ ψ̇ in p.
-            let printed = body_rates_from_euler_rates_eq14_printed(&e, &e_dot);
-            let expected_gap = (2.0 * e.y.sin() * e_dot.z).abs();
-            assert!(((printed - truth).norm() - expected_gap).abs() < 1e-8);
-        }
-    }
-
-    #[test]
-    fn eq24_must_apply_the_inverse_map() {
-        let mut rng = Rng::new(3);
-        let mut worst_printed = 0.0_f64;
-        for _ in 0..100 {
-            let e = random_euler(&mut rng);
-            let w = Vector3::new(
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-                rng.range(-2.0, 2.0),
-            );
-            let t = EulerTrig::new(&e);
-            // Round trip: W · (W⁻¹ ω) = ω.
-            let Ok(e_dot) = euler_rates_from_body_rates(&t, &w) else {
-                panic!("singular")
-            };
-            let back = body_rates_from_euler_rates_matrix(&t) * e_dot;
-            // |θ| < 80°: cond(W) < 1/cos 80° ≈ 6, so rounding stays < 1e-14.
-            assert!((back - w).norm() < 1e-13);
-            // And it is the kinematics of R: Rᵀ Ṙ = [ω]×.
-            assert!((body_rates_by_differencing(&e, &e_dot) - w).norm() < 1e-8);
-            let printed = euler_rates_eq24_printed(&t, &w);
-            worst_printed =
-                worst_printed.max((body_rates_by_differencing(&e, &printed) - w).norm());
-        }
-        assert!(worst_printed > 0.5, "worst = {worst_printed}");
-    }
-
-    #[test]
-    fn eq24_inverse_fails_cleanly_at_the_singularity() {
-        let t = EulerTrig::new(&Vector3::new(0.0, core::f64::consts::FRAC_PI_2, 0.0));
-        assert!(matches!(
-            euler_rates_from_body_rates(&t, &Vector3::new(0.0, 0.0, 1.0)),
-            Err(ModelError::EulerSingularity { .. })
-        ));
-    }
 
     fn spec_with(layout: LayoutPreset) -> VehicleParams {
         let s = VehicleSpec::with_default_values(layout);
@@ -645,7 +412,7 @@ mod tests {
     /// (24) as printed (printed R, η̇ = W ω) it slides sideways.
     #[test]
     fn yawing_hover_stays_put_only_with_corrected_equations() {
-        use crate::integrate::Integrator;
+        use crate::sim::integrate::Integrator;
         let p = VehicleParams::default();
         let mut s0 = crate::sim::hover_state(&p, Vector3::zeros());
         s0.body_rates = Vector3::new(0.0, 0.0, 1.0);
@@ -681,7 +448,7 @@ mod tests {
     /// and (24) together.
     #[test]
     fn torque_free_rotation_conserves_energy_and_world_angular_momentum() {
-        use crate::integrate::Integrator;
+        use crate::sim::integrate::Integrator;
         let p = VehicleParams::default();
         let model = NewtonEuler::new(p);
         let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
@@ -698,7 +465,7 @@ mod tests {
         };
         let (k0, l0) = invariants(&x);
         let no_torque = Wrench {
-            thrust_in_body: Vector3::zeros(),
+            force_in_body: Vector3::zeros(),
             torque_in_body: Vector3::zeros(),
         };
         for _ in 0..10_000 {

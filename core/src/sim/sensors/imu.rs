@@ -14,8 +14,8 @@
 
 use nalgebra::Vector3;
 
-use crate::rng::Rng;
-use crate::sensors::quantize;
+use crate::sim::rng::Rng;
+use crate::sim::sensors::quantize;
 
 /// IMU settings. SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]

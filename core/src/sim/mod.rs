@@ -1,19 +1,34 @@
-//! The fixed-step simulator: a model, an integrator, and the checks that
-//! stop a run at the Euler-angle singularity or on divergence, so no NaN is
-//! ever propagated. `step()` does not allocate.
+//! Simulation: what runs a model forward in time.
+//!
+//! This module is the fixed-step open-loop [`Simulator`]: a model, an
+//! integrator, and the checks that stop a run at the Euler-angle singularity
+//! or on divergence, so no NaN is ever propagated. `step()` does not
+//! allocate. Around it: the integrators ([`integrate`]: RK4, explicit Euler,
+//! Dormand–Prince 5(4)), the closed-loop simulator that flies the
+//! [`crate::flight`] stack ([`closed_loop`]), external forces and torques
+//! ([`disturbance`]), the simulated IMU and HC-SR04 ([`sensors`]), and the
+//! seeded random numbers they draw from ([`rng`]).
 // The errors carry the last good state so the message can name it; they are
 // rare (a run ends on one) and `no_std` has no `Box`, so their size is fine.
 #![allow(clippy::result_large_err)]
+
+pub mod closed_loop;
+pub mod disturbance;
+pub mod integrate;
+pub mod rng;
+pub mod sensors;
 
 use core::fmt;
 
 use nalgebra::Vector3;
 
-use crate::integrate::Integrator;
-use crate::lagrange::{Lagrange, LagrangePrinted};
-use crate::newton_euler::{Dynamics, Equations, ModelError, NewtonEuler, StateVector, Wrench};
-use crate::params::VehicleParams;
-use crate::state::{N_MOTORS, State};
+use crate::model::lagrange::{Lagrange, LagrangePrinted};
+use crate::model::newton_euler::{
+    Dynamics, Equations, ModelError, NewtonEuler, StateVector, Wrench,
+};
+use crate::model::params::VehicleParams;
+use crate::model::state::{N_MOTORS, State};
+use crate::sim::integrate::Integrator;
 
 /// Largest |θ| \[rad\] a run may reach: 89.5°. Beyond, ZYX Euler angles are
 /// too close to gimbal lock (θ = ±90°) to be trusted, and the run stops.
@@ -177,7 +192,7 @@ impl fmt::Display for StateDisplay<'_> {
     }
 }
 
-const NE_NAMES: [&str; 12] = crate::state::VARIABLE_NAMES;
+const NE_NAMES: [&str; 12] = crate::model::state::VARIABLE_NAMES;
 const EL_NAMES: [&str; 12] = [
     "x",
     "y",

@@ -10,26 +10,27 @@
 
 use nalgebra::Vector3;
 
-use crate::actuator::ThrustCurve;
-use crate::autotune::{TuneError, TuneSetup, TuneSpec, tune_axes};
-use crate::closed_loop::{ClosedLoop, ClosedLoopConfig, ClosedLoopError, Plant};
-use crate::commander::{Axis, Reference, ReferenceStep};
-use crate::controller::ControllerConfig;
-use crate::estimator::Estimator;
-use crate::newton_euler::Dynamics;
-use crate::params::VehicleParams;
+use crate::analysis::autotune::{TuneError, TuneSetup, TuneSpec, tune_axes};
+use crate::flight::commander::{Axis, Reference, ReferenceStep};
+use crate::flight::controller::ControllerConfig;
+use crate::flight::estimator::Estimator;
+use crate::flight::stabilizer::{StabilizerConfig, default_controller_config};
+use crate::flight::supervisor::SupervisorConfig;
+use crate::flight::types::{FlightMode, Setpoint};
+use crate::model::actuator::ThrustCurve;
+use crate::model::newton_euler::Dynamics;
+use crate::model::params::VehicleParams;
+use crate::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, ClosedLoopError, Plant};
 use crate::sim::{ModelKind, hover_state};
-use crate::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
-use crate::supervisor::SupervisorConfig;
 
 /// Plant steps of one roll-step run (5 s at 1 ms).
 pub const ROLL_STEP_STEPS: u32 = 5000;
 
-fn setup() -> (VehicleParams, Plant, crate::state::State) {
+fn setup() -> (VehicleParams, Plant, crate::model::state::State) {
     // Validated like a scenario file's vehicle (LU inverse of the mixer),
     // so the workload is bit-identical to `fig8-roll-step.toml`.
-    let params =
-        VehicleParams::new(crate::params::VehiclePreset::PaperEq9.spec()).unwrap_or_default();
+    let params = VehicleParams::new(crate::model::params::VehiclePreset::PaperEq9.spec())
+        .unwrap_or_default();
     let plant = Plant::Free(ModelKind::NewtonEuler.build(params));
     let x0 = hover_state(&params, Vector3::new(0.0, 0.0, 1.0));
     (params, plant, x0)

@@ -16,7 +16,7 @@
 //!    equations in Kp and Kd. If that asks for Kd < 0 (the plant has phase
 //!    to spare, as the inner rate loop 1/(I s) of the cascade), the
 //!    controller is a PI with Ki from the phase condition. The reference prefilter Tr and the setpoint
-//!    weight b (see [`crate::controller::pid`]) are then picked from a few
+//!    weight b (see [`crate::flight::controller::pid`]) are then picked from a few
 //!    values for the fastest predicted 2 % settling with overshoot ≤ 5 %;
 //!    they shape the reference response only, so the margins stay.
 //! 3. **Report** what is achieved: crossover, phase and gain margins, the
@@ -28,15 +28,15 @@
 
 use nalgebra::{Complex, SMatrix, SVector, Vector4};
 
-use crate::actuator::ThrustCurve;
-use crate::commander::Axis;
-use crate::controller::pid::PidGains;
-use crate::controller::{AttitudeMode, Controller, ControllerConfig};
-use crate::metrics::{StepMetrics, StepMetricsBuilder};
-use crate::mixer::{Mixer, MixerError};
-use crate::newton_euler::{Dynamics, StateVector};
-use crate::params::VehicleParams;
-use crate::stabilizer::{Control, FlightMode, Setpoint, StateEstimate};
+use crate::analysis::metrics::{StepMetrics, StepMetricsBuilder};
+use crate::flight::commander::Axis;
+use crate::flight::controller::pid::PidGains;
+use crate::flight::controller::{AttitudeMode, Controller, ControllerConfig};
+use crate::flight::mixer::{Mixer, MixerError};
+use crate::flight::types::{Control, FlightMode, Setpoint, StateEstimate};
+use crate::model::actuator::ThrustCurve;
+use crate::model::newton_euler::{Dynamics, StateVector};
+use crate::model::params::VehicleParams;
 
 /// Why tuning failed.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -104,7 +104,7 @@ fn derivative_through_actuator<D: Dynamics>(
     let thrusts = mixer.unconstrained_thrusts_n(&control);
     let speeds = thrusts.map(|t| {
         let command = curve.command_for_thrust(t);
-        crate::actuator::rotor_speed_for_thrust_eq2(
+        crate::model::actuator::rotor_speed_for_thrust_eq2(
             params.thrust_coefficient(),
             curve.thrust_n(command),
         )

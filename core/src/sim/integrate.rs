@@ -6,7 +6,7 @@
 //! Nothing here allocates.
 
 use crate::math;
-use crate::newton_euler::{Dynamics, ModelError, StateVector, Wrench};
+use crate::model::newton_euler::{Dynamics, ModelError, StateVector, Wrench};
 
 /// Fixed-step integrators for [`crate::sim::Simulator`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -238,8 +238,8 @@ impl Dp45 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::newton_euler::NewtonEuler;
-    use crate::params::VehicleParams;
+    use crate::model::newton_euler::NewtonEuler;
+    use crate::model::params::VehicleParams;
     use crate::sim::{Model, Simulator, hover_state};
     use crate::testutil::Rng;
     use nalgebra::Vector3;
@@ -327,7 +327,7 @@ mod tests {
     #[test]
     fn hover_is_an_equilibrium_to_1e_12() {
         for integrator in [Integrator::Rk4, Integrator::Euler] {
-            for preset in crate::params::VehiclePreset::ALL {
+            for preset in crate::model::params::VehiclePreset::ALL {
                 let Ok(p) = VehicleParams::new(preset.spec()) else {
                     panic!("preset")
                 };

@@ -4,9 +4,13 @@
 //! Timing is the caller's: the core has no clock. A workload runs in batches
 //! of [`BATCH_STEPS`] steps (10 s simulated at dt = 1 ms) from the same start,
 //! with small alternating rotor inputs, so every batch does the same work.
+//! The flight-stack workloads (auto-tune, closed-loop roll steps) are in
+//! [`flight`].
 
-use crate::integrate::Integrator;
-use crate::params::VehicleParams;
+pub mod flight;
+
+use crate::model::params::VehicleParams;
+use crate::sim::integrate::Integrator;
 use crate::sim::{ModelKind, SimError, Simulator, hover_state};
 use nalgebra::Vector3;
 

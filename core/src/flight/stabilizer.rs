@@ -9,84 +9,16 @@
 //! [`Stabilizer::step`] once per control period (the paper's 10 ms Task 2).
 //! It does not allocate.
 
-use nalgebra::Vector3;
-
-use crate::actuator::{MAX_COMMAND_PCT, ThrustCurve, clamp_command};
-use crate::commander::{Commander, Reference};
-use crate::controller::{Controller, ControllerConfig};
-use crate::estimator::Estimator;
-use crate::mixer::{Mixer, MixerError};
-use crate::params::VehicleParams;
-use crate::state::N_MOTORS;
-use crate::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
-
-/// Stage 1 → 2: one sensor sample.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SensorData {
-    /// Whether this is a fresh sample (for the supervisor's sensor timeout).
-    pub fresh: bool,
-    /// Gyro: body rates (p, q, r) [rad/s], body frame.
-    pub gyro_rad_s: Vector3<f64>,
-    /// Accelerometer: specific force (acceleration minus gravity) [m/s²], body frame.
-    pub accel_m_s2: Vector3<f64>,
-    /// HC-SR04 range \[m\] along body −z, if a new echo arrived this tick.
-    pub range_m: Option<f64>,
-    /// Ground truth, only in simulation (for [`Estimator::Ideal`]).
-    pub truth: Option<StateEstimate>,
-}
-
-/// Stage 2 → 3: the estimated state.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StateEstimate {
-    /// ZYX Euler angles (φ, θ, ψ) \[rad\].
-    pub euler_rad: Vector3<f64>,
-    /// Body rates (p, q, r) [rad/s].
-    pub body_rates_rad_s: Vector3<f64>,
-    /// Height above ground \[m\] (earth z).
-    pub altitude_m: f64,
-    /// Vertical velocity [m/s] (earth z).
-    pub vertical_velocity_m_s: f64,
-}
-
-/// How the setpoint is to be flown (the paper's functioning modes, §III.B).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum FlightMode {
-    /// Angles and altitude are controlled ("single axis control" on the rig).
-    Stabilize,
-    /// Manual: the user's 0–100 command for each motor, passed to the motors.
-    Manual([f64; N_MOTORS]),
-}
-
-/// Stage 3 → 4: the setpoint.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Setpoint {
-    /// Reference ZYX Euler angles (φ, θ, ψ) \[rad\].
-    pub euler_rad: Vector3<f64>,
-    /// Reference altitude \[m\].
-    pub altitude_m: f64,
-    /// Mode.
-    pub mode: FlightMode,
-}
-
-/// Stage 5 → 6: what the controller asks of the vehicle.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Control {
-    /// Total thrust along body +z \[N\].
-    pub thrust_n: f64,
-    /// Body torque (τx, τy, τz) [N m].
-    pub torque_in_body_n_m: Vector3<f64>,
-}
-
-/// Stage 6 → 7: motor commands.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MotorCommands {
-    /// Commands \[%\], each in 0–100.
-    pub commands_pct: [f64; N_MOTORS],
-    /// How many commands had to be clamped into 0–100 this tick.
-    pub n_clamped: u8,
-    /// Whether the mixer's saturation policy had to cut torque or thrust.
-    pub saturated: bool,
-}
+use crate::flight::commander::{Commander, Reference};
+use crate::flight::controller::{Controller, ControllerConfig};
+use crate::flight::estimator::Estimator;
+use crate::flight::mixer::{Mixer, MixerError};
+use crate::flight::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
+use crate::flight::types::{
+    Control, FlightMode, MotorCommands, SensorData, Setpoint, StateEstimate,
+};
+use crate::model::actuator::{MAX_COMMAND_PCT, ThrustCurve, clamp_command};
+use crate::model::params::VehicleParams;
 
 /// Stabilizer settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,7 +69,7 @@ pub fn default_controller_config(params: &VehicleParams, curve: &ThrustCurve) ->
     let arm = params.arm_length_m();
     let yaw = t_max * params.torque_coefficient() / params.thrust_coefficient();
     ControllerConfig {
-        mode: crate::controller::AttitudeMode::Angle,
+        mode: crate::flight::controller::AttitudeMode::Angle,
         angle: [Default::default(); 3],
         angle_to_rate_kp: [0.0; 3],
         rate: [Default::default(); 3],
@@ -268,8 +200,9 @@ impl Stabilizer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::commander::{SquareTarget, SquareWave};
-    use crate::supervisor::SupervisorState;
+    use crate::flight::commander::{SquareTarget, SquareWave};
+    use crate::flight::supervisor::SupervisorState;
+    use nalgebra::Vector3;
 
     fn stabilizer(reference: Reference) -> Stabilizer {
         let params = VehicleParams::default();

@@ -1,9 +1,9 @@
-//! State estimators: the second stage of [`crate::stabilizer::Stabilizer::step`].
+//! State estimators: the second stage of [`crate::flight::stabilizer::Stabilizer::step`].
 //! Each variant has its own file.
 
 pub mod complementary;
 
-use crate::stabilizer::{SensorData, StateEstimate};
+use crate::flight::types::{SensorData, StateEstimate};
 use complementary::ComplementaryFilter;
 
 /// Which estimator the stabilizer runs.

@@ -1,0 +1,148 @@
+//! The rotation of paper eq. (1): ZYX Euler angles (φ, θ, ψ) → the matrix
+//! `world_from_body` that takes body-frame vectors into the earth frame.
+//!
+//! This is the one place attitude becomes a rotation: the models, the
+//! closed loop, the estimator and [`crate::model::state::State::world_from_body`]
+//! (the renderer's) all call [`world_from_body_eq1`], directly or through
+//! [`world_from_body`]. The paper's printed matrix is kept beside it
+//! ([`world_from_body_eq1_printed`]) so lessons can show what is wrong with it.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use crate::math;
+
+/// Sines and cosines of the three Euler angles, computed once per evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EulerTrig {
+    /// sin φ.
+    pub s_phi: f64,
+    /// cos φ.
+    pub c_phi: f64,
+    /// sin θ.
+    pub s_theta: f64,
+    /// cos θ.
+    pub c_theta: f64,
+    /// sin ψ.
+    pub s_psi: f64,
+    /// cos ψ.
+    pub c_psi: f64,
+}
+
+impl EulerTrig {
+    /// Trig of ZYX Euler angles `euler = (φ, θ, ψ)` \[rad\].
+    #[inline]
+    pub fn new(euler: &Vector3<f64>) -> EulerTrig {
+        let (s_phi, c_phi) = math::sin_cos(euler.x);
+        let (s_theta, c_theta) = math::sin_cos(euler.y);
+        let (s_psi, c_psi) = math::sin_cos(euler.z);
+        EulerTrig {
+            s_phi,
+            c_phi,
+            s_theta,
+            c_theta,
+            s_psi,
+            c_psi,
+        }
+    }
+}
+
+/// Rotation matrix of eq. (1) **as printed**. Entry (1,3) reads `CψSθCφ − SψCφ` and
+/// (2,2) `SψSθSφ − CψCφ`; the result is not orthogonal (see tests).
+pub fn world_from_body_eq1_printed(t: &EulerTrig) -> Matrix3<f64> {
+    let EulerTrig {
+        s_phi: sf,
+        c_phi: cf,
+        s_theta: st,
+        c_theta: ct,
+        s_psi: ss,
+        c_psi: cs,
+    } = *t;
+    #[rustfmt::skip]
+    let r = Matrix3::new(
+        cs * ct, cs * st * sf - ss * cf, cs * st * cf - ss * cf,
+        ss * ct, ss * st * sf - cs * cf, ss * st * cf - cs * sf,
+        -st,     ct * sf,                ct * cf,
+    );
+    r
+}
+
+/// Rotation matrix of eq. (1), corrected: `world_from_body = Rz(ψ) Ry(θ) Rx(φ)`.
+/// Corrections: (1,3) = CψSθCφ **+ SψSφ**, (2,2) = SψSθSφ **+ CψCφ**.
+#[inline]
+pub fn world_from_body_eq1(t: &EulerTrig) -> Matrix3<f64> {
+    let EulerTrig {
+        s_phi: sf,
+        c_phi: cf,
+        s_theta: st,
+        c_theta: ct,
+        s_psi: ss,
+        c_psi: cs,
+    } = *t;
+    #[rustfmt::skip]
+    let r = Matrix3::new(
+        cs * ct, cs * st * sf - ss * cf, cs * st * cf + ss * sf,
+        ss * ct, ss * st * sf + cs * cf, ss * st * cf - cs * sf,
+        -st,     ct * sf,                ct * cf,
+    );
+    r
+}
+
+/// The rotation of eq. (1), corrected, as a [`Rotation3`]: `world_from_body`
+/// for ZYX Euler angles `euler` = (φ, θ, ψ) \[rad\]. The same code path as
+/// [`world_from_body_eq1`], whose matrix it wraps.
+#[inline]
+pub fn world_from_body(euler: &Vector3<f64>) -> Rotation3<f64> {
+    Rotation3::from_matrix_unchecked(world_from_body_eq1(&EulerTrig::new(euler)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::Rng;
+
+    fn random_euler(rng: &mut Rng) -> Vector3<f64> {
+        // |θ| < 80°, away from the singularity.
+        Vector3::new(
+            rng.range(-3.0, 3.0),
+            rng.range(-1.4, 1.4),
+            rng.range(-3.0, 3.0),
+        )
+    }
+
+    #[test]
+    fn eq1_corrected_is_orthogonal_and_zyx_printed_is_not() {
+        let mut rng = Rng::new(1);
+        let mut worst_printed = 0.0_f64;
+        for _ in 0..200 {
+            let e = random_euler(&mut rng);
+            let t = EulerTrig::new(&e);
+            let r = world_from_body_eq1(&t);
+            let expected = Rotation3::from_euler_angles(e.x, e.y, e.z);
+            // Same products of sines and cosines: rounding, a few ulp.
+            assert!((r - expected.matrix()).norm() < 1e-14);
+            assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
+            assert!((r.determinant() - 1.0).abs() < 1e-14);
+            let rp = world_from_body_eq1_printed(&t);
+            worst_printed = worst_printed.max((rp.transpose() * rp - Matrix3::identity()).norm());
+        }
+        // The printed matrix is far from orthogonal (errors of order 1, not rounding).
+        assert!(worst_printed > 0.5, "worst = {worst_printed}");
+        // Even at φ = θ = ψ = 0 the printed (2,2) entry is −1: a reflection, det = −1.
+        let rp0 = world_from_body_eq1_printed(&EulerTrig::new(&Vector3::zeros()));
+        assert_eq!(rp0[(1, 1)], -1.0);
+        assert!((rp0.determinant() + 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn world_from_body_is_the_corrected_eq1() {
+        let mut rng = Rng::new(5);
+        for _ in 0..50 {
+            let e = random_euler(&mut rng);
+            // The same code path: bit-identical.
+            assert_eq!(
+                *world_from_body(&e).matrix(),
+                world_from_body_eq1(&EulerTrig::new(&e))
+            );
+        }
+    }
+}
