@@ -1,6 +1,6 @@
 //! One integration-test binary for the whole workspace (see ARCHITECTURE.md).
 
-mod boundaries;
 mod closed_loop;
 mod models;
 mod render;
+mod tidy;

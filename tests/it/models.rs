@@ -5,26 +5,19 @@ use quadlab_core::nalgebra::Vector3;
 use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{ModelKind, hover_state};
 use quadlab_core::{LayoutPreset, MotorLayout, Simulator, Spin, VehicleParams, VehiclePreset};
+use quadlab_web::render::{RotorLayout, Spin as DrawnSpin};
 
-#[test]
-fn core_has_no_platform_dependencies() {
-    let manifest = include_str!("../../core/Cargo.toml");
-    let deps = manifest.split("[dependencies]").nth(1).unwrap_or("");
-    let deps = deps.split("\n[").next().unwrap_or("");
-    for forbidden in ["web-sys", "wgpu", "embassy", "wasm-bindgen", "js-sys"] {
-        assert!(
-            !deps.contains(forbidden),
-            "quadlab-core depends on {forbidden}"
-        );
-    }
-}
-
+/// Every layout preset is what the 3D view draws: the renderer's copy of the
+/// core layout (`RotorLayout::from`, which `SceneInput::layout` takes) puts
+/// each rotor hub where the core puts the motor, one arm length from the
+/// centre, with the motor's spin.
 #[test]
 fn layout_presets_are_what_the_renderer_draws() {
     let arm_length_m = 0.225;
     for preset in LayoutPreset::ALL {
         let layout = MotorLayout::preset(preset, arm_length_m);
-        for (motor_idx, m) in layout.motors.iter().enumerate() {
+        let drawn = RotorLayout::from(&layout);
+        for (motor_idx, (m, rotor)) in layout.motors.iter().zip(drawn.rotors).enumerate() {
             let r = m.position_m[0].hypot(m.position_m[1]);
             // Hub distance = arm length, up to the rounding of L/√2 for `x`.
             assert!(
@@ -38,6 +31,17 @@ fn layout_presets_are_what_the_renderer_draws() {
                 Spin::Cw
             };
             assert_eq!(m.spin, expected, "{} motor {motor_idx}", preset.name());
+            // The renderer draws in f32: the hub within f32 rounding (~1e-8 m
+            // at 0.225 m), the same spin.
+            for axis in 0..2 {
+                let gap = (f64::from(rotor.position_in_body_m[axis]) - m.position_m[axis]).abs();
+                assert!(gap < 1e-7, "{} motor {motor_idx}: {gap}", preset.name());
+            }
+            let drawn_spin = match rotor.spin {
+                DrawnSpin::Ccw => Spin::Ccw,
+                DrawnSpin::Cw => Spin::Cw,
+            };
+            assert_eq!(drawn_spin, m.spin, "{} motor {motor_idx}", preset.name());
         }
         assert_eq!(LayoutPreset::from_name(preset.name()), Some(preset));
     }
@@ -73,64 +77,6 @@ fn every_model_hovers_every_preset() {
                 kind.name()
             );
             assert!(s.euler.amax() < 1e-12 && s.body_rates.amax() < 1e-12);
-        }
-    }
-}
-
-/// `step()` cannot allocate: quadlab-core never names the `alloc` crate or
-/// its types, and builds for thumbv7em-none-eabihf with no allocator at all
-/// (CI stage `core-thumbv7em`), where a hidden `alloc` use would not link.
-#[test]
-fn core_sources_do_not_use_alloc() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
-    assert!(root.is_dir(), "cannot read {}", root.display());
-    // Every .rs file under core/src, subfolders (controller/, sensors/, …) included.
-    let mut sources = Vec::new();
-    let mut dirs = vec![root.clone()];
-    while let Some(dir) = dirs.pop() {
-        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                dirs.push(path);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                let text = std::fs::read_to_string(&path).unwrap_or_default();
-                let name = path
-                    .strip_prefix(&root)
-                    .map(|p| p.to_string_lossy().to_string())
-                    .unwrap_or_default();
-                sources.push((name, text));
-            }
-        }
-    }
-    assert!(
-        sources.iter().any(|(n, _)| n.starts_with("controller/")),
-        "the walk missed the subfolders"
-    );
-    assert!(
-        sources.len() >= 9,
-        "only {} files in core/src",
-        sources.len()
-    );
-    for (name, text) in sources {
-        for (line_idx, line) in text.lines().enumerate() {
-            let code = line.split("//").next().unwrap_or("");
-            for forbidden in [
-                "extern crate alloc",
-                "alloc::",
-                "Vec<",
-                "vec!",
-                "Box<",
-                "String",
-                "format!",
-                "DMatrix",
-                "DVector",
-            ] {
-                assert!(
-                    !code.contains(forbidden),
-                    "core/src/{name}:{}: uses {forbidden}",
-                    line_idx + 1
-                );
-            }
         }
     }
 }

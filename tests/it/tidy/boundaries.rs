@@ -1,11 +1,13 @@
 //! Architecture boundaries, enforced (ARCHITECTURE.md, "Invariants"):
-//! `quadlab-core` must stay platform-free, so nothing it depends on, even
-//! transitively, may be a browser, GPU or microcontroller crate.
+//! `quadlab-core` must stay platform-free and do no IO, so nothing it
+//! depends on, even transitively, may be a browser, GPU or microcontroller
+//! crate or a file format.
 
 use std::collections::{BTreeMap, BTreeSet};
 
-/// Crates the core must never reach.
-const FORBIDDEN: [&str; 7] = [
+/// Crates the core must never reach: platform crates (it is a shell's job
+/// to talk to a browser, a GPU or a board) and file formats (it does no IO).
+const FORBIDDEN: [&str; 8] = [
     "web-sys",
     "js-sys",
     "wasm-bindgen",
@@ -13,6 +15,7 @@ const FORBIDDEN: [&str; 7] = [
     "embassy-executor",
     "embassy-stm32",
     "cortex-m",
+    "toml",
 ];
 
 /// `name → dependency names` from Cargo.lock (versions stripped).
@@ -74,4 +77,19 @@ fn the_web_crate_does_reach_wgpu() {
     let graph = lock_graph();
     let deps = graph.get("quadlab-web").cloned().unwrap_or_default();
     assert!(deps.iter().any(|d| d == "wgpu"), "{deps:?}");
+}
+
+#[test]
+fn core_manifest_names_no_forbidden_dependency() {
+    let manifest = include_str!("../../../core/Cargo.toml");
+    let deps = manifest.split("[dependencies]").nth(1).unwrap_or("");
+    let deps = deps.split("\n[").next().unwrap_or("");
+    assert!(deps.contains("nalgebra"), "found the dependencies: {deps}");
+    // `embassy` covers every embassy crate, not only the two in FORBIDDEN.
+    for forbidden in FORBIDDEN.into_iter().chain(["embassy"]) {
+        assert!(
+            !deps.contains(forbidden),
+            "quadlab-core depends on {forbidden}"
+        );
+    }
 }

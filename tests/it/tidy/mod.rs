@@ -1,0 +1,59 @@
+//! Tidy checks (rust-analyzer's `xtask/src/tidy.rs`), run by `cargo test`:
+//! the architecture boundaries of ARCHITECTURE.md ("Invariants") and the
+//! source-text rules of `quadlab-core`:
+//! - [`boundaries`]: the core reaches no browser, GPU, microcontroller or
+//!   file-format crate, not even transitively;
+//! - [`no_alloc`]: the core never names `alloc` or its types;
+//! - [`equations`]: every equation (1)–(24) of the paper and its Table 1 is
+//!   cited as `eq. (N)` (or `Table 1`) in the doc comment of a public core
+//!   function;
+//! - [`imports`]: there are no import circles between the core's modules.
+
+mod boundaries;
+mod equations;
+mod imports;
+mod no_alloc;
+
+use std::path::Path;
+
+/// Every `.rs` file under core/src, as (path relative to core/src with `/`,
+/// text), sorted by path.
+fn core_sources() -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+    assert!(root.is_dir(), "cannot read {}", root.display());
+    let mut sources = Vec::new();
+    let mut dirs = vec![root.clone()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap_or_default();
+                let name = path
+                    .strip_prefix(&root)
+                    .map(|p| {
+                        p.components()
+                            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                            .collect::<Vec<_>>()
+                            .join("/")
+                    })
+                    .unwrap_or_default();
+                sources.push((name, text));
+            }
+        }
+    }
+    sources.sort();
+    assert!(
+        sources
+            .iter()
+            .any(|(n, _)| n.starts_with("flight/controller/")),
+        "the walk missed the subfolders"
+    );
+    assert!(
+        sources.len() >= 30,
+        "only {} files in core/src",
+        sources.len()
+    );
+    sources
+}

@@ -1,0 +1,32 @@
+//! The core never allocates.
+
+use super::core_sources;
+
+/// `step()` cannot allocate: quadlab-core never names the `alloc` crate or
+/// its types, and builds for thumbv7em-none-eabihf with no allocator at all
+/// (CI stage `core-thumbv7em`), where a hidden `alloc` use would not link.
+#[test]
+fn core_sources_do_not_use_alloc() {
+    for (name, text) in core_sources() {
+        for (line_idx, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for forbidden in [
+                "extern crate alloc",
+                "alloc::",
+                "Vec<",
+                "vec!",
+                "Box<",
+                "String",
+                "format!",
+                "DMatrix",
+                "DVector",
+            ] {
+                assert!(
+                    !code.contains(forbidden),
+                    "core/src/{name}:{}: uses {forbidden}",
+                    line_idx + 1
+                );
+            }
+        }
+    }
+}
