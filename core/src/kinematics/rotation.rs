@@ -6,8 +6,17 @@
 //! (the renderer's) all call [`world_from_body_eq1`], directly or through
 //! [`world_from_body`]. The paper's printed matrix is kept beside it
 //! ([`world_from_body_eq1_printed`]) so lessons can show what is wrong with it.
+//!
+//! The sines and cosines come from two sources, which can differ in the last
+//! bit: the models use libm's ([`EulerTrig::new`], bit-identical on every
+//! platform), while [`world_from_body`] (the rotation of `State`, the
+//! renderer and the closed loop's disturbance force) takes nalgebra's, i.e.
+//! std's with `std`, as `Rotation3::from_euler_angles` did before this module
+//! existed, so that every simulated trajectory stays bit for bit what it was.
+//! Moving `world_from_body` to libm too changes the last digits of the
+//! perturbed-flight CSV (`fig9-roll-step-perturbed.toml`, by ≤ 4e-13).
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, SimdComplexField, Vector3};
 
 use crate::math;
 
@@ -35,6 +44,24 @@ impl EulerTrig {
         let (s_phi, c_phi) = math::sin_cos(euler.x);
         let (s_theta, c_theta) = math::sin_cos(euler.y);
         let (s_psi, c_psi) = math::sin_cos(euler.z);
+        EulerTrig {
+            s_phi,
+            c_phi,
+            s_theta,
+            c_theta,
+            s_psi,
+            c_psi,
+        }
+    }
+
+    /// Trig of `euler` from nalgebra's `simd_sin_cos` (std's with `std`,
+    /// libm's without), as `Rotation3::from_euler_angles` computes it; for
+    /// [`world_from_body`] only (see the module doc).
+    #[inline]
+    fn with_nalgebra_sin_cos(euler: &Vector3<f64>) -> EulerTrig {
+        let (s_phi, c_phi) = euler.x.simd_sin_cos();
+        let (s_theta, c_theta) = euler.y.simd_sin_cos();
+        let (s_psi, c_psi) = euler.z.simd_sin_cos();
         EulerTrig {
             s_phi,
             c_phi,
@@ -89,10 +116,13 @@ pub fn world_from_body_eq1(t: &EulerTrig) -> Matrix3<f64> {
 
 /// The rotation of eq. (1), corrected, as a [`Rotation3`]: `world_from_body`
 /// for ZYX Euler angles `euler` = (φ, θ, ψ) \[rad\]. The same code path as
-/// [`world_from_body_eq1`], whose matrix it wraps.
+/// [`world_from_body_eq1`], whose matrix it wraps, with nalgebra's sin and
+/// cos (see the module doc).
 #[inline]
 pub fn world_from_body(euler: &Vector3<f64>) -> Rotation3<f64> {
-    Rotation3::from_matrix_unchecked(world_from_body_eq1(&EulerTrig::new(euler)))
+    Rotation3::from_matrix_unchecked(world_from_body_eq1(&EulerTrig::with_nalgebra_sin_cos(
+        euler,
+    )))
 }
 
 #[cfg(test)]
@@ -138,11 +168,18 @@ mod tests {
         let mut rng = Rng::new(5);
         for _ in 0..50 {
             let e = random_euler(&mut rng);
-            // The same code path: bit-identical.
+            let r = world_from_body(&e);
+            // The same code path: bit-identical to eq. (1) of the same trig,
             assert_eq!(
-                *world_from_body(&e).matrix(),
-                world_from_body_eq1(&EulerTrig::new(&e))
+                *r.matrix(),
+                world_from_body_eq1(&EulerTrig::with_nalgebra_sin_cos(&e))
             );
+            // and to nalgebra's ZYX rotation, which it replaces.
+            assert_eq!(r, Rotation3::from_euler_angles(e.x, e.y, e.z));
+            // libm's and std's sin/cos differ by at most an ulp: entries ≤ 1,
+            // products of three factors, a few ulp.
+            let libm = world_from_body_eq1(&EulerTrig::new(&e));
+            assert!((r.matrix() - libm).amax() < 1e-15);
         }
     }
 }
