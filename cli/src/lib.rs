@@ -946,7 +946,7 @@ mod tests {
         assert!((roll["crossover_rad_s"].as_f64().unwrap_or(0.0) / 6.0 - 1.0).abs() < 0.1);
         assert!((roll["phase_margin_deg"].as_f64().unwrap_or(0.0) / 60.0 - 1.0).abs() < 0.1);
         assert!(c["u1"].iter().all(|u| (0.0..=100.0).contains(u)));
-        // `quadlab bench` times this very scenario (core's flight_bench).
+        // `quadlab bench` times this very scenario (core's bench::flight).
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         let Ok(scn) = Scenario::parse(&Source {
             name: &path,
