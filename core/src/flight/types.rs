@@ -1,7 +1,8 @@
 //! The stage types of the flight stack (crazyflie's `stabilizer_types.h`):
 //! one named type per boundary of [`crate::flight::stabilizer::Stabilizer::step`],
 //! sensors → estimator → commander → supervisor → controller → mixer → motors.
-//! The stages import these; only the stabilizer imports the stages.
+//! Within `flight`, the stages import these, and only the stabilizer imports
+//! the stages.
 
 use nalgebra::Vector3;
 
