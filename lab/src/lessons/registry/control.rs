@@ -4,21 +4,22 @@
 use std::sync::OnceLock;
 
 use nalgebra::Vector3;
-use quadlab_core::actuator::ThrustCurve;
-use quadlab_core::autotune::{TuneSetup, TuneSpec, tune_axes, tune_axis};
-use quadlab_core::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant};
-use quadlab_core::commander::{Axis, Reference, ReferenceStep};
-use quadlab_core::controller::ControllerConfig;
-use quadlab_core::controller::pid::PidGains;
-use quadlab_core::disturbance::{Disturbance, Disturbances, Profile};
-use quadlab_core::estimator::Estimator;
-use quadlab_core::metrics::{StepMetrics, StepMetricsBuilder};
-use quadlab_core::newton_euler::Dynamics;
-use quadlab_core::params::VehicleParams;
+use quadlab_core::analysis::autotune::{TuneSetup, TuneSpec, tune_axes, tune_axis};
+use quadlab_core::analysis::metrics::{StepMetrics, StepMetricsBuilder};
+use quadlab_core::flight::commander::{Axis, Reference, ReferenceStep};
+use quadlab_core::flight::controller::ControllerConfig;
+use quadlab_core::flight::controller::pid::PidGains;
+use quadlab_core::flight::estimator::Estimator;
+use quadlab_core::flight::stabilizer::{StabilizerConfig, default_controller_config};
+use quadlab_core::flight::supervisor::{SupervisorConfig, SupervisorState};
+use quadlab_core::flight::types::{FlightMode, Setpoint};
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::model::newton_euler::Dynamics;
+use quadlab_core::model::params::VehicleParams;
+use quadlab_core::model::state::State;
+use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant};
+use quadlab_core::sim::disturbance::{Disturbance, Disturbances, Profile};
 use quadlab_core::sim::{ModelKind, hover_state};
-use quadlab_core::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
-use quadlab_core::state::State;
-use quadlab_core::supervisor::{SupervisorConfig, SupervisorState};
 
 use super::helpers::{Stopped, default_params, plot, series, text, value, view_ending_with};
 use crate::lessons::error::ComputeError;

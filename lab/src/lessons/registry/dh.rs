@@ -1,8 +1,8 @@
 //! Denavit–Hartenberg (lesson 7).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use quadlab_core::dh::{self, DhLink, DhTable, JointKind};
-use quadlab_core::newton_euler::{self, EulerTrig};
+use quadlab_core::kinematics::dh::{self, DhLink, DhTable, JointKind};
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
 
 use super::helpers::{check, frame, matrix3, rad_vec_to_deg, row_major, value};
 use crate::lessons::error::ComputeError;
@@ -35,10 +35,10 @@ pub(super) fn dh_chain(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let chain = frames.base_from_tool().rotation.into_inner();
     let zyz = dh::table1_rotation_eq15(&q);
     let printed = dh::table1_rotation_eq15_printed(&q);
-    let literal = newton_euler::world_from_body_eq1(&EulerTrig::new(&Vector3::new(q.y, q.x, q.z)));
+    let literal = rotation::world_from_body_eq1(&EulerTrig::new(&Vector3::new(q.y, q.x, q.z)));
     let zyx = dh::zyx_equivalent_of_table1(&q);
-    let via_zyx = newton_euler::world_from_body_eq1(&EulerTrig::new(&zyx))
-        * ry(-core::f64::consts::FRAC_PI_2);
+    let via_zyx =
+        rotation::world_from_body_eq1(&EulerTrig::new(&zyx)) * ry(-core::f64::consts::FRAC_PI_2);
     let differs = |m: &Matrix3<f64>| -> Vec<bool> {
         row_major(&(m - chain))
             .iter()

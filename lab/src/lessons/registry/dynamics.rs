@@ -2,11 +2,12 @@
 //! the integrators (lesson 10).
 
 use nalgebra::{Matrix3, Vector3};
-use quadlab_core::integrate::Integrator;
-use quadlab_core::lagrange;
-use quadlab_core::newton_euler::{self, EulerTrig};
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
+use quadlab_core::model::lagrange;
+use quadlab_core::model::newton_euler;
+use quadlab_core::model::state::State;
+use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{ModelKind, Simulator, hover_state};
-use quadlab_core::state::State;
 
 use super::helpers::{
     Traces3, arrow, check, default_params, euler_from, fmt_vec, frame, named, plot, run_sim,
@@ -23,7 +24,7 @@ pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, ComputeError>
     let duration = i.number("duration")?;
     let mut s0 = hover_state(&p, Vector3::zeros());
     s0.euler = e;
-    let r = newton_euler::world_from_body_eq1(&EulerTrig::new(&e));
+    let r = rotation::world_from_body_eq1(&EulerTrig::new(&e));
     let thrust_body = newton_euler::thrust_in_body_eq3(p.thrust_coefficient(), &s0.rotor_speeds);
     let thrust_world = r * thrust_body;
     let a0 = newton_euler::acceleration_in_world_eq10(

@@ -2,18 +2,19 @@
 //! complementary filter and the square-wave identification.
 
 use nalgebra::Vector3;
-use quadlab_core::actuator::ThrustCurve;
-use quadlab_core::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
-use quadlab_core::commander::{Reference, SquareTarget, SquareWave};
-use quadlab_core::estimator::Estimator;
-use quadlab_core::estimator::complementary::{self, ComplementaryFilter};
-use quadlab_core::rig::{RigModel, RigParams};
-use quadlab_core::sensors::imu::ImuConfig;
-use quadlab_core::sensors::sonar::SonarConfig;
-use quadlab_core::stabilizer::{FlightMode, Setpoint, StabilizerConfig, default_controller_config};
-use quadlab_core::state::State;
-use quadlab_core::supervisor::SupervisorConfig;
-use quadlab_core::sysid::{Identified, identify_first_order, identify_second_order};
+use quadlab_core::analysis::sysid::{Identified, identify_first_order, identify_second_order};
+use quadlab_core::flight::commander::{Reference, SquareTarget, SquareWave};
+use quadlab_core::flight::estimator::Estimator;
+use quadlab_core::flight::estimator::complementary::{self, ComplementaryFilter};
+use quadlab_core::flight::stabilizer::{StabilizerConfig, default_controller_config};
+use quadlab_core::flight::supervisor::SupervisorConfig;
+use quadlab_core::flight::types::{FlightMode, Setpoint};
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::model::rig::{RigModel, RigParams};
+use quadlab_core::model::state::State;
+use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
+use quadlab_core::sim::sensors::imu::ImuConfig;
+use quadlab_core::sim::sensors::sonar::SonarConfig;
 
 use super::control::fly;
 use super::helpers::{Trace3, default_params, plot, series, text, value};
@@ -59,7 +60,7 @@ fn rig_run(
         },
         ..ClosedLoopConfig::default()
     };
-    let speed = quadlab_core::actuator::rotor_speed_for_thrust_eq2(
+    let speed = quadlab_core::model::actuator::rotor_speed_for_thrust_eq2(
         params.thrust_coefficient(),
         curve.thrust_n(base),
     );
@@ -165,7 +166,7 @@ pub(super) fn rig_record(
         amplitude_pct,
         rig,
         ImuConfig::default(),
-        quadlab_core::estimator::complementary::DEFAULT_ALPHA,
+        quadlab_core::flight::estimator::complementary::DEFAULT_ALPHA,
     )?;
     let (mut t, mut u, mut y) = (vec![], vec![], vec![]);
     if let Some(why) = fly(sim, duration_s, |s| {

@@ -1,19 +1,21 @@
 //! The exercise table: every function an exercise's answer may come from.
 
 use nalgebra::{Matrix3, Vector3};
-use quadlab_core::actuator::ThrustCurve;
-use quadlab_core::autotune::{TuneSpec, tune_axis};
-use quadlab_core::commander::Axis;
-use quadlab_core::dh;
-use quadlab_core::estimator::complementary;
-use quadlab_core::integrate::Integrator;
-use quadlab_core::lagrange;
-use quadlab_core::mixer::Mixer;
-use quadlab_core::newton_euler::{self, EulerTrig};
-use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
-use quadlab_core::rig::RigParams;
-use quadlab_core::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
-use quadlab_core::sysid::Identified;
+use quadlab_core::analysis::autotune::{TuneSpec, tune_axis};
+use quadlab_core::analysis::sysid::Identified;
+use quadlab_core::flight::commander::Axis;
+use quadlab_core::flight::estimator::complementary;
+use quadlab_core::flight::mixer::Mixer;
+use quadlab_core::flight::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
+use quadlab_core::kinematics::dh;
+use quadlab_core::kinematics::euler_rates;
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::model::lagrange;
+use quadlab_core::model::newton_euler;
+use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehicleSpec};
+use quadlab_core::model::rig::RigParams;
+use quadlab_core::sim::integrate::Integrator;
 
 use super::control::{disturbed_hover, flight, roll_step, with_roll_gains};
 use super::dynamics::{integrator_error, reference_tumble};
@@ -154,29 +156,25 @@ fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, ComputeE
 /// Every exercise function.
 pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
     ExerciseFn {
-        name: "newton_euler::world_from_body_eq1",
+        name: "kinematics::rotation::world_from_body_eq1",
         doc: "entries of the corrected eq. (1), its determinant, and max |RᵀR − I|",
         inputs: ANGLES,
         outputs: MATRIX_OUT,
-        eval: |x| {
-            Ok(matrix_outputs(&newton_euler::world_from_body_eq1(&trig(
-                x,
-            )?)))
-        },
+        eval: |x| Ok(matrix_outputs(&rotation::world_from_body_eq1(&trig(x)?))),
     },
     ExerciseFn {
-        name: "newton_euler::world_from_body_eq1_printed",
+        name: "kinematics::rotation::world_from_body_eq1_printed",
         doc: "entries of eq. (1) as printed, its determinant, and max |RᵀR − I|",
         inputs: ANGLES,
         outputs: MATRIX_OUT,
         eval: |x| {
-            Ok(matrix_outputs(&newton_euler::world_from_body_eq1_printed(
+            Ok(matrix_outputs(&rotation::world_from_body_eq1_printed(
                 &trig(x)?,
             )))
         },
     },
     ExerciseFn {
-        name: "newton_euler::rotor_thrust_eq2",
+        name: "model::newton_euler::rotor_thrust_eq2",
         doc: "thrust of one rotor, T = k ω²",
         inputs: &[q("k", "N s²"), q("omega", "rad/s")],
         outputs: &[q("thrust", "N")],
@@ -186,7 +184,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::thrust_in_body_eq3",
+        name: "model::newton_euler::thrust_in_body_eq3",
         doc: "total thrust k Σ ωᵢ² along body +z, eq. (3)",
         inputs: &[
             q("k", "N s²"),
@@ -204,7 +202,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::linear_drag_in_world_eq4",
+        name: "model::newton_euler::linear_drag_in_world_eq4",
         doc: "linear drag force −k_d v, eq. (4)",
         inputs: &[
             q("kd", "kg/s"),
@@ -222,7 +220,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "params::VehicleParams::hover_rotor_speed_rad_s",
+        name: "model::params::VehicleParams::hover_rotor_speed_rad_s",
         doc: "hover rotor speed √(m g / 4k) of the default vehicle with this m, g and k",
         inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("k", "N s²")],
         outputs: &[q("omega", "rad/s")],
@@ -239,7 +237,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::torque_in_body",
+        name: "model::newton_euler::torque_in_body",
         doc: "body torque Σ rᵢ × Fᵢ + reaction torques of the default vehicle with layout \
               1 (paper-eq9), 2 (plus) or 3 (x)",
         inputs: LAYOUT_OMEGAS,
@@ -254,7 +252,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::torque_in_body_eq9_printed",
+        name: "model::newton_euler::torque_in_body_eq9_printed",
         doc: "body torque of eq. (9) as printed, with the default L, k and b",
         inputs: OMEGAS,
         outputs: TORQUE_OUT,
@@ -270,7 +268,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::acceleration_in_world_eq10",
+        name: "model::newton_euler::acceleration_in_world_eq10",
         doc: "acceleration of eq. (10) at rest (no drag) for a total thrust along body +z",
         inputs: &[
             q("mass", "kg"),
@@ -286,7 +284,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                 if mass.is_nan() || *mass <= 0.0 {
                     return Err(ComputeError::Invalid("mass must be > 0"));
                 }
-                let r = newton_euler::world_from_body_eq1(&trig(angles)?);
+                let r = rotation::world_from_body_eq1(&trig(angles)?);
                 let a = newton_euler::acceleration_in_world_eq10(
                     *mass,
                     *gravity,
@@ -300,7 +298,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::body_rates_derivative_eq13",
+        name: "model::newton_euler::body_rates_derivative_eq13",
         doc: "ω̇ = I⁻¹(τ − ω × Iω), eq. (13)",
         inputs: &[
             q("ixx", "kg m²"),
@@ -334,13 +332,13 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::euler_rates_from_body_rates",
+        name: "kinematics::euler_rates::euler_rates_from_body_rates",
         doc: "Euler-angle rates η̇ = W⁻¹ ω, eq. (24) corrected",
         inputs: BODY_RATES_IN,
         outputs: EULER_RATES_OUT,
         eval: |x| match x {
             [angles @ .., p, qq, r] if angles.len() == 3 => {
-                let d = newton_euler::euler_rates_from_body_rates(
+                let d = euler_rates::euler_rates_from_body_rates(
                     &trig(angles)?,
                     &Vector3::new(*p, *qq, *r),
                 )
@@ -351,13 +349,13 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "newton_euler::euler_rates_eq24_printed",
+        name: "kinematics::euler_rates::euler_rates_eq24_printed",
         doc: "Euler-angle rates as eq. (24) prints them, η̇ = W ω",
         inputs: BODY_RATES_IN,
         outputs: EULER_RATES_OUT,
         eval: |x| match x {
             [angles @ .., p, qq, r] if angles.len() == 3 => {
-                let d = newton_euler::euler_rates_eq24_printed(
+                let d = euler_rates::euler_rates_eq24_printed(
                     &trig(angles)?,
                     &Vector3::new(*p, *qq, *r),
                 );
@@ -367,14 +365,14 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "dh::table1_rotation_eq15",
+        name: "kinematics::dh::table1_rotation_eq15",
         doc: "entries of the rotation Table 1 computes, Rz(q1) Ry(q2) Rz(q3) (eq. 15 corrected)",
         inputs: JOINTS,
         outputs: MATRIX_OUT,
         eval: |x| Ok(matrix_outputs(&dh::table1_rotation_eq15(&joints(x)?))),
     },
     ExerciseFn {
-        name: "dh::table1_rotation_eq15_printed",
+        name: "kinematics::dh::table1_rotation_eq15_printed",
         doc: "entries of eq. (15) as printed (sums where products belong)",
         inputs: JOINTS,
         outputs: MATRIX_OUT,
@@ -385,7 +383,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "dh::zyx_equivalent_of_table1",
+        name: "kinematics::dh::zyx_equivalent_of_table1",
         doc: "the ZYX angles with R_chain = R_zyx(φ, θ, ψ) · Ry(−90°)",
         inputs: JOINTS,
         outputs: &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")],
@@ -395,7 +393,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::kinetic_energy",
+        name: "model::lagrange::kinetic_energy",
         doc: "rotational kinetic energy ½ η̇ᵀ M η̇ with the derived M = Wᵀ I W",
         inputs: &[
             q("ixx", "kg m²"),
@@ -422,7 +420,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::mass_matrix",
+        name: "model::lagrange::mass_matrix",
         doc: "entries of the derived M(η) = Wᵀ I W, its determinant, max |M − Mᵀ| and the \
               smallest eigenvalue of its symmetric part",
         inputs: &[
@@ -446,7 +444,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "lagrange::mass_matrix_eq22_printed",
+        name: "model::lagrange::mass_matrix_eq22_printed",
         doc: "the same for M of eq. (22) as printed, point motors of mass motor_mass at arm_length",
         inputs: &[
             q("motor_mass", "kg"),
@@ -511,7 +509,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "actuator::ThrustCurve::fit_csv",
+        name: "model::actuator::ThrustCurve::fit_csv",
         doc: "least-squares Throttle2AV fit of the six points (0, 20, …, 100 %) with this degree: \
               coefficients c0…c4 of x = u/100 (0 above the degree), R², RMS and largest residual",
         inputs: THRUST_POINTS_IN,
@@ -545,7 +543,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "actuator::ThrustCurve::command_for_thrust",
+        name: "model::actuator::ThrustCurve::command_for_thrust",
         doc: "the command that gives this thrust on the shipped example curve",
         inputs: &[q("thrust", "N")],
         outputs: &[q("command", "%")],
@@ -555,7 +553,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "mixer::Mixer::mix",
+        name: "flight::mixer::Mixer::mix",
         doc: "motor commands for a thrust and torque request, default vehicle with layout \
               1 (paper-eq9), 2 (plus) or 3 (x) and the example thrust curve",
         inputs: &[
@@ -576,7 +574,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             [layout, thrust, tx, ty, tz] => {
                 let p = layout_from_code(*layout)?;
                 let mix = Mixer::new(&p, ThrustCurve::example()).map_err(ComputeError::core)?;
-                let c = mix.mix(&quadlab_core::stabilizer::Control {
+                let c = mix.mix(&quadlab_core::flight::types::Control {
                     thrust_n: *thrust,
                     torque_in_body_n_m: Vector3::new(*tx, *ty, *tz),
                 });
@@ -588,7 +586,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "autotune::tune_axis",
+        name: "analysis::autotune::tune_axis",
         doc: "auto-tune of the default vehicle's roll PID for a crossover and phase margin: \
               gains, achieved margins and the predicted overshoot",
         inputs: &[q("crossover", "rad/s"), q("phase_margin", "deg")],
@@ -622,7 +620,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "closed_loop::ClosedLoop::step",
+        name: "sim::closed_loop::ClosedLoop::step",
         doc: "a roll step at t = 0.5 s of the hovering default vehicle flown for 3 s with these \
               roll gains (other axes auto-tuned): overshoot, rise and settling time, final roll",
         inputs: &[
@@ -656,7 +654,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "disturbance::Disturbances::add",
+        name: "sim::disturbance::Disturbances::add",
         doc: "a roll-torque disturbance from t = 1 s (pulse of this length, or a step if 0) on \
               the hovering auto-tuned vehicle, with the roll Ki scaled by ki_scale: largest and \
               final roll over 4 s",
@@ -682,7 +680,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "estimator::complementary::time_constant_from_alpha",
+        name: "flight::estimator::complementary::time_constant_from_alpha",
         doc: "the complementary filter's time constant τ = α Δt / (1 − α)",
         inputs: &[q("alpha", "1"), q("dt", "s")],
         outputs: &[q("tau", "s")],
@@ -695,7 +693,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "estimator::complementary::alpha_from_time_constant",
+        name: "flight::estimator::complementary::alpha_from_time_constant",
         doc: "the blend factor α = τ / (τ + Δt) for a time constant",
         inputs: &[q("tau", "s"), q("dt", "s")],
         outputs: &[q("alpha", "1")],
@@ -708,7 +706,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "sysid::identify_second_order",
+        name: "analysis::sysid::identify_second_order",
         doc: "20 s of the rig's square-wave run (amplitude on motors 3 and 1, centre of mass \
               com_offset below the pivot, viscous friction), identified as a second-order \
               model of the estimated roll on the first 70 %",
@@ -744,7 +742,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "rig::RigParams::gravity_stiffness_n_m",
+        name: "model::rig::RigParams::gravity_stiffness_n_m",
         doc: "the rig's gravity stiffness m g d",
         inputs: &[q("mass", "kg"), q("gravity", "m/s²"), q("com_offset", "m")],
         outputs: &[q("stiffness", "N m/rad")],
@@ -761,7 +759,7 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "supervisor::Supervisor::update",
+        name: "flight::supervisor::Supervisor::update",
         doc: "the supervisor updated every 10 ms, armed at t = 0, heartbeats until link_loss: \
               the time it cuts the motors",
         inputs: &[q("link_loss", "s"), q("heartbeat_timeout", "s")],

@@ -2,7 +2,8 @@
 //! Euler-angle rates of eqs. (14) and (24) (lesson 6).
 
 use nalgebra::{Matrix3, Vector3};
-use quadlab_core::newton_euler::{self, EulerTrig};
+use quadlab_core::kinematics::euler_rates;
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
 
 use super::helpers::{
     check, euler_from, frame, matrix3, max_abs, plot, rad_vec_to_deg, series, text, value,
@@ -15,8 +16,8 @@ use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 pub(super) fn rotation_matrix(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let e = euler_from(i, "phi", "theta", Some("psi"))?;
     let t = EulerTrig::new(&e);
-    let corrected = newton_euler::world_from_body_eq1(&t);
-    let printed = newton_euler::world_from_body_eq1_printed(&t);
+    let corrected = rotation::world_from_body_eq1(&t);
+    let printed = rotation::world_from_body_eq1_printed(&t);
     // The two entries the paper prints wrong: (1,3) and (2,2).
     let wrong: Vec<bool> = (0..9).map(|k| k == 2 || k == 4).collect();
     let mut items = vec![ViewItem::Scene3d {
@@ -67,11 +68,10 @@ pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, ComputeError> 
     let e = euler_from(i, "phi", "theta", None)?;
     let w = Vector3::new(i.number("p")?, i.number("q")?, i.number("r")?).map(f64::to_radians);
     let t = EulerTrig::new(&e);
-    let corrected =
-        newton_euler::euler_rates_from_body_rates(&t, &w).map_err(ComputeError::core)?;
-    let printed = newton_euler::euler_rates_eq24_printed(&t, &w);
-    let w_matrix = newton_euler::body_rates_from_euler_rates_matrix(&t);
-    let w_printed = newton_euler::body_rates_from_euler_rates_matrix_eq14_printed(&t);
+    let corrected = euler_rates::euler_rates_from_body_rates(&t, &w).map_err(ComputeError::core)?;
+    let printed = euler_rates::euler_rates_eq24_printed(&t, &w);
+    let w_matrix = euler_rates::body_rates_from_euler_rates_matrix(&t);
+    let w_printed = euler_rates::body_rates_from_euler_rates_matrix_eq14_printed(&t);
     let sign_entry: Vec<bool> = (0..9).map(|k| k == 2).collect();
     let back = w_matrix * corrected;
     let back_printed = w_matrix * printed;
@@ -80,10 +80,10 @@ pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, ComputeError> 
     let mut psi_dot_printed = Vec::new();
     for th in &thetas {
         let tt = EulerTrig::new(&Vector3::new(e.x, th.to_radians(), 0.0));
-        let c = newton_euler::euler_rates_from_body_rates(&tt, &w).map_err(ComputeError::core)?;
+        let c = euler_rates::euler_rates_from_body_rates(&tt, &w).map_err(ComputeError::core)?;
         psi_dot.push(c.z.to_degrees());
         psi_dot_printed.push(
-            newton_euler::euler_rates_eq24_printed(&tt, &w)
+            euler_rates::euler_rates_eq24_printed(&tt, &w)
                 .z
                 .to_degrees(),
         );
@@ -94,11 +94,7 @@ pub(super) fn euler_rates(i: &WidgetInputs) -> Result<WidgetView, ComputeError> 
         ViewItem::Scene3d {
             label: "the vehicle at this roll and pitch".into(),
             euler_rad: [e.x, e.y, e.z],
-            frames: vec![frame(
-                "body",
-                &newton_euler::world_from_body_eq1(&t),
-                [0.0; 3],
-            )],
+            frames: vec![frame("body", &rotation::world_from_body_eq1(&t), [0.0; 3])],
         },
         value("φ̇ corrected (W⁻¹ ω)", cd.x, "deg/s"),
         value("θ̇ corrected", cd.y, "deg/s"),

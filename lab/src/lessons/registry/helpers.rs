@@ -2,7 +2,7 @@
 //! display (no physics here), and the short-run driver.
 
 use nalgebra::{Matrix3, Vector3};
-use quadlab_core::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
+use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
 use quadlab_core::sim::Simulator;
 
 use crate::lessons::error::ComputeError;

@@ -2,11 +2,11 @@
 //! (lesson 9).
 
 use nalgebra::{Matrix3, Vector3};
-use quadlab_core::integrate::Integrator;
-use quadlab_core::lagrange;
-use quadlab_core::newton_euler;
+use quadlab_core::kinematics::euler_rates;
+use quadlab_core::model::lagrange;
+use quadlab_core::model::state::State;
+use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{ModelKind, Simulator};
-use quadlab_core::state::State;
 
 use super::helpers::{
     Traces3, check, default_params, euler_from, matrix3, named, plot, row_major, run_sim, series,
@@ -30,7 +30,7 @@ pub(super) fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, ComputeE
     let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
     s0.velocity = Vector3::new(0.0, 0.0, vz);
     s0.body_rates =
-        newton_euler::body_rates_from_euler_rates(&s0.euler, &Vector3::new(roll_rate, 0.0, 0.0));
+        euler_rates::body_rates_from_euler_rates(&s0.euler, &Vector3::new(roll_rate, 0.0, 0.0));
     let dt = 1e-3;
     let mut sim = Simulator::new(ModelKind::Lagrange.build(p), Integrator::Rk4, dt, &s0)
         .map_err(ComputeError::core)?;
@@ -221,7 +221,7 @@ pub(super) fn lagrange_drift(i: &WidgetInputs) -> Result<WidgetView, ComputeErro
     let duration = i.number("duration")?;
     let mut s0 = State::at_rest(Vector3::zeros(), 0.0);
     s0.euler = Vector3::new(0.1, -0.2, 0.3);
-    s0.body_rates = newton_euler::body_rates_from_euler_rates(&s0.euler, &eta_dot0);
+    s0.body_rates = euler_rates::body_rates_from_euler_rates(&s0.euler, &eta_dot0);
     let printed_model = lagrange::LagrangePrinted { params: p };
     let (mm, l) = (printed_model.motor_mass_kg(), p.arm_length_m());
     let inertia = p.inertia_kg_m2();

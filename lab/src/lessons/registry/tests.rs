@@ -20,13 +20,13 @@ fn every_exercise_function_is_a_listed_core_function() {
 
 #[test]
 fn core_function_paths_are_written_without_spaces() {
-    assert!(CORE_FUNCTIONS.contains(&"newton_euler::world_from_body_eq1"));
+    assert!(CORE_FUNCTIONS.contains(&"kinematics::rotation::world_from_body_eq1"));
     assert!(CORE_FUNCTIONS.iter().all(|p| !p.contains(' ')));
 }
 
 #[test]
 fn printed_eq1_at_zero_angles_is_a_reflection() {
-    let f = exercise_fn("newton_euler::world_from_body_eq1_printed").unwrap();
+    let f = exercise_fn("kinematics::rotation::world_from_body_eq1_printed").unwrap();
     let out = (f.eval)(&[0.0, 0.0, 0.0]).unwrap();
     // Exact: every entry is a product of sin 0 = 0 and cos 0 = 1.
     assert_eq!(out[4], -1.0, "r22");
@@ -40,7 +40,7 @@ fn printed_eq1_at_zero_angles_is_a_reflection() {
 
 #[test]
 fn hover_speed_of_the_default_vehicle() {
-    let f = exercise_fn("params::VehicleParams::hover_rotor_speed_rad_s").unwrap();
+    let f = exercise_fn("model::params::VehicleParams::hover_rotor_speed_rad_s").unwrap();
     let out = (f.eval)(&[0.468, 9.81, 2.98e-6]).unwrap();
     // √(0.468 · 9.81 / (4 · 2.98e-6)) = 620.62…; 0.01 rad/s is rounding.
     assert!((out[0] - 620.6).abs() < 0.05, "{}", out[0]);
@@ -247,7 +247,7 @@ fn exercise_answers_match_hand_calculations() {
     let eval = |name: &str, x: &[f64]| (exercise_fn(name).unwrap().eval)(x).unwrap();
     // Plus layout, motor 1 at (+L, 0) faster: τy = −L k (ω1² − ω3²).
     let tau = eval(
-        "newton_euler::torque_in_body",
+        "model::newton_euler::torque_in_body",
         &[2.0, 650.0, 600.0, 600.0, 600.0],
     );
     let expected = -0.225 * 2.98e-6 * (650.0_f64.powi(2) - 600.0_f64.powi(2));
@@ -257,25 +257,25 @@ fn exercise_answers_match_hand_calculations() {
     );
     // Complementary filter: α = 0.98 at 10 ms is τ = 0.49 s.
     let tau = eval(
-        "estimator::complementary::time_constant_from_alpha",
+        "flight::estimator::complementary::time_constant_from_alpha",
         &[0.98, 0.01],
     );
     assert!((tau[0] - 0.49).abs() < 1e-12);
     // Link lost at 2 s, timeout 1 s: last heartbeat at 1.99 s, cut at the
     // first 10 ms tick more than 1 s later.
-    let cut = eval("supervisor::Supervisor::update", &[2.0, 1.0]);
+    let cut = eval("flight::supervisor::Supervisor::update", &[2.0, 1.0]);
     assert!((cut[0] - 3.0).abs() < 0.0101, "{cut:?}");
     // Hover thrust m g / 4 = 1.148 N needs about half command on the example curve.
-    let u = eval("actuator::ThrustCurve::command_for_thrust", &[1.1478]);
+    let u = eval("model::actuator::ThrustCurve::command_for_thrust", &[1.1478]);
     assert!((45.0..60.0).contains(&u[0]), "{u:?}");
     // The printed M is not symmetric; the derived one is.
     let m = eval(
-        "lagrange::mass_matrix",
+        "model::lagrange::mass_matrix",
         &[4.856e-3, 4.856e-3, 8.801e-3, 20.0, 30.0, 40.0],
     );
     assert!(m[10] < 1e-15 && m[11] > 0.0, "{m:?}");
     let mp = eval(
-        "lagrange::mass_matrix_eq22_printed",
+        "model::lagrange::mass_matrix_eq22_printed",
         &[0.117, 0.225, 20.0, 30.0, 40.0],
     );
     assert!(mp[10] > 1e-3, "{mp:?}");

@@ -3,10 +3,10 @@
 //! (lesson 12).
 
 use nalgebra::Vector3;
-use quadlab_core::actuator::ThrustCurve;
-use quadlab_core::mixer::Mixer;
-use quadlab_core::newton_euler;
-use quadlab_core::params::{LayoutPreset, VehicleParams, VehicleSpec};
+use quadlab_core::flight::mixer::Mixer;
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::model::newton_euler;
+use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehicleSpec};
 
 use super::helpers::{
     arrow, check, column, default_params, layout_params, plot, series, text, value, vehicle_params,
@@ -145,7 +145,7 @@ pub(super) fn rotor_torques(i: &WidgetInputs) -> Result<WidgetView, ComputeError
         .map(|(idx, (m, wi))| Marker2d {
             label: format!("motor {}: {wi:.0} rad/s", idx + 1),
             at: m.position_m,
-            ccw: Some(m.spin == quadlab_core::params::Spin::Ccw),
+            ccw: Some(m.spin == quadlab_core::model::params::Spin::Ccw),
         })
         .collect();
     let items = vec![
@@ -280,7 +280,7 @@ pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let layout = i.choice("layout")?;
     let p = layout_params(layout)?;
     let mix = Mixer::new(&p, ThrustCurve::example()).map_err(ComputeError::core)?;
-    let control = quadlab_core::stabilizer::Control {
+    let control = quadlab_core::flight::types::Control {
         thrust_n: i.number("thrust")?,
         torque_in_body_n_m: Vector3::new(
             i.number("tau_x")?,
@@ -337,7 +337,7 @@ pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
             .map(|(k, (m, u))| Marker2d {
                 label: format!("motor {}: {u:.1} %", k + 1),
                 at: m.position_m,
-                ccw: Some(m.spin == quadlab_core::params::Spin::Ccw),
+                ccw: Some(m.spin == quadlab_core::model::params::Spin::Ccw),
             })
             .collect(),
     });

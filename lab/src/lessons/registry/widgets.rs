@@ -49,7 +49,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotation-matrix",
         doc: "φ, θ, ψ sliders turning the body frame; the matrix of eq. (1) live, \
-              printed against corrected, with RᵀR − I (newton_euler::world_from_body_eq1)",
+              printed against corrected, with RᵀR − I (kinematics::rotation::world_from_body_eq1)",
         params: &[
             num("phi", -DEG, DEG, "deg", 0.0, "roll φ"),
             num("theta", -90.0, 90.0, "deg", 0.0, "pitch θ"),
@@ -65,7 +65,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotor-thrust",
         doc: "rotor speed ω → thrust T = k ω² of one rotor and of all four, against the \
-              weight m g of the vehicle (newton_euler::rotor_thrust_eq2)",
+              weight m g of the vehicle (model::newton_euler::rotor_thrust_eq2)",
         params: &[
             num("omega", 0.0, 2000.0, "rad/s", 620.0, "rotor speed ω"),
             choice(
@@ -79,7 +79,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "hover-speed",
         doc: "mass and thrust coefficient → the hover rotor speed √(m g / 4k) \
-              (params::VehicleParams::hover_rotor_speed_rad_s)",
+              (model::params::VehicleParams::hover_rotor_speed_rad_s)",
         params: &[
             num("mass", 0.05, 10.0, "kg", 0.468, "vehicle mass m"),
             num("k", 1e-7, 1e-3, "N s²", 2.98e-6, "thrust coefficient k"),
@@ -89,7 +89,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "linear-drag",
         doc: "a velocity vector and k_d → the drag force −k_d v drawn against it \
-              (newton_euler::linear_drag_in_world_eq4)",
+              (model::newton_euler::linear_drag_in_world_eq4)",
         params: &[
             num("kd", 0.0, 5.0, "kg/s", 0.25, "linear drag coefficient k_d"),
             num("speed", 0.0, 20.0, "m/s", 4.0, "initial speed |v|"),
@@ -99,7 +99,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "rotor-torques",
         doc: "motor layout and four rotor speeds → the body torque from Σ r × F drawn on the \
-              frame, against eq. (9) as printed (newton_euler::torque_in_body)",
+              frame, against eq. (9) as printed (model::newton_euler::torque_in_body)",
         params: &[
             choice("layout", LAYOUTS, "motor layout preset"),
             num("omega1", 0.0, 1000.0, "rad/s", 650.0, "speed of motor 1"),
@@ -112,7 +112,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "tilted-hover",
         doc: "the default vehicle at hover rotor speeds but tilted: thrust decomposed by R \
-              (eq. 10) and the drift of a short simulation (newton_euler::acceleration_in_world_eq10)",
+              (eq. 10) and the drift of a short simulation (model::newton_euler::acceleration_in_world_eq10)",
         params: &[
             num("phi", -45.0, 45.0, "deg", 0.0, "roll φ"),
             num("theta", -45.0, 45.0, "deg", 10.0, "pitch θ"),
@@ -123,7 +123,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "gyroscopic-coupling",
         doc: "spin about body z plus a constant torque about x → body rates p, q, r over time \
-              from a Newton–Euler simulation (newton_euler::body_rates_derivative_eq13)",
+              from a Newton–Euler simulation (model::newton_euler::body_rates_derivative_eq13)",
         params: &[
             num("r", 0.0, 30.0, "rad/s", 10.0, "initial spin r about body z"),
             num(
@@ -142,7 +142,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "euler-rates",
         doc: "body rates p, q, r at an attitude → the Euler-angle rates by eq. (24) corrected \
               (W⁻¹ ω) and as printed (W ω), with W of eq. (14) and the blow-up near θ = 90° \
-              (newton_euler::euler_rates_from_body_rates)",
+              (kinematics::euler_rates::euler_rates_from_body_rates)",
         params: &[
             num("phi", -DEG, DEG, "deg", 0.0, "roll φ"),
             num("theta", -89.9, 89.9, "deg", 30.0, "pitch θ"),
@@ -156,7 +156,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "dh-chain",
         doc: "Table 1 with editable joint angles and twists → every DH frame, the chain's \
               rotation against eq. (15) printed and corrected and against ZYX \
-              (dh::DhTable::forward_kinematics)",
+              (kinematics::dh::DhTable::forward_kinematics)",
         params: &[
             num("q1", -DEG, DEG, "deg", 30.0, "joint 1 angle q1"),
             num("q2", -DEG, DEG, "deg", 20.0, "joint 2 angle q2"),
@@ -172,7 +172,7 @@ pub const WIDGETS: &[Widget] = &[
         doc: "the default vehicle thrown upwards, rotors off, spinning: translational and \
               rotational kinetic energy, potential energy and their sum along the trajectory of \
               the corrected Euler–Lagrange model, against the work of drag \
-              (lagrange::kinetic_energy)",
+              (model::lagrange::kinetic_energy)",
         params: &[
             num("vz", 0.0, 10.0, "m/s", 4.0, "initial upward speed"),
             num(
@@ -191,7 +191,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "mass-coriolis",
         doc: "M(η) and C(η, η̇) derived (WᵀIW and Christoffel symbols) against eqs. (22)–(23) \
               as printed, with live symmetry, positive-definiteness and Ṁ − 2C skew checks \
-              (lagrange::mass_matrix)",
+              (model::lagrange::mass_matrix)",
         params: &[
             num("phi", -DEG, DEG, "deg", 20.0, "roll φ"),
             num("theta", -89.0, 89.0, "deg", 30.0, "pitch θ"),
@@ -205,7 +205,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "lagrange-drift",
         doc: "a torque-free tumble simulated with the derived and with the printed M and C: \
-              roll angle and kinetic-energy drift over time (lagrange::coriolis_matrix_eq23_printed)",
+              roll angle and kinetic-energy drift over time (model::lagrange::coriolis_matrix_eq23_printed)",
         params: &[
             num(
                 "phi_rate",
@@ -267,7 +267,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "throttle-fit",
         doc: "six editable thrust-stand points and a polynomial degree → the Throttle2AV least \
-              squares fit, its residuals and the hover command (actuator::ThrustCurve::fit_csv)",
+              squares fit, its residuals and the hover command (model::actuator::ThrustCurve::fit_csv)",
         params: &[
             choice("degree", &["2", "1", "3", "4"], "polynomial degree of T(u)"),
             num("t0", 0.0, 0.5, "N", 0.008, "thrust measured at 0 %"),
@@ -282,7 +282,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "mixer",
         doc: "a layout and a requested thrust and torque → the allocation matrix and the four \
-              motor commands 0–100 %, with saturation (mixer::Mixer::mix)",
+              motor commands 0–100 %, with saturation (flight::mixer::Mixer::mix)",
         params: &[
             choice("layout", LAYOUTS, "motor layout preset"),
             num("thrust", 0.0, 16.0, "N", 4.591, "requested total thrust T"),
@@ -295,7 +295,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "pid-step",
         doc: "roll PID gains → the closed-loop roll step of the default vehicle, against the \
-              auto-tuned gains for a target crossover (autotune::tune_axis)",
+              auto-tuned gains for a target crossover (analysis::autotune::tune_axis)",
         params: &[
             num("kp", 0.0, 0.5, "N m/rad", 0.1, "proportional gain Kp"),
             num("ki", 0.0, 0.5, "N m/(rad s)", 0.05, "integral gain Ki"),
@@ -316,7 +316,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "disturbance-rejection",
         doc: "a roll-torque disturbance (step or 0.1 s pulse at t = 1 s) on the hovering, \
               auto-tuned vehicle, with and without integral action \
-              (disturbance::Disturbances::add)",
+              (sim::disturbance::Disturbances::add)",
         params: &[
             choice("kind", &["step", "impulse"], "disturbance profile"),
             num(
@@ -334,7 +334,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "complementary-filter",
         doc: "the single-axis rig swinging under a motor square wave; its simulated noisy, biased \
               IMU fused by the complementary filter with α, against the truth, gyro only and \
-              accelerometer only (estimator::complementary::ComplementaryFilter::update)",
+              accelerometer only (flight::estimator::complementary::ComplementaryFilter::update)",
         params: &[
             num("alpha", 0.0, 0.999, "1", 0.98, "blend factor α"),
             num("bias", 0.0, 0.05, "rad/s", 0.002, "gyro bias"),
@@ -353,7 +353,7 @@ pub const WIDGETS: &[Widget] = &[
         name: "square-wave-id",
         doc: "the firmware's 1 s square wave on motors 3 and 1 of the single-axis rig → \
               identified model (least squares on the recorded run) against the rig's truth \
-              (sysid::identify_second_order)",
+              (analysis::sysid::identify_second_order)",
         params: &[
             num(
                 "amplitude",
@@ -390,7 +390,7 @@ pub const WIDGETS: &[Widget] = &[
     Widget {
         name: "connection-check",
         doc: "the hovering vehicle loses its link: the supervisor's heartbeat timeout cuts the \
-              motors, and the vehicle falls (supervisor::Supervisor::update)",
+              motors, and the vehicle falls (flight::supervisor::Supervisor::update)",
         params: &[
             num("link_loss", 0.5, 4.0, "s", 2.0, "time the heartbeats stop"),
             num("timeout", 0.2, 2.0, "s", 1.0, "heartbeat timeout"),

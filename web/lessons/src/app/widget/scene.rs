@@ -6,7 +6,7 @@ use crate::app::dom;
 use crate::app::dom::el;
 use crate::widget_format::format_number;
 use nalgebra::Vector3;
-use quadlab_core::newton_euler::{EulerTrig, world_from_body_eq1};
+use quadlab_core::kinematics::rotation::{EulerTrig, world_from_body_eq1};
 use quadlab_lab::lessons::view::Frame3d;
 use wasm_bindgen::{JsCast, JsValue};
 use web_sys::{CanvasRenderingContext2d, Document, Element, HtmlCanvasElement, HtmlElement};
