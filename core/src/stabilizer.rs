@@ -246,6 +246,15 @@ impl Stabilizer {
     pub fn supervisor_state(&self) -> SupervisorState {
         self.supervisor.state()
     }
+    /// The supervisor.
+    pub fn supervisor(&self) -> &Supervisor {
+        &self.supervisor
+    }
+    /// The supervisor, for a caller that applies link commands (arm,
+    /// disarm, heartbeat, emergency stop) as they arrive.
+    pub fn supervisor_mut(&mut self) -> &mut Supervisor {
+        &mut self.supervisor
+    }
     /// The controller.
     pub fn controller(&self) -> &Controller {
         &self.controller

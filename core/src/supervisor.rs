@@ -9,6 +9,18 @@
 //! States: [`SupervisorState::Idle`] (motors off) → `arm` with a live link →
 //! [`SupervisorState::Armed`] (motors run) → heartbeat or sensor timeout →
 //! [`SupervisorState::Failsafe`] (motors 0, latched) → `disarm` → `Idle`.
+//! From any state, [`Supervisor::emergency_stop`] →
+//! [`SupervisorState::EmergencyStop`] (motors 0), which a disarm does not
+//! clear: only the deliberate [`Supervisor::reset_emergency_stop`] does.
+//!
+//! A vehicle program that handles commands one at a time (the link protocol,
+//! `flight::vehicle`) calls [`Supervisor::heartbeat`], [`Supervisor::arm`],
+//! [`Supervisor::disarm`] and [`Supervisor::emergency_stop`] as the commands
+//! arrive, so that an arm request is answered at once, with the reason if it
+//! is refused; [`Supervisor::update`] with [`LinkEvents`] does the same for a
+//! caller that batches events per tick. The timeouts are checked on every
+//! update (every 10 ms control period), more often than the paper's 0.5 s
+//! Task 1.
 
 /// What the supervisor is doing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,6 +31,24 @@ pub enum SupervisorState {
     Armed,
     /// Motors forced to 0 until a disarm acknowledges the failure.
     Failsafe(FailsafeReason),
+    /// Emergency stop: motors forced to 0, latched until
+    /// [`Supervisor::reset_emergency_stop`] (a disarm does not clear it).
+    EmergencyStop,
+}
+
+/// Why an arm request was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ArmRefusal {
+    /// The emergency stop is latched.
+    EmergencyStop,
+    /// A failsafe is latched; a disarm acknowledges it first.
+    Failsafe(FailsafeReason),
+    /// No heartbeat within the timeout.
+    NoLink,
+    /// No fresh sensor sample within the timeout.
+    SensorTimeout,
+    /// Some motor command is not 0.
+    MotorsNotZero,
 }
 
 /// Why the failsafe tripped.
@@ -33,8 +63,9 @@ pub enum FailsafeReason {
 /// Supervisor settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SupervisorConfig {
-    /// Longest gap between heartbeats \[s\] (default 1.0 s: two Task-1
-    /// periods of 0.5 s; the paper does not state its value).
+    /// Longest gap between heartbeats \[s\] (default 0.5 s: the period of
+    /// the paper's Task 1, which checks the connection-check message; the
+    /// paper does not state the timeout itself).
     pub heartbeat_timeout_s: f64,
     /// Longest gap between sensor samples \[s\] (default 0.1 s: ten 10 ms
     /// Task-2 periods).
@@ -44,7 +75,7 @@ pub struct SupervisorConfig {
 impl Default for SupervisorConfig {
     fn default() -> Self {
         SupervisorConfig {
-            heartbeat_timeout_s: 1.0,
+            heartbeat_timeout_s: 0.5,
             sensor_timeout_s: 0.1,
         }
     }
@@ -91,9 +122,70 @@ impl Supervisor {
         self.state == SupervisorState::Armed
     }
 
-    fn link_alive(&self, now_s: f64) -> bool {
+    /// The settings.
+    pub fn config(&self) -> &SupervisorConfig {
+        &self.config
+    }
+
+    /// Replaces the heartbeat timeout \[s\]; the caller validates it (finite, > 0).
+    pub fn set_heartbeat_timeout_s(&mut self, timeout_s: f64) {
+        self.config.heartbeat_timeout_s = timeout_s;
+    }
+
+    /// A connection-check message arrived at `now_s` \[s\].
+    pub fn heartbeat(&mut self, now_s: f64) {
+        self.last_heartbeat_s = Some(now_s);
+    }
+
+    /// Whether a heartbeat arrived within the timeout before `now_s` \[s\].
+    pub fn link_alive(&self, now_s: f64) -> bool {
         self.last_heartbeat_s
             .is_some_and(|t| now_s - t <= self.config.heartbeat_timeout_s)
+    }
+
+    /// Arms at `now_s` \[s\] if the link and the sensors are alive, no stop
+    /// or failsafe is latched and `motors_at_zero` (every motor command is 0);
+    /// otherwise says why not. Arming an armed supervisor is `Ok`.
+    pub fn arm(&mut self, now_s: f64, motors_at_zero: bool) -> Result<(), ArmRefusal> {
+        match self.state {
+            SupervisorState::Armed => return Ok(()),
+            SupervisorState::EmergencyStop => return Err(ArmRefusal::EmergencyStop),
+            SupervisorState::Failsafe(reason) => return Err(ArmRefusal::Failsafe(reason)),
+            SupervisorState::Idle => {}
+        }
+        if !self.link_alive(now_s) {
+            Err(ArmRefusal::NoLink)
+        } else if !self.sensors_alive(now_s) {
+            Err(ArmRefusal::SensorTimeout)
+        } else if !motors_at_zero {
+            Err(ArmRefusal::MotorsNotZero)
+        } else {
+            self.state = SupervisorState::Armed;
+            Ok(())
+        }
+    }
+
+    /// Disarms; also acknowledges a failsafe. An emergency stop stays latched.
+    pub fn disarm(&mut self) {
+        if self.state != SupervisorState::EmergencyStop {
+            self.state = SupervisorState::Idle;
+        }
+    }
+
+    /// Emergency stop: motors 0 from now on, latched.
+    pub fn emergency_stop(&mut self) {
+        self.state = SupervisorState::EmergencyStop;
+    }
+
+    /// Clears a latched emergency stop (to [`SupervisorState::Idle`]);
+    /// `false` if none was latched.
+    pub fn reset_emergency_stop(&mut self) -> bool {
+        if self.state == SupervisorState::EmergencyStop {
+            self.state = SupervisorState::Idle;
+            true
+        } else {
+            false
+        }
     }
 
     fn sensors_alive(&self, now_s: f64) -> bool {
@@ -105,18 +197,18 @@ impl Supervisor {
     /// fresh sensor sample arrived; returns whether the motors may run.
     pub fn update(&mut self, now_s: f64, events: &LinkEvents, sensor_sample: bool) -> bool {
         if events.heartbeat {
-            self.last_heartbeat_s = Some(now_s);
+            self.heartbeat(now_s);
         }
         if sensor_sample {
             self.last_sensor_s = Some(now_s);
         }
+        if events.disarm {
+            self.disarm();
+        } else if events.arm && self.state == SupervisorState::Idle {
+            // A refusal leaves the state as it was; batched callers read it.
+            let _refused = self.arm(now_s, true);
+        }
         self.state = match self.state {
-            _ if events.disarm => SupervisorState::Idle,
-            SupervisorState::Idle
-                if events.arm && self.link_alive(now_s) && self.sensors_alive(now_s) =>
-            {
-                SupervisorState::Armed
-            }
             SupervisorState::Armed if !self.link_alive(now_s) => {
                 SupervisorState::Failsafe(FailsafeReason::LinkLost)
             }
@@ -202,7 +294,10 @@ mod tests {
             let e = if i % 10 == 0 { HB } else { NONE };
             assert!(c.tick(&e, true), "dropped at t = {}", c.t);
         }
-        // Link lost: still armed for 1.0 s after the last heartbeat, then off.
+        // Link lost: still armed for the timeout (0.5 s) after the last
+        // heartbeat, then off.
+        let timeout = c.sup.config().heartbeat_timeout_s;
+        assert_eq!(timeout, 0.5);
         let last_hb = c.t - 0.09;
         let mut tripped_at = None;
         for _ in 0..200 {
@@ -216,7 +311,7 @@ mod tests {
         };
         // The 10 ms clock: the first tick past the timeout, within one tick.
         assert!(
-            t - last_hb > 1.0 && t - last_hb <= 1.0 + 0.011,
+            t - last_hb > timeout && t - last_hb <= timeout + 0.011,
             "{}",
             t - last_hb
         );
@@ -249,5 +344,36 @@ mod tests {
             c.sup.state(),
             SupervisorState::Failsafe(FailsafeReason::SensorTimeout)
         );
+    }
+
+    #[test]
+    fn emergency_stop_latches_through_disarm_until_reset() {
+        let mut c = clock();
+        assert!(c.tick(&ARM, true));
+        c.sup.emergency_stop();
+        assert!(!c.tick(&HB, true));
+        assert!(!c.tick(&DISARM, true));
+        assert!(!c.tick(&ARM, true));
+        assert_eq!(c.sup.state(), SupervisorState::EmergencyStop);
+        assert_eq!(c.sup.arm(c.t, true), Err(ArmRefusal::EmergencyStop));
+        assert!(c.sup.reset_emergency_stop());
+        assert!(!c.sup.reset_emergency_stop());
+        assert_eq!(c.sup.state(), SupervisorState::Idle);
+        assert!(c.tick(&ARM, true));
+    }
+
+    #[test]
+    fn arm_says_why_it_refuses() {
+        let mut c = clock();
+        assert!(!c.tick(&NONE, true));
+        assert_eq!(c.sup.arm(c.t, true), Err(ArmRefusal::NoLink));
+        c.sup.heartbeat(c.t);
+        assert_eq!(c.sup.arm(c.t, false), Err(ArmRefusal::MotorsNotZero));
+        assert_eq!(c.sup.state(), SupervisorState::Idle);
+        assert_eq!(c.sup.arm(c.t + 0.2, true), Err(ArmRefusal::SensorTimeout));
+        assert_eq!(c.sup.arm(c.t, true), Ok(()));
+        assert!(c.sup.motors_allowed());
+        c.sup.disarm();
+        assert_eq!(c.sup.state(), SupervisorState::Idle);
     }
 }
