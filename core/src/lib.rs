@@ -57,6 +57,7 @@ pub mod controller;
 pub mod dh;
 pub mod disturbance;
 pub mod estimator;
+pub mod flight;
 pub mod flight_bench;
 pub mod integrate;
 pub mod lagrange;
