@@ -494,7 +494,9 @@ impl Ground {
                     self.send_hello(now_s);
                     return;
                 }
-                if now_s - self.last_heartbeat_s >= self.config.max_heartbeat_interval_s {
+                // A microsecond of slack: a 10 ms clock summed in floats
+                // must not stretch 100 ms to 110 ms.
+                if now_s - self.last_heartbeat_s >= self.config.max_heartbeat_interval_s - 1e-6 {
                     self.send_heartbeat(now_s);
                 }
                 self.retry(now_s, &mut on_event);

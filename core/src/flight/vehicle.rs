@@ -339,6 +339,10 @@ impl Vehicle {
 
     /// Applies validated `params` to the stabilizer and the vehicle.
     fn apply_params(&mut self, params: ParamValues) {
+        if params.telemetry_rate_hz != self.params.telemetry_rate_hz {
+            // The new rate starts at the next tick.
+            self.next_telemetry_s = None;
+        }
         self.params = params;
         if let Estimator::Complementary(f) = &mut self.stabilizer.estimator {
             f.alpha = f64::from(params.filter_alpha);

@@ -9,9 +9,9 @@
 //! ````text
 //! ```vector
 //! name: command.arm
-//! value: Command::Arm { seq: 7 }
-//! payload: 09 07
-//! frame: 07 09 07 c5 6c 4c 3b 00
+//! value: Command::Arm { seq: 11 }
+//! payload: 09 0b
+//! frame: 07 09 0b 3e 70 c9 07 00
 //! ```
 //! ````
 //!
