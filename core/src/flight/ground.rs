@@ -7,7 +7,8 @@
 //! protocol version → [`LinkState::Connected`]; no valid report for
 //! [`GroundConfig::link_timeout_s`] → [`LinkState::Lost`], which handshakes
 //! again by itself; a Version of another protocol version →
-//! [`LinkState::Incompatible`] (nothing more is sent).
+//! [`LinkState::Incompatible`] (nothing more is sent). A
+//! [`NackReason::HandshakeRequired`] (the vehicle restarted) → handshaking.
 //!
 //! **Heartbeats** (paper §III.B): while connected, a [`Command::Heartbeat`]
 //! after every [`GroundConfig::heartbeat_every_n_telemetry`] (5) telemetry
@@ -456,6 +457,13 @@ impl Ground {
                 if self.answered(seq) {
                     on_event(GroundEvent::Nacked { seq, reason });
                 }
+                if reason == NackReason::HandshakeRequired {
+                    // The vehicle restarted under us: handshake again, and
+                    // send nothing stale to the new session.
+                    self.state = LinkState::Handshaking;
+                    self.give_up_all(on_event);
+                    self.send_hello(now_s);
+                }
             }
             Report::Params { seq, values } => {
                 self.answered(seq);
@@ -482,14 +490,7 @@ impl Ground {
                 if now_s - self.last_report_s > self.config.link_timeout_s {
                     self.state = LinkState::Lost;
                     self.stats.losses += 1;
-                    for slot in self.pending.iter_mut() {
-                        if let Some(p) = slot.take() {
-                            self.stats.gave_up += 1;
-                            on_event(GroundEvent::GaveUp {
-                                seq: p.command.seq(),
-                            });
-                        }
-                    }
+                    self.give_up_all(&mut on_event);
                     on_event(GroundEvent::Lost);
                     self.send_hello(now_s);
                     return;
@@ -500,6 +501,17 @@ impl Ground {
                     self.send_heartbeat(now_s);
                 }
                 self.retry(now_s, &mut on_event);
+            }
+        }
+    }
+
+    fn give_up_all(&mut self, on_event: &mut impl FnMut(GroundEvent)) {
+        for slot in self.pending.iter_mut() {
+            if let Some(p) = slot.take() {
+                self.stats.gave_up += 1;
+                on_event(GroundEvent::GaveUp {
+                    seq: p.command.seq(),
+                });
             }
         }
     }

@@ -151,6 +151,19 @@ fn ground_declares_the_link_lost_after_the_timeout_and_handshakes_again() {
     // The vehicle answers again: connected.
     g.on_bytes(2.0, &frame(&version(PROTOCOL_VERSION)), |e| events.push(e));
     assert_eq!(g.state(), LinkState::Connected);
+    // A vehicle that restarted refuses commands until a new handshake:
+    // the ground handshakes again by itself.
+    sent(&mut g);
+    let seq = g.send(2.0, Command::Disarm { seq: 0 }).unwrap();
+    sent(&mut g);
+    let nack = Report::Nack {
+        seq,
+        reason: NackReason::HandshakeRequired,
+    };
+    g.on_bytes(2.01, &frame(&nack), |e| events.push(e));
+    assert_eq!(g.state(), LinkState::Handshaking);
+    assert!(matches!(sent(&mut g)[..], [Command::Hello { .. }]));
+    assert_eq!(g.n_pending(), 0);
 }
 
 #[test]
