@@ -266,7 +266,10 @@ fn exercise_answers_match_hand_calculations() {
     let cut = eval("flight::supervisor::Supervisor::update", &[2.0, 1.0]);
     assert!((cut[0] - 3.0).abs() < 0.0101, "{cut:?}");
     // Hover thrust m g / 4 = 1.148 N needs about half command on the example curve.
-    let u = eval("model::actuator::ThrustCurve::command_for_thrust", &[1.1478]);
+    let u = eval(
+        "model::actuator::ThrustCurve::command_for_thrust",
+        &[1.1478],
+    );
     assert!((45.0..60.0).contains(&u[0]), "{u:?}");
     // The printed M is not symmetric; the derived one is.
     let m = eval(
