@@ -19,10 +19,11 @@ use serde::Deserialize;
 use serde_json::json;
 use toml::Spanned;
 
-pub use quadlab_lab::{closed, lessons, read, scenario};
+pub use quadlab_lab::{csv, lessons, read, scenario};
 pub mod tools;
 
 use scenario::{Scenario, Source, VehicleFile};
+use quadlab_lab::run::Run;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -236,13 +237,34 @@ fn simulate(path: &Path, out_path: Option<&Path>, out: &mut dyn Write) -> Result
         text: &text,
     })?;
     match out_path {
-        None => scenario.run(&mut std::io::BufWriter::new(out)),
+        None => write_run(scenario, &mut std::io::BufWriter::new(out)),
         Some(p) => {
             let file = std::fs::File::create(p)
                 .with_context(|| format!("cannot create {}", p.display()))?;
-            scenario.run(&mut std::io::BufWriter::new(file))
+            write_run(scenario, &mut std::io::BufWriter::new(file))
         }
     }
+}
+
+/// Runs `scenario` to its end, writing the CSV to `out`; then prints the
+/// closed loop's diagnostics (clamping and saturation counts) as one JSON
+/// line on stderr, also when a step failed. Rows already written stay
+/// written if the run stops early; the error names time and variable.
+fn write_run(scenario: Scenario, out: &mut dyn Write) -> Result<()> {
+    let mut run = Run::start(scenario)?;
+    let result = match csv::write_run(out, &mut run) {
+        Ok(()) => Ok(()),
+        Err(csv::WriteRunError::Run(e)) => Err(e),
+        Err(e @ csv::WriteRunError::Write(_)) => return Err(e.into()),
+    };
+    out.flush().context("writing output")?;
+    if let Some(d) = run.diagnostics() {
+        eprintln!(
+            "{{\"clamped_commands\":{},\"saturated_ticks\":{},\"ticks\":{}}}",
+            d.clamped_commands, d.saturated_ticks, d.ticks
+        );
+    }
+    Ok(result?)
 }
 
 fn rows(m: &Matrix3<f64>) -> serde_json::Value {

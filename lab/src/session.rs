@@ -2,7 +2,8 @@
 //! loop), recording the `quadlab simulate` CSV as it goes.
 //!
 //! A session is the scenario's run split into single steps: the open-loop
-//! [`Simulator`] or the closed-loop [`ClosedLoop`] (auto-tuning the axes
+//! [`Simulator`] or the closed-loop
+//! [`ClosedLoop`](quadlab_core::closed_loop::ClosedLoop) (auto-tuning the axes
 //! without gains exactly as the CLI does), plus optionally a second model in
 //! lockstep. Its [`Session::csv`] is byte for byte what `quadlab simulate`
 //! writes for [`Setup::scenario_toml`] — unless the user pushed the vehicle
@@ -14,19 +15,59 @@
 //! torques act on the primary only.
 
 use quadlab_core::autotune::AxisTune;
-use quadlab_core::closed_loop::ClosedLoop;
 use quadlab_core::commander::{Axis, Reference};
 use quadlab_core::disturbance::{Disturbance, Profile};
 use quadlab_core::metrics::{StepMetrics, StepMetricsBuilder};
 use quadlab_core::params::{MotorLayout, VehicleParams};
-use quadlab_core::sim::{ModelKind, Simulator};
+use quadlab_core::sim::{ModelKind, SimError, Simulator};
 use quadlab_core::state::{N_MOTORS, State};
 
+use crate::error::{RunError, ScenarioError};
+use crate::run::Run;
 use crate::scenario::{Scenario, Source};
 use crate::setup::Setup;
 
-/// The CSV header of an open-loop run.
-pub const OPEN_LOOP_HEADER: &str = "t,x,y,z,vx,vy,vz,phi,theta,psi,p,q,r,w1,w2,w3,w4";
+/// Why a session could not start, or a change to it was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The set-up's scenario is invalid (the message names the field).
+    #[error("{0}")]
+    Setup(String),
+    /// The scenario file is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The run could not start (tuning or the simulator refused).
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// A compared model on the rig.
+    #[error("compare: the single-axis rig has one model; compare needs a free vehicle")]
+    CompareOnRig,
+    /// The compared model refused to start.
+    #[error("compare: {0}")]
+    Compare(SimError),
+    /// A push with a non-finite torque or a non-positive duration.
+    #[error(
+        "push: torque must be finite and duration > 0 s, got {torque_body_nm:?} N m for {duration_s} s"
+    )]
+    InvalidPush {
+        /// The torque asked for [N m].
+        torque_body_nm: [f64; 3],
+        /// The duration asked for [s].
+        duration_s: f64,
+    },
+    /// A push in open loop.
+    #[error("push: this scenario runs open loop; pushes need the closed loop")]
+    PushOpenLoop,
+    /// No room left for another disturbance.
+    #[error("push: too many disturbances in this run already (reset to push again)")]
+    TooManyPushes,
+    /// A non-finite nudge.
+    #[error("nudge: the change must be finite")]
+    InvalidNudge,
+    /// A nudge in open loop.
+    #[error("nudge: this scenario runs open loop; it has no reference")]
+    NudgeOpenLoop,
+}
 
 /// What the page draws at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,16 +94,6 @@ pub struct Sample {
     pub residual_m: Option<f64>,
 }
 
-#[allow(clippy::large_enum_variant)] // one per session, never moved in a loop
-enum Run {
-    Open {
-        sim: Simulator,
-        inputs: Vec<(u64, [f64; N_MOTORS])>,
-        next_input: usize,
-    },
-    Closed(Box<ClosedLoop>),
-}
-
 /// A roll, pitch, yaw or altitude step to measure.
 struct StepWatch {
     axis: Axis,
@@ -72,14 +103,11 @@ struct StepWatch {
 
 /// One live run.
 pub struct Session {
-    scenario: Scenario,
     run: Run,
-    n: u64,
     csv: Vec<u8>,
     stop: Option<String>,
     compare: Option<(ModelKind, Simulator)>,
     compare_stop: Option<String>,
-    tuning: Vec<AxisTune>,
     watch: Option<StepWatch>,
     edited: bool,
 }
@@ -95,8 +123,8 @@ fn axis_value(s: &State, axis: Axis) -> f64 {
 
 impl Session {
     /// Starts the run of `setup` at t = 0, tuning the axes that have no gains.
-    pub fn start(setup: &Setup) -> Result<Session, String> {
-        let text = setup.scenario_toml()?;
+    pub fn start(setup: &Setup) -> Result<Session, SessionError> {
+        let text = setup.scenario_toml().map_err(SessionError::Setup)?;
         let mut session = Session::from_scenario_text(setup.scenario(), &text)?;
         if let Some(kind) = setup.compare() {
             session.compare_with(kind)?;
@@ -105,57 +133,32 @@ impl Session {
     }
 
     /// Starts the run of a scenario file's text.
-    pub fn from_scenario_text(name: &str, text: &str) -> Result<Session, String> {
-        let scenario = Scenario::parse(&Source { name, text }).map_err(|e| e.to_string())?;
+    pub fn from_scenario_text(name: &str, text: &str) -> Result<Session, SessionError> {
+        let run = Run::start(Scenario::parse(&Source { name, text })?)?;
         let mut csv = Vec::new();
-        let mut tuning = Vec::new();
-        let mut watch = None;
-        let run = match &scenario.closed {
-            Some(spec) => {
-                let (controller, reports) =
-                    spec.tuned(&scenario, false).map_err(|e| e.to_string())?;
-                tuning = reports;
-                let sim = spec
-                    .simulator(&scenario, controller)
-                    .map_err(|e| e.to_string())?;
-                csv.extend_from_slice(crate::closed::HEADER.as_bytes());
-                csv.push(b'\n');
-                let _ = crate::closed::write_row(&mut csv, scenario.time_of_step(0), &sim);
-                if let Some(step) = spec.reference.steps.iter().flatten().next() {
-                    let s0 = sim.state();
-                    watch = Some(StepWatch {
-                        axis: step.axis,
-                        t_step_s: step.t_s,
-                        builder: StepMetricsBuilder::new(
-                            step.t_s,
-                            axis_value(&s0, step.axis),
-                            step.value,
-                        ),
-                    });
-                }
-                Run::Closed(Box::new(sim))
-            }
-            None => {
-                let sim = scenario.simulator().map_err(|e| e.to_string())?;
-                csv.extend_from_slice(OPEN_LOOP_HEADER.as_bytes());
-                csv.push(b'\n');
-                let _ = crate::scenario::write_row(&mut csv, 0.0, &sim.state());
-                Run::Open {
-                    sim,
-                    inputs: scenario.inputs.clone(),
-                    next_input: 1,
-                }
-            }
-        };
+        // Writing to a `Vec` cannot fail.
+        let _ = crate::csv::write_header(&mut csv, &run);
+        let _ = crate::csv::write_row(&mut csv, &run);
+        let watch = run
+            .scenario()
+            .closed
+            .as_ref()
+            .and_then(|spec| spec.reference.steps.iter().flatten().next())
+            .map(|step| StepWatch {
+                axis: step.axis,
+                t_step_s: step.t_s,
+                builder: StepMetricsBuilder::new(
+                    step.t_s,
+                    axis_value(&run.state(), step.axis),
+                    step.value,
+                ),
+            });
         Ok(Session {
-            scenario,
             run,
-            n: 0,
             csv,
             stop: None,
             compare: None,
             compare_stop: None,
-            tuning,
             watch,
             edited: false,
         })
@@ -163,20 +166,18 @@ impl Session {
 
     /// Runs `kind` in lockstep from now on (from the scenario's initial
     /// state if called at t = 0), driven by the primary's rotor speeds.
-    pub fn compare_with(&mut self, kind: ModelKind) -> Result<(), String> {
-        if self.scenario.rig {
-            return Err(
-                "compare: the single-axis rig has one model; compare needs a free vehicle"
-                    .to_string(),
-            );
+    pub fn compare_with(&mut self, kind: ModelKind) -> Result<(), SessionError> {
+        let scenario = self.run.scenario();
+        if scenario.rig {
+            return Err(SessionError::CompareOnRig);
         }
         let sim = Simulator::new(
-            kind.build(self.scenario.params),
-            self.scenario.integrator,
-            self.scenario.dt_s,
+            kind.build(scenario.params),
+            scenario.integrator,
+            scenario.dt_s,
             &self.state(),
         )
-        .map_err(|e| format!("compare: {e}"))?;
+        .map_err(SessionError::Compare)?;
         self.compare = Some((kind, sim));
         self.compare_stop = None;
         Ok(())
@@ -199,45 +200,15 @@ impl Session {
         if self.done() || self.stop.is_some() {
             return false;
         }
-        let n = self.n + 1;
-        let t = self.scenario.time_of_step(n);
         // The rotor speeds in effect during this step (set at the last
         // control tick or input switch), which the compared model gets too.
         let rotor_speeds = self.state().rotor_speeds;
-        let result = match &mut self.run {
-            Run::Open {
-                sim,
-                inputs,
-                next_input,
-            } => match sim.step() {
-                Err(e) => Err(e.to_string()),
-                Ok(()) => {
-                    let mut r = Ok(());
-                    if let Some((step, w)) = inputs.get(*next_input)
-                        && *step == n
-                    {
-                        r = sim.set_rotor_speeds(*w).map_err(|e| e.to_string());
-                        *next_input += 1;
-                    }
-                    if r.is_ok() {
-                        let _ = crate::scenario::write_row(&mut self.csv, t, &sim.state());
-                    }
-                    r
-                }
-            },
-            Run::Closed(sim) => match sim.step() {
-                Err(e) => Err(e.to_string()),
-                Ok(()) => {
-                    let _ = crate::closed::write_row(&mut self.csv, t, sim);
-                    Ok(())
-                }
-            },
-        };
-        if let Err(e) = result {
-            self.stop = Some(e);
+        if let Err(e) = self.run.step() {
+            self.stop = Some(e.to_string());
             return false;
         }
-        self.n = n;
+        let _ = crate::csv::write_row(&mut self.csv, &self.run);
+        let t = self.run.time_s();
         let state = self.state();
         if let Some(w) = &mut self.watch
             && t >= w.t_step_s
@@ -259,7 +230,7 @@ impl Session {
 
     /// Whether the run reached its duration.
     pub fn done(&self) -> bool {
-        self.n >= self.scenario.n_steps
+        self.run.done()
     }
 
     /// Why the run stopped early (divergence or singularity: time, variable,
@@ -270,65 +241,63 @@ impl Session {
 
     /// Time [s].
     pub fn time_s(&self) -> f64 {
-        self.scenario.time_of_step(self.n)
+        self.run.time_s()
     }
 
     /// Step [s].
     pub fn dt_s(&self) -> f64 {
-        self.scenario.dt_s
+        self.run.scenario().dt_s
     }
 
     /// Duration [s].
     pub fn duration_s(&self) -> f64 {
-        self.scenario.time_of_step(self.scenario.n_steps)
+        let scenario = self.run.scenario();
+        scenario.time_of_step(scenario.n_steps)
     }
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.n
+        self.run.steps()
     }
 
     /// The true state now.
     pub fn state(&self) -> State {
-        match &self.run {
-            Run::Open { sim, .. } => sim.state(),
-            Run::Closed(sim) => sim.state(),
-        }
+        self.run.state()
     }
 
     /// The vehicle.
     pub fn params(&self) -> &VehicleParams {
-        &self.scenario.params
+        &self.run.scenario().params
     }
 
     /// The motor layout (positions [m], spins), for the diagram and the 3D view.
     pub fn layout(&self) -> &MotorLayout {
-        self.scenario.params.layout()
+        self.run.scenario().params.layout()
     }
 
     /// Whether the run is closed loop.
     pub fn is_closed_loop(&self) -> bool {
-        matches!(self.run, Run::Closed(_))
+        self.run.closed_loop().is_some()
     }
 
     /// Whether this is the single-axis rig.
     pub fn is_rig(&self) -> bool {
-        self.scenario.rig
+        self.run.scenario().rig
     }
 
     /// The model.
     pub fn model(&self) -> ModelKind {
-        self.scenario.model
+        self.run.scenario().model
     }
 
     /// What the page draws now.
     pub fn sample(&self) -> Sample {
         let state = self.state();
-        let k = self.scenario.params.thrust_coefficient();
+        let k = self.run.scenario().params.thrust_coefficient();
         let thrust_n = state.rotor_speeds.map(|w| k * w * w);
         let e = [state.euler.x, state.euler.y, state.euler.z];
-        let (euler_ref_rad, z_ref_m, euler_est_rad, commands_pct) = match &self.run {
-            Run::Closed(sim) => {
+        let (euler_ref_rad, z_ref_m, euler_est_rad, commands_pct) = match self.run.closed_loop() {
+            Some(sim) => {
                 let st = sim.stabilizer();
                 let sp = st.setpoint();
                 let est = st.estimate();
@@ -339,7 +308,7 @@ impl Session {
                     st.commands().commands_pct,
                 )
             }
-            Run::Open { .. } => (e, state.position.z, e, [0.0; N_MOTORS]),
+            None => (e, state.position.z, e, [0.0; N_MOTORS]),
         };
         let compare = self.compare.as_ref().map(|(_, s)| s.state());
         let residual_rad = compare.map(|c| (c.euler - state.euler).amax());
@@ -372,7 +341,7 @@ impl Session {
     /// The auto-tuner's reports for the axes it tuned (empty in open loop
     /// or when the scenario gives every gain).
     pub fn tuning(&self) -> &[AxisTune] {
-        &self.tuning
+        self.run.tuning()
     }
 
     /// The measured metrics of the scenario's first reference step, once the
@@ -384,19 +353,18 @@ impl Session {
 
     /// Pushes the vehicle: a body torque [N m] for `duration_s` [s] from now
     /// (closed loop only). `Err` says why not.
-    pub fn push(&mut self, torque_body_nm: [f64; 3], duration_s: f64) -> Result<(), String> {
+    pub fn push(&mut self, torque_body_nm: [f64; 3], duration_s: f64) -> Result<(), SessionError> {
         if !(duration_s.is_finite() && duration_s > 0.0)
             || torque_body_nm.iter().any(|x| !x.is_finite())
         {
-            return Err(format!(
-                "push: torque must be finite and duration > 0 s, got {torque_body_nm:?} N m for {duration_s} s"
-            ));
+            return Err(SessionError::InvalidPush {
+                torque_body_nm,
+                duration_s,
+            });
         }
         let t_s = self.time_s();
-        let Run::Closed(sim) = &mut self.run else {
-            return Err(
-                "push: this scenario runs open loop; pushes need the closed loop".to_string(),
-            );
+        let Some(sim) = self.run.closed_loop_mut() else {
+            return Err(SessionError::PushOpenLoop);
         };
         let added = sim.disturbances_mut().add(Disturbance {
             profile: Profile::Impulse { t_s, duration_s },
@@ -404,9 +372,7 @@ impl Session {
             torque_in_body_n_m: nalgebra::Vector3::from(torque_body_nm),
         });
         if !added {
-            return Err(
-                "push: too many disturbances in this run already (reset to push again)".to_string(),
-            );
+            return Err(SessionError::TooManyPushes);
         }
         self.edited = true;
         Ok(())
@@ -414,12 +380,12 @@ impl Session {
 
     /// Moves the roll and pitch reference by the given angles [rad] from now
     /// on (closed-loop angle references; later scheduled steps are dropped).
-    pub fn nudge_reference(&mut self, droll_rad: f64, dpitch_rad: f64) -> Result<(), String> {
+    pub fn nudge_reference(&mut self, droll_rad: f64, dpitch_rad: f64) -> Result<(), SessionError> {
         if !(droll_rad.is_finite() && dpitch_rad.is_finite()) {
-            return Err("nudge: the change must be finite".to_string());
+            return Err(SessionError::InvalidNudge);
         }
-        let Run::Closed(sim) = &mut self.run else {
-            return Err("nudge: this scenario runs open loop; it has no reference".to_string());
+        let Some(sim) = self.run.closed_loop_mut() else {
+            return Err(SessionError::NudgeOpenLoop);
         };
         let mut sp = *sim.stabilizer().setpoint();
         let limit = 30f64.to_radians();
@@ -437,10 +403,12 @@ mod tests {
     use super::*;
     use crate::setup::BUILTIN_SCENARIOS;
 
+    /// What `quadlab simulate` writes: the CSV and the error, if any.
     fn cli_csv(name: &str, text: &str) -> (String, Option<String>) {
         let scn = Scenario::parse(&Source { name, text }).unwrap();
+        let mut run = Run::start(scn).unwrap();
         let mut out = Vec::new();
-        let r = scn.run(&mut out);
+        let r = crate::csv::write_run(&mut out, &mut run);
         (
             String::from_utf8(out).unwrap(),
             r.err().map(|e| e.to_string()),

@@ -704,19 +704,8 @@ impl Setup {
             name: "setup",
             text: &text,
         })
-        .map_err(|e| self.explain(&e.to_string()))?;
+        .map_err(|e| e.explain())?;
         Ok(text)
-    }
-
-    /// Turns a scenario error about the generated file into one about the
-    /// field: drops the file name and line, names the field.
-    fn explain(&self, message: &str) -> String {
-        let m = message.strip_prefix("setup: ").unwrap_or(message);
-        let m = match m.rfind(" (line ") {
-            Some(i) if m.ends_with(')') => &m[..i],
-            _ => m,
-        };
-        m.to_string()
     }
 
     fn apply(&self, t: &mut Table) -> Result<(), String> {

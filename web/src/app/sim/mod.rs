@@ -132,7 +132,7 @@ impl Page {
             Ok(session) => self.install(session),
             Err(e) => {
                 self.session = None;
-                self.start_error = Some(e);
+                self.start_error = Some(e.to_string());
                 self.update_text(true);
             }
         }
@@ -165,7 +165,7 @@ impl Page {
     fn apply(&mut self, key: &str, text: &str) -> Result<(), String> {
         let mut next = self.setup.clone();
         next.set(key, text)?;
-        let session = Session::start(&next)?;
+        let session = Session::start(&next).map_err(|e| e.to_string())?;
         self.setup = next;
         self.install(session);
         self.write_hash();
@@ -175,7 +175,7 @@ impl Page {
 
     /// Replace the set-up as a whole (a loaded file or a pasted link).
     fn replace_setup(&mut self, setup: Setup) -> Result<(), String> {
-        let session = Session::start(&setup)?;
+        let session = Session::start(&setup).map_err(|e| e.to_string())?;
         self.setup = setup;
         self.install(session);
         self.write_hash();
@@ -452,14 +452,16 @@ impl Page {
         if let Some(s) = &mut self.session
             && let Err(e) = s.nudge_reference(droll_rad, dpitch_rad)
         {
-            notice(&self.doc, &e);
+            notice(&self.doc, &e.to_string());
         }
     }
 
     fn push(&mut self) {
         let (torque_nm, duration_s) = self.setup.push();
         let result = match &mut self.session {
-            Some(s) => s.push([torque_nm, 0.0, 0.0], duration_s),
+            Some(s) => s
+                .push([torque_nm, 0.0, 0.0], duration_s)
+                .map_err(|e| e.to_string()),
             None => Err("push: no run to push".to_owned()),
         };
         dom::set_text(
