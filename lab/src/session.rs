@@ -31,8 +31,8 @@ use crate::setup::Setup;
 #[derive(Debug, thiserror::Error)]
 pub enum SessionError {
     /// The set-up's scenario is invalid (the message names the field).
-    #[error("{0}")]
-    Setup(String),
+    #[error(transparent)]
+    Setup(#[from] crate::setup::SetupError),
     /// The scenario file is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
@@ -124,7 +124,7 @@ fn axis_value(s: &State, axis: Axis) -> f64 {
 impl Session {
     /// Starts the run of `setup` at t = 0, tuning the axes that have no gains.
     pub fn start(setup: &Setup) -> Result<Session, SessionError> {
-        let text = setup.scenario_toml().map_err(SessionError::Setup)?;
+        let text = setup.scenario_toml()?;
         let mut session = Session::from_scenario_text(setup.scenario(), &text)?;
         if let Some(kind) = setup.compare() {
             session.compare_with(kind)?;

@@ -21,7 +21,43 @@ use quadlab_core::params::VehiclePreset;
 use quadlab_core::sim::ModelKind;
 use toml::{Table, Value};
 
+use crate::error::ScenarioError;
 use crate::scenario::{Scenario, Source};
+
+/// Why a field, a loaded file or the set-up as a whole was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// No field has this key.
+    #[error("unknown field `{0}`")]
+    UnknownField(String),
+    /// The field's text is not acceptable on its own, or not in this
+    /// scenario: `KEY: MESSAGE`.
+    #[error("{key}: {message}")]
+    Field {
+        /// The field (or `scenario`).
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The scenario the set-up writes is invalid: shown as the key and
+    /// message of the scenario error, without file name and line (the
+    /// file is generated; the key names the field).
+    #[error("{}", .0.explain())]
+    Scenario(ScenarioError),
+    /// A loaded scenario file is invalid: shown with its name and line.
+    #[error(transparent)]
+    LoadedFile(ScenarioError),
+    /// The set-up's tables could not be written as TOML.
+    #[error("{0}")]
+    Toml(#[from] toml::ser::Error),
+}
+
+fn field_error(key: &str, message: String) -> SetupError {
+    SetupError::Field {
+        key: key.to_string(),
+        message,
+    }
+}
 
 /// The permalink format version this build reads and writes.
 pub const VERSION: u32 = 1;
@@ -395,23 +431,28 @@ fn model_names(none: bool) -> Vec<&'static str> {
 }
 
 /// Canonical text of `text` for `field`, or why it is not acceptable.
-fn canonical(field: &Field, text: &str) -> Result<String, String> {
+fn canonical(field: &Field, text: &str) -> Result<String, SetupError> {
     let t = text.trim();
-    let number = |t: &str| -> Result<String, String> {
+    let number = |t: &str| -> Result<String, SetupError> {
         match t.parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(format!("{x}")),
-            Ok(x) => Err(format!("{}: must be a finite number, got {x}", field.key)),
-            Err(_) => Err(format!("{}: must be a number, got '{t}'", field.key)),
+            Ok(x) => Err(field_error(
+                field.key,
+                format!("must be a finite number, got {x}"),
+            )),
+            Err(_) => Err(field_error(
+                field.key,
+                format!("must be a number, got '{t}'"),
+            )),
         }
     };
-    let one_of = |names: &[&str]| -> Result<String, String> {
+    let one_of = |names: &[&str]| -> Result<String, SetupError> {
         if names.contains(&t) {
             Ok(t.to_string())
         } else {
-            Err(format!(
-                "{}: must be one of {}, got '{t}'",
+            Err(field_error(
                 field.key,
-                names.join(", ")
+                format!("must be one of {}, got '{t}'", names.join(", ")),
             ))
         }
     };
@@ -422,7 +463,7 @@ fn canonical(field: &Field, text: &str) -> Result<String, String> {
         Kind::Integer => t
             .parse::<u64>()
             .map(|n| n.to_string())
-            .map_err(|_| format!("{}: must be a whole number >= 0, got '{t}'", field.key)),
+            .map_err(|_| field_error(field.key, format!("must be a whole number >= 0, got '{t}'"))),
         Kind::Choice(names) => one_of(names),
         Kind::Model { none } => one_of(&model_names(none)),
         Kind::Preset => {
@@ -499,13 +540,16 @@ impl Setup {
     /// Sets field `key` from `text`. Validates the field, then the whole
     /// scenario; on `Err` (the message names the field) nothing changes.
     /// Setting `scenario` clears every override.
-    pub fn set(&mut self, key: &str, text: &str) -> Result<(), String> {
-        let field = field(key).ok_or_else(|| format!("unknown field `{key}`"))?;
+    pub fn set(&mut self, key: &str, text: &str) -> Result<(), SetupError> {
+        let field = field(key).ok_or_else(|| SetupError::UnknownField(key.to_string()))?;
         let value = canonical(field, text)?;
         let mut next = self.clone();
         if field.key == "scenario" {
             if value == CUSTOM && self.custom_text.is_none() {
-                return Err("scenario: load a scenario file to use `custom`".to_string());
+                return Err(field_error(
+                    "scenario",
+                    "load a scenario file to use `custom`".to_string(),
+                ));
             }
             next.scenario = value;
             next.overrides.clear();
@@ -515,22 +559,28 @@ impl Setup {
                 Group::Controller | Group::Sensors | Group::Disturbances
             );
             if closed_only && !self.is_closed_loop() {
-                return Err(format!(
-                    "{key}: scenario `{}` runs open loop (no [controller]): it has no {}",
-                    self.scenario,
-                    match field.group {
-                        Group::Controller => "controller",
-                        Group::Sensors => "sensors",
-                        _ => "disturbances",
-                    }
+                return Err(field_error(
+                    key,
+                    format!(
+                        "scenario `{}` runs open loop (no [controller]): it has no {}",
+                        self.scenario,
+                        match field.group {
+                            Group::Controller => "controller",
+                            Group::Sensors => "sensors",
+                            _ => "disturbances",
+                        }
+                    ),
                 ));
             }
             if let Some(axis) = key.strip_suffix("_ki").or_else(|| key.strip_suffix("_kd"))
                 && !value.is_empty()
                 && next.gain(axis, "kp").is_none()
             {
-                return Err(format!(
-                    "{key}: set {axis}_kp first (or press Auto-tune): an axis is either tuned or given"
+                return Err(field_error(
+                    key,
+                    format!(
+                        "set {axis}_kp first (or press Auto-tune): an axis is either tuned or given"
+                    ),
                 ));
             }
             if let Some(axis) = key.strip_suffix("_kp")
@@ -551,8 +601,8 @@ impl Setup {
 
     /// Loads a scenario file as the base ("Load scenario…"). On `Err` (the
     /// parser's message, with the line) nothing changes.
-    pub fn load_scenario_file(&mut self, name: &str, text: &str) -> Result<(), String> {
-        Scenario::parse(&Source { name, text }).map_err(|e| e.to_string())?;
+    pub fn load_scenario_file(&mut self, name: &str, text: &str) -> Result<(), SetupError> {
+        Scenario::parse(&Source { name, text }).map_err(SetupError::LoadedFile)?;
         let next = Setup {
             scenario: CUSTOM.to_string(),
             custom_text: Some(text.to_string()),
@@ -678,14 +728,14 @@ impl Setup {
 
     /// The scenario file this set-up runs (what "Save scenario" writes, and
     /// what `quadlab simulate` reproduces), or why it is invalid.
-    pub fn scenario_toml(&self) -> Result<String, String> {
+    pub fn scenario_toml(&self) -> Result<String, SetupError> {
         let name = if self.scenario == CUSTOM {
             "custom scenario"
         } else {
             self.scenario.as_str()
         };
         let mut t: Table = toml::from_str(self.base_text())
-            .map_err(|e| format!("{name}: {}", e.message().trim()))?;
+            .map_err(|e| field_error(name, e.message().trim().to_string()))?;
         if !self.overrides.is_empty() {
             self.apply(&mut t)?;
         }
@@ -697,18 +747,18 @@ impl Setup {
                 self.scenario,
                 self.overrides.len()
             );
-            out.push_str(&toml::to_string(&t).map_err(|e| e.to_string())?);
+            out.push_str(&toml::to_string(&t)?);
             out
         };
         Scenario::parse(&Source {
             name: "setup",
             text: &text,
         })
-        .map_err(|e| e.explain())?;
+        .map_err(SetupError::Scenario)?;
         Ok(text)
     }
 
-    fn apply(&self, t: &mut Table) -> Result<(), String> {
+    fn apply(&self, t: &mut Table) -> Result<(), SetupError> {
         let closed = t.contains_key("controller");
         let current_inertia = || -> Option<[f64; 3]> {
             let text = toml::to_string(&*t).ok()?;
@@ -945,7 +995,7 @@ impl Setup {
                     None => rejected.push("scenario: `custom` needs the file= field".to_string()),
                 }
             } else if let Err(e) = setup.set("scenario", name) {
-                rejected.push(e);
+                rejected.push(e.to_string());
             }
         }
         // Presets and models before the numbers they set defaults for; kp
@@ -966,7 +1016,7 @@ impl Setup {
                 continue;
             }
             if let Err(e) = setup.set(k, v) {
-                rejected.push(e);
+                rejected.push(e.to_string());
             }
         }
         (setup, rejected)
@@ -1033,7 +1083,7 @@ fn base64url_encode(data: &[u8]) -> String {
     out
 }
 
-fn base64url_decode(s: &str) -> Result<Vec<u8>, String> {
+fn base64url_decode(s: &str) -> Result<Vec<u8>, &'static str> {
     let mut out = Vec::with_capacity(s.len() * 3 / 4);
     let mut acc = 0u32;
     let mut bits = 0;
@@ -1041,7 +1091,7 @@ fn base64url_decode(s: &str) -> Result<Vec<u8>, String> {
         let v = B64
             .iter()
             .position(|b| *b == c)
-            .ok_or_else(|| "not base64url text".to_string())? as u32;
+            .ok_or("not base64url text")? as u32;
         acc = (acc << 6) | v;
         bits += 6;
         if bits >= 8 {
@@ -1076,11 +1126,11 @@ mod tests {
         let mut s = Setup::default();
         s.set("mass", "0.5").unwrap();
         for bad in ["-1", "NaN", "abc", "inf", ""] {
-            let e = s.set("mass", bad).unwrap_err();
+            let e = s.set("mass", bad).unwrap_err().to_string();
             assert!(e.contains("mass"), "{bad}: {e}");
         }
         assert_eq!(s.get("mass"), "0.5");
-        let e = s.set("mass", "-1").unwrap_err();
+        let e = s.set("mass", "-1").unwrap_err().to_string();
         assert!(e.contains("must be > 0"), "{e}");
         assert!(!e.contains("line"), "{e}");
         assert!(s.set("model", "lagrange-typo").is_err());
@@ -1181,7 +1231,7 @@ mod tests {
     fn open_loop_scenarios_have_no_controller_fields() {
         let mut s = Setup::default();
         s.set("scenario", "hover-open-loop").unwrap();
-        let e = s.set("roll_kp", "1").unwrap_err();
+        let e = s.set("roll_kp", "1").unwrap_err().to_string();
         assert!(e.contains("open loop"), "{e}");
         s.set("mass", "0.47").unwrap();
     }

@@ -158,7 +158,11 @@ impl ClosedSpec {
 
     /// Tunes the axes whose gains the file does not give (`all`: every axis);
     /// on the rig only roll. Returns the controller and the tuning reports.
-    pub fn tuned(&self, scn: &Scenario, all: bool) -> Result<(ControllerConfig, Vec<AxisTune>), RunError> {
+    pub fn tuned(
+        &self,
+        scn: &Scenario,
+        all: bool,
+    ) -> Result<(ControllerConfig, Vec<AxisTune>), RunError> {
         // An open-loop (manual) square wave needs no controller.
         let manual = matches!(
             self.reference.square_wave,
@@ -176,8 +180,7 @@ impl ClosedSpec {
             if (self.given[i] && !all) || (scn.rig && *axis != Axis::Roll) {
                 continue;
             }
-            let (report, cfg) =
-                tune_axis(&setup, *axis, &self.specs[i])?;
+            let (report, cfg) = tune_axis(&setup, *axis, &self.specs[i])?;
             setup.base = cfg;
             reports.push(report);
         }
@@ -185,7 +188,11 @@ impl ClosedSpec {
     }
 
     /// The closed-loop simulator with controller `controller`.
-    pub fn simulator(&self, scn: &Scenario, controller: ControllerConfig) -> Result<ClosedLoop, RunError> {
+    pub fn simulator(
+        &self,
+        scn: &Scenario,
+        controller: ControllerConfig,
+    ) -> Result<ClosedLoop, RunError> {
         let config = ClosedLoopConfig {
             dt_s: scn.dt_s,
             integrator: scn.integrator,

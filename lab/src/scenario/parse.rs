@@ -326,4 +326,3 @@ pub(super) struct RigTable {
     pub(super) com_offset: Option<Spanned<f64>>,
     pub(super) mass: Option<Spanned<f64>>,
 }
-

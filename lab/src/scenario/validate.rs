@@ -262,9 +262,7 @@ fn validate(src: &Source, file: ScenarioFile) -> Result<Scenario, ScenarioError>
             return Err(src.error(
                 &t_key,
                 &e.t.span(),
-                format!(
-                    "must come at least one step (dt) after the previous entry, got {t}"
-                ),
+                format!("must come at least one step (dt) after the previous entry, got {t}"),
             ));
         }
         let w = *e.rotor_speeds.get_ref();

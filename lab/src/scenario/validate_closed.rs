@@ -9,8 +9,8 @@ use quadlab_core::actuator::{DEFAULT_DEGREE, EXAMPLE_THRUST_CSV, ThrustCurve, Th
 use quadlab_core::autotune::TuneSpec;
 use quadlab_core::closed_loop::SensorMode;
 use quadlab_core::commander::{Axis, Reference, ReferenceStep, SquareTarget, SquareWave};
-use quadlab_core::controller::pid::PidGains;
 use quadlab_core::controller::AttitudeMode;
+use quadlab_core::controller::pid::PidGains;
 use quadlab_core::disturbance::{Disturbance, Disturbances, Profile};
 use quadlab_core::estimator::Estimator;
 use quadlab_core::estimator::complementary::{
@@ -49,123 +49,127 @@ pub(super) struct Sections<'a> {
 
 /// Parses and validates the closed-loop tables.
 pub(super) fn closed_spec(
-        src: &Source,
-        s: &Sections,
-        params: &VehicleParams,
-        initial: &State,
-        dt_s: f64,
-    ) -> Result<ClosedSpec, ScenarioError> {
-        let c = s.controller;
-        // Actuator first: the controller's limits depend on the curve.
-        let (fit, motor_lag_s) = parse_actuator(src, s.actuator)?;
-        let curve = fit.curve;
-        let mut base = default_controller_config(params, &curve);
-        if let Some(m) = &c.mode {
-            base.mode = AttitudeMode::from_name(m.get_ref()).ok_or_else(|| {
-                src.error("controller.mode", &m.span(), format!("must be \"angle\" or \"cascaded\", got '{}'", m.get_ref()))
-            })?;
-        }
-        let period_s = src.opt("controller.period", &c.period, 0.01, positive, "> 0")?;
-        let steps = (period_s / dt_s).round();
-        if steps < 1.0 || ((steps * dt_s) - period_s).abs() > 1e-9 * period_s.max(1.0) {
-            let span = c.period.as_ref().map(Spanned::span).unwrap_or(0..0);
-            return Err(src.error("controller.period", &span, format!("must be a whole number of steps dt = {dt_s}, got {period_s}")));
-        }
-        base.altitude_enabled = c.altitude_hold.unwrap_or(true);
-        base.max_rate_rad_s = src.opt(
-            "controller.max_rate",
-            &c.max_rate,
-            base.max_rate_rad_s,
-            positive,
-            "> 0",
-        )?;
-        let pm = src.opt(
-            "controller.phase_margin",
-            &c.phase_margin,
-            60.0,
-            |x| x > 0.0 && x < 90.0,
-            "in (0, 90) deg",
-        )?;
-        let ratio = src.opt(
-            "controller.integral_ratio",
-            &c.integral_ratio,
-            0.1,
-            |x| (0.0..1.0).contains(&x),
-            "in [0, 1)",
-        )?;
-        let crossovers = [
-            &c.roll_crossover,
-            &c.pitch_crossover,
-            &c.yaw_crossover,
-            &c.altitude_crossover,
-        ];
-        let mut specs = AXES.map(TuneSpec::default_for);
-        for (i, (axis, w)) in AXES.iter().zip(crossovers).enumerate() {
-            let key = format!("controller.{}_crossover", axis.name());
-            specs[i].crossover_rad_s = src.opt(
-                &key,
-                w,
-                specs[i].crossover_rad_s,
-                positive,
-                "> 0 rad/s",
-            )?;
-            specs[i].phase_margin_deg = pm;
-            specs[i].integral_ratio = ratio;
-        }
-        let tables = [&c.roll, &c.pitch, &c.yaw, &c.altitude];
-        let mut given = [false; 4];
-        for (i, (axis, t)) in AXES.iter().zip(tables).enumerate() {
-            let Some(t) = t else { continue };
-            given[i] = true;
-            let key = |k: &str| format!("controller.{}.{k}", axis.name());
-            let g = PidGains {
-                kp: src.checked(&key("kp"), &t.kp, any, "finite")?,
-                ki: src.opt(&key("ki"), &t.ki, 0.0, any, "finite")?,
-                kd: src.opt(&key("kd"), &t.kd, 0.0, any, "finite")?,
-                derivative_filter_s: src.opt(&key("tf"), &t.tf, 0.02, non_negative, ">= 0 s")?,
-                setpoint_weight: src.opt(&key("b"), &t.b, 1.0, any, "finite")?,
-                setpoint_filter_s: src.opt(&key("tr"), &t.tr, 0.0, non_negative, ">= 0 s")?,
-            };
-            let cascaded = base.mode == AttitudeMode::Cascaded && *axis != Axis::Altitude;
-            match (i, cascaded) {
-                (3, _) => base.altitude = g,
-                (_, false) => base.angle[i] = g,
-                (_, true) => {
-                    base.rate[i] = g;
-                    let Some(k) = &t.rate_kp else {
-                        return Err(src.error_without_line(Some(&key("kp")), "cascaded mode needs rate_kp (the angle P gain, 1/s)".to_string()));
-                    };
-                    base.angle_to_rate_kp[i] = src.checked(&key("rate_kp"), k, any, "finite")?;
-                }
+    src: &Source,
+    s: &Sections,
+    params: &VehicleParams,
+    initial: &State,
+    dt_s: f64,
+) -> Result<ClosedSpec, ScenarioError> {
+    let c = s.controller;
+    // Actuator first: the controller's limits depend on the curve.
+    let (fit, motor_lag_s) = parse_actuator(src, s.actuator)?;
+    let curve = fit.curve;
+    let mut base = default_controller_config(params, &curve);
+    if let Some(m) = &c.mode {
+        base.mode = AttitudeMode::from_name(m.get_ref()).ok_or_else(|| {
+            src.error(
+                "controller.mode",
+                &m.span(),
+                format!("must be \"angle\" or \"cascaded\", got '{}'", m.get_ref()),
+            )
+        })?;
+    }
+    let period_s = src.opt("controller.period", &c.period, 0.01, positive, "> 0")?;
+    let steps = (period_s / dt_s).round();
+    if steps < 1.0 || ((steps * dt_s) - period_s).abs() > 1e-9 * period_s.max(1.0) {
+        let span = c.period.as_ref().map(Spanned::span).unwrap_or(0..0);
+        return Err(src.error(
+            "controller.period",
+            &span,
+            format!("must be a whole number of steps dt = {dt_s}, got {period_s}"),
+        ));
+    }
+    base.altitude_enabled = c.altitude_hold.unwrap_or(true);
+    base.max_rate_rad_s = src.opt(
+        "controller.max_rate",
+        &c.max_rate,
+        base.max_rate_rad_s,
+        positive,
+        "> 0",
+    )?;
+    let pm = src.opt(
+        "controller.phase_margin",
+        &c.phase_margin,
+        60.0,
+        |x| x > 0.0 && x < 90.0,
+        "in (0, 90) deg",
+    )?;
+    let ratio = src.opt(
+        "controller.integral_ratio",
+        &c.integral_ratio,
+        0.1,
+        |x| (0.0..1.0).contains(&x),
+        "in [0, 1)",
+    )?;
+    let crossovers = [
+        &c.roll_crossover,
+        &c.pitch_crossover,
+        &c.yaw_crossover,
+        &c.altitude_crossover,
+    ];
+    let mut specs = AXES.map(TuneSpec::default_for);
+    for (i, (axis, w)) in AXES.iter().zip(crossovers).enumerate() {
+        let key = format!("controller.{}_crossover", axis.name());
+        specs[i].crossover_rad_s =
+            src.opt(&key, w, specs[i].crossover_rad_s, positive, "> 0 rad/s")?;
+        specs[i].phase_margin_deg = pm;
+        specs[i].integral_ratio = ratio;
+    }
+    let tables = [&c.roll, &c.pitch, &c.yaw, &c.altitude];
+    let mut given = [false; 4];
+    for (i, (axis, t)) in AXES.iter().zip(tables).enumerate() {
+        let Some(t) = t else { continue };
+        given[i] = true;
+        let key = |k: &str| format!("controller.{}.{k}", axis.name());
+        let g = PidGains {
+            kp: src.checked(&key("kp"), &t.kp, any, "finite")?,
+            ki: src.opt(&key("ki"), &t.ki, 0.0, any, "finite")?,
+            kd: src.opt(&key("kd"), &t.kd, 0.0, any, "finite")?,
+            derivative_filter_s: src.opt(&key("tf"), &t.tf, 0.02, non_negative, ">= 0 s")?,
+            setpoint_weight: src.opt(&key("b"), &t.b, 1.0, any, "finite")?,
+            setpoint_filter_s: src.opt(&key("tr"), &t.tr, 0.0, non_negative, ">= 0 s")?,
+        };
+        let cascaded = base.mode == AttitudeMode::Cascaded && *axis != Axis::Altitude;
+        match (i, cascaded) {
+            (3, _) => base.altitude = g,
+            (_, false) => base.angle[i] = g,
+            (_, true) => {
+                base.rate[i] = g;
+                let Some(k) = &t.rate_kp else {
+                    return Err(src.error_without_line(
+                        Some(&key("kp")),
+                        "cascaded mode needs rate_kp (the angle P gain, 1/s)".to_string(),
+                    ));
+                };
+                base.angle_to_rate_kp[i] = src.checked(&key("rate_kp"), k, any, "finite")?;
             }
         }
-        let link_loss_at_s = match &c.link_loss_at {
-            None => None,
-            Some(v) => Some(src.checked(
-                "controller.link_loss_at",
-                v,
-                non_negative,
-                ">= 0 s",
-            )?),
-        };
-        Ok(ClosedSpec {
-            base,
-            given,
-            specs,
-            period_s,
-            steps_per_tick: steps as u32,
-            reference: parse_reference(src, s.reference, initial)?,
-            sensors: parse_sensors(src, s.sensors)?.0,
-            estimator: parse_sensors(src, s.sensors)?.1.unwrap_or(Estimator::Ideal),
-            disturbances: parse_disturbances(src, s.disturbance)?,
-            rig: parse_rig(src, s.rig, params)?,
-            fit,
-            motor_lag_s,
-            link_loss_at_s,
-        })
+    }
+    let link_loss_at_s = match &c.link_loss_at {
+        None => None,
+        Some(v) => Some(src.checked("controller.link_loss_at", v, non_negative, ">= 0 s")?),
+    };
+    Ok(ClosedSpec {
+        base,
+        given,
+        specs,
+        period_s,
+        steps_per_tick: steps as u32,
+        reference: parse_reference(src, s.reference, initial)?,
+        sensors: parse_sensors(src, s.sensors)?.0,
+        estimator: parse_sensors(src, s.sensors)?.1.unwrap_or(Estimator::Ideal),
+        disturbances: parse_disturbances(src, s.disturbance)?,
+        rig: parse_rig(src, s.rig, params)?,
+        fit,
+        motor_lag_s,
+        link_loss_at_s,
+    })
 }
 
-fn parse_actuator(src: &Source, a: Option<&ActuatorTable>) -> Result<(ThrustFit, Option<f64>), ScenarioError> {
+fn parse_actuator(
+    src: &Source,
+    a: Option<&ActuatorTable>,
+) -> Result<(ThrustFit, Option<f64>), ScenarioError> {
     let degree = match a.and_then(|a| a.degree.as_ref()) {
         None => DEFAULT_DEGREE,
         Some(d) => *d.get_ref(),
@@ -185,24 +189,28 @@ fn parse_actuator(src: &Source, a: Option<&ActuatorTable>) -> Result<(ThrustFit,
                 )
             })?;
             ThrustCurve::fit_csv(&text, degree).map_err(|e| {
-                src.error_without_line(Some("actuator.thrust_csv"), format!("{}: {e}", path.display()))
+                src.error_without_line(
+                    Some("actuator.thrust_csv"),
+                    format!("{}: {e}", path.display()),
+                )
             })?
         }
     };
     let lag = match a.and_then(|a| a.motor_lag.as_ref()) {
         None => None,
-        Some(v) => Some(src.checked(
-            "actuator.motor_lag",
-            v,
-            non_negative,
-            ">= 0 s (0 = no lag)",
-        )?)
-        .filter(|t| *t > 0.0),
+        Some(v) => {
+            Some(src.checked("actuator.motor_lag", v, non_negative, ">= 0 s (0 = no lag)")?)
+                .filter(|t| *t > 0.0)
+        }
     };
     Ok((fit, lag))
 }
 
-fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) -> Result<Reference, ScenarioError> {
+fn parse_reference(
+    src: &Source,
+    r: Option<&ReferenceTable>,
+    initial: &State,
+) -> Result<Reference, ScenarioError> {
     let deg = |key: &str, v: &Option<Spanned<f64>>, d: f64| -> Result<f64, ScenarioError> {
         Ok(src.opt(key, v, d.to_degrees(), any, "finite")?.to_radians())
     };
@@ -245,7 +253,11 @@ fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) ->
         .filter_map(|(a, v)| v.as_ref().map(|v| (a, v)))
         .collect();
         let [(axis, v)] = given.as_slice() else {
-            return Err(src.error(&format!("reference.steps[{i}]"), &st.t.span(), "give exactly one of roll_deg, pitch_deg, yaw_deg, altitude".to_string()));
+            return Err(src.error(
+                &format!("reference.steps[{i}]"),
+                &st.t.span(),
+                "give exactly one of roll_deg, pitch_deg, yaw_deg, altitude".to_string(),
+            ));
         };
         let value = src.checked(
             &format!("reference.steps[{i}].{}", axis.name()),
@@ -263,7 +275,11 @@ fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) ->
             axis: *axis,
             value,
         }) {
-            return Err(src.error("reference.steps", &st.t.span(), format!("at most {} steps", quadlab_core::commander::MAX_STEPS)));
+            return Err(src.error(
+                "reference.steps",
+                &st.t.span(),
+                format!("at most {} steps", quadlab_core::commander::MAX_STEPS),
+            ));
         }
     }
     if let Some(sq) = &r.square_wave {
@@ -290,11 +306,18 @@ fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) ->
         let target = sq.target.get_ref().as_str();
         let (target, amplitude) = match target {
             "motors" => {
-                let motor = |key: &str, v: &Option<Spanned<usize>>, d: usize| -> Result<usize, ScenarioError> {
+                let motor = |key: &str,
+                             v: &Option<Spanned<usize>>,
+                             d: usize|
+                 -> Result<usize, ScenarioError> {
                     let m = v.as_ref().map_or(d, |v| *v.get_ref());
                     if !(1..=4).contains(&m) {
                         let span = v.as_ref().map(Spanned::span).unwrap_or(0..0);
-                        return Err(src.error(&format!("reference.square_wave.{key}"), &span, format!("must be a motor number 1 to 4, got {m}")));
+                        return Err(src.error(
+                            &format!("reference.square_wave.{key}"),
+                            &span,
+                            format!("must be a motor number 1 to 4, got {m}"),
+                        ));
                     }
                     Ok(m - 1)
                 };
@@ -317,7 +340,13 @@ fn parse_reference(src: &Source, r: Option<&ReferenceTable>, initial: &State) ->
             "altitude" => (SquareTarget::Axis(Axis::Altitude), amplitude),
             name => match Axis::from_name(name) {
                 Some(a) => (SquareTarget::Axis(a), amplitude.to_radians()),
-                None => return Err(src.error("reference.square_wave.target", &sq.target.span(), format!("must be roll, pitch, yaw, altitude or motors, got '{name}'"))),
+                None => {
+                    return Err(src.error(
+                        "reference.square_wave.target",
+                        &sq.target.span(),
+                        format!("must be roll, pitch, yaw, altitude or motors, got '{name}'"),
+                    ));
+                }
             },
         };
         reference.square_wave = Some(SquareWave {
@@ -340,7 +369,13 @@ fn parse_sensors(
     let simulated = match s.kind.as_ref().map(|k| (k.get_ref().as_str(), k.span())) {
         None | Some(("ideal", _)) => false,
         Some(("simulated", _)) => true,
-        Some((other, span)) => return Err(src.error("sensors.kind", &span, format!("must be \"ideal\" or \"simulated\", got '{other}'"))),
+        Some((other, span)) => {
+            return Err(src.error(
+                "sensors.kind",
+                &span,
+                format!("must be \"ideal\" or \"simulated\", got '{other}'"),
+            ));
+        }
     };
     let mut imu = ImuConfig::default();
     imu.gyro_noise_rad_s = src.opt(
@@ -388,18 +423,21 @@ fn parse_sensors(
         SensorMode::Ideal
     };
     let alpha = match (&s.alpha, &s.time_constant) {
-        (Some(a), None) => src.checked(
-            "sensors.alpha",
-            a,
-            |x| (0.0..1.0).contains(&x),
-            "in [0, 1)",
-        )?,
+        (Some(a), None) => {
+            src.checked("sensors.alpha", a, |x| (0.0..1.0).contains(&x), "in [0, 1)")?
+        }
         (None, Some(t)) => alpha_from_time_constant(
             src.checked("sensors.time_constant", t, positive, "> 0 s")?,
             0.01,
         ),
         (None, None) => DEFAULT_ALPHA,
-        (Some(a), Some(_)) => return Err(src.error("sensors.alpha", &a.span(), "give alpha or time_constant, not both".to_string())),
+        (Some(a), Some(_)) => {
+            return Err(src.error(
+                "sensors.alpha",
+                &a.span(),
+                "give alpha or time_constant, not both".to_string(),
+            ));
+        }
     };
     let estimator = match s
         .estimator
@@ -413,20 +451,35 @@ fn parse_sensors(
         Some(("complementary", _)) => Some(Estimator::Complementary(ComplementaryFilter::new(
             alpha, 9.81,
         ))),
-        Some((other, span)) => return Err(src.error("sensors.estimator", &span, format!("must be \"ideal\" or \"complementary\", got '{other}'"))),
+        Some((other, span)) => {
+            return Err(src.error(
+                "sensors.estimator",
+                &span,
+                format!("must be \"ideal\" or \"complementary\", got '{other}'"),
+            ));
+        }
     };
     Ok((mode, estimator))
 }
 
-fn vec3(src: &Source, key: &str, v: &Option<Spanned<[f64; 3]>>) -> Result<Vector3<f64>, ScenarioError> {
+fn vec3(
+    src: &Source,
+    key: &str,
+    v: &Option<Spanned<[f64; 3]>>,
+) -> Result<Vector3<f64>, ScenarioError> {
     match v {
         None => Ok(Vector3::zeros()),
         Some(v) if v.get_ref().iter().all(|x| x.is_finite()) => Ok(Vector3::from(*v.get_ref())),
-        Some(v) => return Err(src.error(&format!("{key}"), &v.span(), "must be finite".to_string())),
+        Some(v) => {
+            return Err(src.error(&format!("{key}"), &v.span(), "must be finite".to_string()));
+        }
     }
 }
 
-fn parse_disturbances(src: &Source, list: &[DisturbanceTable]) -> Result<Disturbances, ScenarioError> {
+fn parse_disturbances(
+    src: &Source,
+    list: &[DisturbanceTable],
+) -> Result<Disturbances, ScenarioError> {
     let mut out = Disturbances::none();
     for (i, d) in list.iter().enumerate() {
         let key = |k: &str| format!("disturbance[{i}].{k}");
@@ -443,7 +496,13 @@ fn parse_disturbances(src: &Source, list: &[DisturbanceTable]) -> Result<Disturb
                 hold_s: src.opt(&key("hold"), &d.hold, 0.01, positive, "> 0 s")?,
                 seed: d.seed.unwrap_or(1),
             },
-            other => return Err(src.error(&key("kind"), &d.kind.span(), format!("must be constant, step, impulse or random, got '{other}'"))),
+            other => {
+                return Err(src.error(
+                    &key("kind"),
+                    &d.kind.span(),
+                    format!("must be constant, step, impulse or random, got '{other}'"),
+                ));
+            }
         };
         let dist = Disturbance {
             profile,
@@ -451,13 +510,24 @@ fn parse_disturbances(src: &Source, list: &[DisturbanceTable]) -> Result<Disturb
             torque_in_body_n_m: vec3(src, &key("torque"), &d.torque)?,
         };
         if !out.add(dist) {
-            return Err(src.error("disturbance", &d.kind.span(), format!("at most {} entries", quadlab_core::disturbance::MAX_DISTURBANCES)));
+            return Err(src.error(
+                "disturbance",
+                &d.kind.span(),
+                format!(
+                    "at most {} entries",
+                    quadlab_core::disturbance::MAX_DISTURBANCES
+                ),
+            ));
         }
     }
     Ok(out)
 }
 
-fn parse_rig(src: &Source, r: Option<&RigTable>, params: &VehicleParams) -> Result<RigParams, ScenarioError> {
+fn parse_rig(
+    src: &Source,
+    r: Option<&RigTable>,
+    params: &VehicleParams,
+) -> Result<RigParams, ScenarioError> {
     let d = RigParams::for_vehicle(params);
     let Some(r) = r else { return Ok(d) };
     Ok(RigParams {
@@ -493,4 +563,3 @@ fn parse_rig(src: &Source, r: Option<&RigTable>, params: &VehicleParams) -> Resu
         gravity_m_s2: d.gravity_m_s2,
     })
 }
-

@@ -164,7 +164,7 @@ impl Page {
     /// accept it; otherwise nothing changes and the error is returned.
     fn apply(&mut self, key: &str, text: &str) -> Result<(), String> {
         let mut next = self.setup.clone();
-        next.set(key, text)?;
+        next.set(key, text).map_err(|e| e.to_string())?;
         let session = Session::start(&next).map_err(|e| e.to_string())?;
         self.setup = next;
         self.install(session);
@@ -476,7 +476,7 @@ impl Page {
         let mut result = Ok(());
         for axis in ["roll", "pitch", "yaw", "altitude"] {
             if let Err(e) = next.set(&format!("{axis}_kp"), "") {
-                result = Err(e);
+                result = Err(e.to_string());
                 break;
             }
         }
@@ -637,6 +637,7 @@ fn install_toolbar(page: &Rc<RefCell<Page>>) {
                 let mut next = p.setup.clone();
                 let result = next
                     .load_scenario_file(&name, &text)
+                    .map_err(|e| e.to_string())
                     .and_then(|()| p.replace_setup(next));
                 match result {
                     Ok(()) => notice(&p.doc, &format!("Loaded the scenario file “{name}”.")),
