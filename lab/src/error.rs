@@ -47,21 +47,46 @@ impl ScenarioError {
 }
 
 /// Why a run could not start or stopped early: the core's own errors (they
-/// name time, variable and the last good state).
+/// name time, variable and the last good state), boxed to keep `Result`s
+/// small.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The open-loop simulator refused to start or a step failed.
     #[error(transparent)]
-    Sim(#[from] SimError),
+    Sim(Box<SimError>),
     /// The closed loop refused to start or a step failed.
     #[error(transparent)]
-    ClosedLoop(#[from] ClosedLoopError),
+    ClosedLoop(Box<ClosedLoopError>),
     /// The auto-tuner failed on an axis without gains.
     #[error(transparent)]
-    Tune(#[from] TuneError),
+    Tune(Box<TuneError>),
     /// The initial state does not fit the model (the tuner's operating point).
     #[error(transparent)]
-    Model(#[from] ModelError),
+    Model(Box<ModelError>),
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(Box::new(e))
+    }
+}
+
+impl From<ClosedLoopError> for RunError {
+    fn from(e: ClosedLoopError) -> Self {
+        RunError::ClosedLoop(Box::new(e))
+    }
+}
+
+impl From<TuneError> for RunError {
+    fn from(e: TuneError) -> Self {
+        RunError::Tune(Box::new(e))
+    }
+}
+
+impl From<ModelError> for RunError {
+    fn from(e: ModelError) -> Self {
+        RunError::Model(Box::new(e))
+    }
 }
 
 /// A file that cannot be read.

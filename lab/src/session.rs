@@ -44,7 +44,7 @@ pub enum SessionError {
     CompareOnRig,
     /// The compared model refused to start.
     #[error("compare: {0}")]
-    Compare(SimError),
+    Compare(Box<SimError>),
     /// A push with a non-finite torque or a non-positive duration.
     #[error(
         "push: torque must be finite and duration > 0 s, got {torque_body_nm:?} N m for {duration_s} s"
@@ -177,7 +177,7 @@ impl Session {
             scenario.dt_s,
             &self.state(),
         )
-        .map_err(SessionError::Compare)?;
+        .map_err(|e| SessionError::Compare(Box::new(e)))?;
         self.compare = Some((kind, sim));
         self.compare_stop = None;
         Ok(())

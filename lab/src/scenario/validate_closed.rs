@@ -176,7 +176,7 @@ fn parse_actuator(
     };
     let fit = match a.and_then(|a| a.thrust_csv.as_ref()) {
         None => ThrustCurve::fit_csv(EXAMPLE_THRUST_CSV, degree)
-            .map_err(|e| src.error_without_line(Some("actuator"), format!("{e}")))?,
+            .map_err(|e| src.error_without_line(Some("actuator"), e.to_string()))?,
         Some(p) => {
             let dir = Path::new(src.name).parent().unwrap_or(Path::new("."));
             let path = dir.join(p.get_ref());
@@ -470,9 +470,7 @@ fn vec3(
     match v {
         None => Ok(Vector3::zeros()),
         Some(v) if v.get_ref().iter().all(|x| x.is_finite()) => Ok(Vector3::from(*v.get_ref())),
-        Some(v) => {
-            return Err(src.error(&format!("{key}"), &v.span(), "must be finite".to_string()));
-        }
+        Some(v) => Err(src.error(key, &v.span(), "must be finite".to_string())),
     }
 }
 

@@ -22,7 +22,12 @@ use quadlab_core::sim::ModelKind;
 use toml::{Table, Value};
 
 use crate::error::ScenarioError;
+
+mod builtin;
+mod codec;
+
 use crate::scenario::{Scenario, Source};
+use codec::{base64url_decode, base64url_encode, decode, encode, sanitize};
 
 /// Why a field, a loaded file or the set-up as a whole was refused.
 #[derive(Debug, thiserror::Error)]
@@ -62,50 +67,7 @@ fn field_error(key: &str, message: String) -> SetupError {
 /// The permalink format version this build reads and writes.
 pub const VERSION: u32 = 1;
 
-/// The scenario that loads first.
-pub const DEFAULT_SCENARIO: &str = "fig8-roll-step";
-
-/// The example scenarios (`examples/scenarios/*.toml`), compiled in:
-/// `(name, text)`.
-pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
-    (
-        "fig8-roll-step",
-        include_str!("../../examples/scenarios/fig8-roll-step.toml"),
-    ),
-    (
-        "fig9-roll-step-perturbed",
-        include_str!("../../examples/scenarios/fig9-roll-step-perturbed.toml"),
-    ),
-    (
-        "roll-step",
-        include_str!("../../examples/scenarios/roll-step.toml"),
-    ),
-    (
-        "altitude-step",
-        include_str!("../../examples/scenarios/altitude-step.toml"),
-    ),
-    ("hover", include_str!("../../examples/scenarios/hover.toml")),
-    (
-        "hover-open-loop",
-        include_str!("../../examples/scenarios/hover-open-loop.toml"),
-    ),
-    (
-        "rig-single-axis",
-        include_str!("../../examples/scenarios/rig-single-axis.toml"),
-    ),
-    (
-        "square-wave-identification",
-        include_str!("../../examples/scenarios/square-wave-identification.toml"),
-    ),
-    (
-        "custom-motors",
-        include_str!("../../examples/scenarios/custom-motors.toml"),
-    ),
-    (
-        "pitch-to-singularity",
-        include_str!("../../examples/scenarios/pitch-to-singularity.toml"),
-    ),
-];
+pub use builtin::{BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
 
 /// The name of a set-up whose base is a loaded file.
 pub const CUSTOM: &str = "custom";
@@ -1021,86 +983,6 @@ impl Setup {
         }
         (setup, rejected)
     }
-}
-
-/// At most 60 printable characters of untrusted text, for messages.
-fn sanitize(s: &str) -> String {
-    s.chars().filter(|c| !c.is_control()).take(60).collect()
-}
-
-fn encode(s: &str) -> String {
-    let mut out = String::new();
-    for b in s.bytes() {
-        if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
-            out.push(b as char);
-        } else {
-            out.push_str(&format!("%{b:02X}"));
-        }
-    }
-    out
-}
-
-fn decode(s: &str) -> String {
-    let bytes = s.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = |j: usize| bytes.get(j).and_then(|c| (*c as char).to_digit(16));
-        match (bytes[i], hex(i + 1), hex(i + 2)) {
-            (b'%', Some(h), Some(l)) => {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-            }
-            (b'+', _, _) => {
-                out.push(b' ');
-                i += 1;
-            }
-            (c, _, _) => {
-                out.push(c);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
-const B64: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
-
-fn base64url_encode(data: &[u8]) -> String {
-    let mut out = String::with_capacity(data.len().div_ceil(3) * 4);
-    for chunk in data.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        let chars = chunk.len() + 1;
-        for k in 0..chars {
-            out.push(B64[((n >> (18 - 6 * k)) & 63) as usize] as char);
-        }
-    }
-    out
-}
-
-fn base64url_decode(s: &str) -> Result<Vec<u8>, &'static str> {
-    let mut out = Vec::with_capacity(s.len() * 3 / 4);
-    let mut acc = 0u32;
-    let mut bits = 0;
-    for c in s.bytes() {
-        let v = B64
-            .iter()
-            .position(|b| *b == c)
-            .ok_or("not base64url text")? as u32;
-        acc = (acc << 6) | v;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
