@@ -22,8 +22,8 @@ use toml::Spanned;
 pub use quadlab_lab::{csv, lessons, read, scenario};
 pub mod tools;
 
-use scenario::{Scenario, Source, VehicleFile};
 use quadlab_lab::run::Run;
+use scenario::{Scenario, Source, VehicleFile};
 
 #[derive(Debug, Parser)]
 #[command(
