@@ -132,7 +132,7 @@ impl Page {
             Ok(session) => self.install(session),
             Err(e) => {
                 self.session = None;
-                self.start_error = Some(e);
+                self.start_error = Some(e.to_string());
                 self.update_text(true);
             }
         }
@@ -164,8 +164,8 @@ impl Page {
     /// accept it; otherwise nothing changes and the error is returned.
     fn apply(&mut self, key: &str, text: &str) -> Result<(), String> {
         let mut next = self.setup.clone();
-        next.set(key, text)?;
-        let session = Session::start(&next)?;
+        next.set(key, text).map_err(|e| e.to_string())?;
+        let session = Session::start(&next).map_err(|e| e.to_string())?;
         self.setup = next;
         self.install(session);
         self.write_hash();
@@ -175,7 +175,7 @@ impl Page {
 
     /// Replace the set-up as a whole (a loaded file or a pasted link).
     fn replace_setup(&mut self, setup: Setup) -> Result<(), String> {
-        let session = Session::start(&setup)?;
+        let session = Session::start(&setup).map_err(|e| e.to_string())?;
         self.setup = setup;
         self.install(session);
         self.write_hash();
@@ -452,14 +452,16 @@ impl Page {
         if let Some(s) = &mut self.session
             && let Err(e) = s.nudge_reference(droll_rad, dpitch_rad)
         {
-            notice(&self.doc, &e);
+            notice(&self.doc, &e.to_string());
         }
     }
 
     fn push(&mut self) {
         let (torque_nm, duration_s) = self.setup.push();
         let result = match &mut self.session {
-            Some(s) => s.push([torque_nm, 0.0, 0.0], duration_s),
+            Some(s) => s
+                .push([torque_nm, 0.0, 0.0], duration_s)
+                .map_err(|e| e.to_string()),
             None => Err("push: no run to push".to_owned()),
         };
         dom::set_text(
@@ -474,7 +476,7 @@ impl Page {
         let mut result = Ok(());
         for axis in ["roll", "pitch", "yaw", "altitude"] {
             if let Err(e) = next.set(&format!("{axis}_kp"), "") {
-                result = Err(e);
+                result = Err(e.to_string());
                 break;
             }
         }
@@ -635,6 +637,7 @@ fn install_toolbar(page: &Rc<RefCell<Page>>) {
                 let mut next = p.setup.clone();
                 let result = next
                     .load_scenario_file(&name, &text)
+                    .map_err(|e| e.to_string())
                     .and_then(|()| p.replace_setup(next));
                 match result {
                     Ok(()) => notice(&p.doc, &format!("Loaded the scenario file “{name}”.")),
