@@ -524,6 +524,17 @@ impl Vehicle {
         &self.defaults
     }
 
+    /// Replaces the defaults (and the parameters in effect) with `defaults`,
+    /// for a shell whose defaults differ from those its stabilizer gives
+    /// (the board firmware sends telemetry at 100 Hz). Refused, changing
+    /// nothing, if a value is outside its range.
+    pub fn set_defaults(&mut self, defaults: ParamValues) -> Result<(), NackReason> {
+        defaults.validate()?;
+        self.defaults = defaults;
+        self.apply_params(defaults);
+        Ok(())
+    }
+
     /// Whether a Hello of this protocol version was received.
     pub fn handshake_done(&self) -> bool {
         self.handshake_done
