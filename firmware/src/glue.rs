@@ -4,8 +4,6 @@
 //! sample into the core's [`SensorData`], plans USB packets, carries link
 //! bytes between tasks, and picks the LED state.
 
-use core::fmt::Write;
-
 use quadlab_core::actuator::ThrustCurve;
 use quadlab_core::commander::Reference;
 use quadlab_core::controller::pid::PidGains;
@@ -49,6 +47,13 @@ pub enum SetupError {
     Vehicle,
 }
 
+/// The board's thrust curve T(u) = Σ cᵢ (u/100)ⁱ \[N\]: the model core's
+/// example thrust data were generated from (0.4 x + 3.6 x², 4 N at full
+/// command). Given as coefficients, not fitted at boot, so that the chip
+/// carries no CSV parser and least-squares fit (≈ 20 KiB of flash); a host
+/// test checks it against `ThrustCurve::example()`.
+pub const THRUST_COEFFICIENTS_N: [f64; 3] = [0.0, 0.4, 3.6];
+
 /// The roll gains of the single-axis mode (the rig's angle PID; the
 /// Device page changes them as parameters).
 pub fn roll_gains() -> PidGains {
@@ -60,14 +65,14 @@ pub fn roll_gains() -> PidGains {
     }
 }
 
-/// The board's vehicle program: core's default vehicle parameters and
-/// example thrust curve, the complementary filter, the roll PID, altitude
+/// The board's vehicle program: core's default vehicle parameters, the
+/// thrust curve [`THRUST_COEFFICIENTS_N`], the complementary filter, the roll PID, altitude
 /// control off (the rig is on a stand), the supervisor's defaults (0.5 s
 /// heartbeat, 0.1 s sensor timeout), 10 ms control period, telemetry at
 /// [`TELEMETRY_RATE_HZ`]. Disarmed, manual mode, commands 0.
 pub fn board_vehicle() -> Result<Vehicle, SetupError> {
     let params = VehicleParams::default();
-    let curve = ThrustCurve::example();
+    let curve = ThrustCurve::new(&THRUST_COEFFICIENTS_N).map_err(|_| SetupError::Mixer)?;
     let mut controller = default_controller_config(&params, &curve);
     controller.angle[0] = roll_gains();
     controller.altitude_enabled = false;
@@ -195,50 +200,46 @@ pub enum Fault {
     SensorLost,
 }
 
-/// A small formatter into a fixed buffer (truncates).
-struct FixedText {
-    buf: [u8; 64],
-    len: usize,
+/// Two upper-case hex digits of `byte`.
+fn hex_byte(byte: u8) -> [u8; 2] {
+    const DIGITS: &[u8; 16] = b"0123456789ABCDEF";
+    [DIGITS[usize::from(byte >> 4)], DIGITS[usize::from(byte & 0x0F)]]
 }
 
-impl Write for FixedText {
-    fn write_str(&mut self, s: &str) -> core::fmt::Result {
-        for &b in s.as_bytes() {
-            if self.len < self.buf.len() {
-                self.buf[self.len] = b;
-                self.len += 1;
-            }
+/// `head`, the hex digits of `byte`, then `tail` (no `core::fmt`: it would
+/// cost some 2 KiB of flash for one message).
+fn with_hex(head: &str, byte: u8, tail: &str) -> LogText {
+    let mut buf = [0u8; 64];
+    let mut len = 0;
+    let hex = hex_byte(byte);
+    for &b in head.as_bytes().iter().chain(&hex).chain(tail.as_bytes()) {
+        if let Some(slot) = buf.get_mut(len) {
+            *slot = b;
+            len += 1;
         }
-        Ok(())
     }
+    LogText::truncated(core::str::from_utf8(buf.get(..len).unwrap_or(&[])).unwrap_or("fault"))
 }
 
 /// The text report of `fault` (sent over the link, repeated by the
 /// control task, since telemetry has no fault field: the motors are held
 /// at minimum and the sensor timeout shows there).
 pub fn fault_report(fault: Fault) -> Report {
-    let mut t = FixedText {
-        buf: [0; 64],
-        len: 0,
-    };
-    // FixedText never fails; a formatting error would only shorten the text.
-    let _ = match fault {
-        Fault::GyroUnknown { who_am_i } => write!(
-            t,
-            "fault: gyro WHO_AM_I 0x{who_am_i:02X} (want 0xD4 or 0xD3)"
-        ),
-        Fault::GyroBus => write!(t, "fault: gyro SPI transfer failed"),
-        Fault::AccelNotAnswering => write!(t, "fault: no accelerometer at I2C 0x19"),
-        Fault::AccelUnknown { who_am_i } => {
-            write!(t, "fault: unknown accelerometer, WHO_AM_I 0x{who_am_i:02X}")
+    let text = match fault {
+        Fault::GyroUnknown { who_am_i } => {
+            with_hex("fault: gyro WHO_AM_I 0x", who_am_i, " (want 0xD4 or 0xD3)")
         }
-        Fault::CalibrationFailed => write!(t, "fault: board moved during gyro calibration"),
-        Fault::SensorLost => write!(t, "fault: sensors stopped answering"),
+        Fault::GyroBus => LogText::truncated("fault: gyro SPI transfer failed"),
+        Fault::AccelNotAnswering => LogText::truncated("fault: no accelerometer at I2C 0x19"),
+        Fault::AccelUnknown { who_am_i } => {
+            with_hex("fault: unknown accelerometer, WHO_AM_I 0x", who_am_i, "")
+        }
+        Fault::CalibrationFailed => LogText::truncated("fault: board moved during gyro calibration"),
+        Fault::SensorLost => LogText::truncated("fault: sensors stopped answering"),
     };
-    let text = core::str::from_utf8(&t.buf[..t.len]).unwrap_or("fault");
     Report::Text {
         level: TextLevel::Error,
-        text: LogText::truncated(text),
+        text,
     }
 }
 
@@ -461,6 +462,18 @@ mod tests {
         for f in [Fault::GyroBus, Fault::AccelNotAnswering, Fault::AccelUnknown { who_am_i: 1 }, Fault::CalibrationFailed, Fault::SensorLost] {
             let Report::Text { text, .. } = fault_report(f) else { panic!() };
             assert!(text.as_str().starts_with("fault: "), "{f:?}");
+        }
+    }
+
+    #[test]
+    fn the_board_thrust_curve_matches_core_s_example_fit() {
+        let board = ThrustCurve::new(&THRUST_COEFFICIENTS_N).unwrap();
+        let example = ThrustCurve::example();
+        for u in [0.0, 10.0, 25.0, 50.0, 75.0, 100.0] {
+            // Tolerance: the example data carry measurement noise; 2 % of
+            // full thrust is well inside what the PID tolerates.
+            let (b, e) = (board.thrust_n(u), example.thrust_n(u));
+            assert!((b - e).abs() < 0.02 * example.max_thrust_n(), "{u} %: {b} vs {e}");
         }
     }
 

@@ -52,12 +52,13 @@ pub const ORANGES: u8 = (1 << 2) | (1 << 6);
 const CLOCKWISE_BITS: [u8; 8] = [1, 2, 3, 4, 5, 6, 7, 0];
 
 /// On for the first half of every `period_ms` \[ms\].
-fn blink(mask: u8, now_ms: u64, period_ms: u64) -> u8 {
+fn blink(mask: u8, now_ms: u32, period_ms: u32) -> u8 {
     if now_ms % period_ms < period_ms / 2 { mask } else { 0 }
 }
 
-/// The LEDs lit in `state` at `now_ms` \[ms\] since boot (bit `i` = PE(8 + i)).
-pub fn pattern(state: LedState, now_ms: u64) -> u8 {
+/// The LEDs lit in `state` at `now_ms` \[ms\] since boot (bit `i` = PE(8 + i));
+/// a 32-bit clock (it wraps after 49 days: one odd blink).
+pub fn pattern(state: LedState, now_ms: u32) -> u8 {
     match state {
         LedState::Booting => ALL,
         LedState::Calibrating => {
