@@ -8,5 +8,8 @@ fn main() {
         println!("cargo:rustc-link-arg-bins=--nmagic");
         println!("cargo:rustc-link-arg-bins=-Tlink.x");
         println!("cargo:rustc-link-arg-bins=-Tdefmt.x");
+        // Identical code folding: generic copies that compile to the same
+        // machine code are kept once (flash budget).
+        println!("cargo:rustc-link-arg-bins=--icf=all");
     }
 }

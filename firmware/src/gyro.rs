@@ -195,3 +195,102 @@ mod tests {
         }
     }
 }
+
+/// A chip-select wrapper that makes an exclusive [`SpiBus`] and its CS pin
+/// an [`SpiDevice`] (like embedded-hal-bus's `ExclusiveDevice`, without
+/// delays, and a few hundred bytes smaller): CS low, the operations, flush,
+/// CS high — also when an operation fails.
+///
+/// [`SpiBus`]: embedded_hal::spi::SpiBus
+#[derive(Debug)]
+pub struct CsDevice<BUS, CS> {
+    bus: BUS,
+    cs: CS,
+}
+
+impl<BUS, CS> CsDevice<BUS, CS> {
+    /// `bus` with chip select `cs` (which must already be high).
+    pub fn new(bus: BUS, cs: CS) -> Self {
+        CsDevice { bus, cs }
+    }
+}
+
+/// An error of a [`CsDevice`]: the bus or the pin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CsDeviceError<B, P> {
+    /// The bus failed.
+    Bus(B),
+    /// The chip-select pin failed.
+    Pin(P),
+}
+
+impl<B: embedded_hal::spi::Error, P: core::fmt::Debug> embedded_hal::spi::Error for CsDeviceError<B, P> {
+    fn kind(&self) -> embedded_hal::spi::ErrorKind {
+        match self {
+            CsDeviceError::Bus(b) => b.kind(),
+            CsDeviceError::Pin(_) => embedded_hal::spi::ErrorKind::ChipSelectFault,
+        }
+    }
+}
+
+impl<BUS: embedded_hal::spi::ErrorType, CS: embedded_hal::digital::OutputPin> embedded_hal::spi::ErrorType
+    for CsDevice<BUS, CS>
+{
+    type Error = CsDeviceError<BUS::Error, CS::Error>;
+}
+
+impl<BUS: embedded_hal::spi::SpiBus, CS: embedded_hal::digital::OutputPin> SpiDevice for CsDevice<BUS, CS> {
+    fn transaction(&mut self, operations: &mut [Operation<'_, u8>]) -> Result<(), Self::Error> {
+        self.cs.set_low().map_err(CsDeviceError::Pin)?;
+        let mut result = Ok(());
+        for op in operations.iter_mut() {
+            result = match op {
+                Operation::Read(buf) => self.bus.read(buf),
+                Operation::Write(buf) => self.bus.write(buf),
+                Operation::Transfer(read, write) => self.bus.transfer(read, write),
+                Operation::TransferInPlace(buf) => self.bus.transfer_in_place(buf),
+                // No delay source: a delay operation is skipped (the gyro
+                // driver issues none).
+                Operation::DelayNs(_) => Ok(()),
+            };
+            if result.is_err() {
+                break;
+            }
+        }
+        let flushed = self.bus.flush();
+        let released = self.cs.set_high();
+        result.map_err(CsDeviceError::Bus)?;
+        flushed.map_err(CsDeviceError::Bus)?;
+        released.map_err(CsDeviceError::Pin)
+    }
+}
+
+#[cfg(test)]
+mod cs_device_tests {
+    use embedded_hal_mock::eh1::digital::{Mock as PinMock, State, Transaction as PinTransaction};
+    use embedded_hal_mock::eh1::spi::{Mock as BusMock, Transaction};
+
+    use super::*;
+
+    #[test]
+    fn a_transaction_is_framed_by_chip_select_low_and_high() {
+        let mut bus = BusMock::new(&[
+            Transaction::write_vec(vec![0x8F]),
+            Transaction::read_vec(vec![0xD4]),
+            Transaction::flush(),
+        ]);
+        let mut cs = PinMock::new(&[
+            PinTransaction::set(State::Low),
+            PinTransaction::set(State::High),
+        ]);
+        let mut device = CsDevice::new(&mut bus, &mut cs);
+        let mut who = [0u8];
+        device
+            .transaction(&mut [Operation::Write(&[0x8F]), Operation::Read(&mut who)])
+            .unwrap();
+        assert_eq!(who, [0xD4]);
+        drop(device);
+        bus.done();
+        cs.done();
+    }
+}

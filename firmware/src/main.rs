@@ -42,18 +42,17 @@ use embassy_time::{Duration, Instant, Ticker, Timer, with_timeout};
 use embassy_usb::class::cdc_acm::{CdcAcmClass, ControlChanged, Receiver, Sender, State};
 use embassy_usb::driver::EndpointError;
 use embassy_usb::{Builder, UsbDevice};
-use embedded_hal_bus::spi::{ExclusiveDevice, NoDelay};
-use quadlab_firmware::accel::{Accel, AccelError, AccelKind};
+use quadlab_firmware::accel::{Accel, AccelError};
 use quadlab_firmware::calibration::{
     CalibrationConfig, CalibrationStatus, GyroCalibrator, apply_offsets,
 };
 use quadlab_firmware::glue::{
     self, CONTROL_PERIOD_MS, Fault, LINK_CHECK_PERIOD_MS, RxChunk, SensorSample, USB_PACKET_LEN,
 };
-use quadlab_firmware::gyro::{Gyro, GyroError, GyroKind};
+use quadlab_firmware::gyro::{CsDevice, Gyro, GyroError};
 use quadlab_firmware::led::{self, LedState};
 use quadlab_firmware::pulse::{self, EscRate, MIN_PULSE_US};
-use quadlab_firmware::sonar::{self, Echo, SonarConfig, SonarHealth};
+use quadlab_firmware::sonar::{self, Echo, SonarConfig};
 use quadlab_firmware::units::{GyroRange, Mounting};
 use static_cell::StaticCell;
 
@@ -86,7 +85,7 @@ const MAX_READ_FAILURES: u8 = 10;
 const FAULT_REPORT_PERIOD_US: u64 = 1_000_000;
 
 type UsbDriver = usb::Driver<'static, USB>;
-type GyroSpi = ExclusiveDevice<Spi<'static, Blocking, spi::mode::Master>, Output<'static>, NoDelay>;
+type GyroSpi = CsDevice<Spi<'static, Blocking, spi::mode::Master>, Output<'static>>;
 type AccelI2c = I2c<'static, Blocking, i2c::Master>;
 
 /// Link task → control task: received USB packets.
@@ -189,8 +188,7 @@ async fn main(spawner: Spawner) {
     spi_config.frequency = khz(4500);
     let spi_bus = Spi::new_blocking(p.SPI1, p.PA5, p.PA7, p.PA6, spi_config);
     let cs = Output::new(p.PE3, Level::High, Speed::High);
-    // The CS pin is infallible, so this cannot fail; a failure leaves no gyro.
-    let gyro_spi = ExclusiveDevice::new_no_delay(spi_bus, cs).ok();
+    let gyro_spi = CsDevice::new(spi_bus, cs);
 
     // Accelerometer: I2C1 (PB6 SCL, PB7 SDA), 400 kHz, the board's pull-ups.
     let mut i2c_config = i2c::Config::default();
@@ -286,7 +284,6 @@ async fn link_rx_task(mut rx: Receiver<'static, UsbDriver>, control: ControlChan
     loop {
         port.send(false);
         rx.wait_connection().await;
-        defmt::info!("usb: configured");
         loop {
             port.send(control.dtr());
             match with_timeout(Duration::from_millis(LINK_CHECK_PERIOD_MS), rx.read_packet(&mut buf)).await {
@@ -296,7 +293,6 @@ async fn link_rx_task(mut rx: Receiver<'static, UsbDriver>, control: ControlChan
                 Err(_) => {}
             }
         }
-        defmt::info!("usb: disconnected");
     }
 }
 
@@ -325,20 +321,15 @@ async fn telemetry_task(mut tx: Sender<'static, UsbDriver>) -> ! {
 /// (with the latest HC-SR04 range). The complementary filter is the core
 /// stabilizer's estimator stage, run on this sample by `Vehicle::tick`.
 #[embassy_executor::task]
-async fn sensor_task(gyro_spi: Option<GyroSpi>, accel_i2c: AccelI2c) -> ! {
+async fn sensor_task(gyro_spi: GyroSpi, accel_i2c: AccelI2c) -> ! {
     let status = SENSOR_STATUS.sender();
     let fault = |f: Fault| SensorStatus {
         calibrating: false,
         fault: Some(f),
     };
-    let Some(gyro_spi) = gyro_spi else {
-        status.send(fault(Fault::GyroBus));
-        idle().await
-    };
     let mut gyro = match Gyro::new(gyro_spi, GYRO_RANGE) {
         Ok(g) => g,
         Err(GyroError::UnknownDevice { who_am_i }) => {
-            defmt::error!("gyro: WHO_AM_I {=u8:#x}", who_am_i);
             status.send(fault(Fault::GyroUnknown { who_am_i }));
             idle().await
         }
@@ -350,7 +341,6 @@ async fn sensor_task(gyro_spi: Option<GyroSpi>, accel_i2c: AccelI2c) -> ! {
     let mut accel = match Accel::new(accel_i2c) {
         Ok(a) => a,
         Err(AccelError::UnknownDevice { who_am_i }) => {
-            defmt::error!("accel: WHO_AM_I {=u8:#x}", who_am_i);
             status.send(fault(Fault::AccelUnknown { who_am_i }));
             idle().await
         }
@@ -359,15 +349,6 @@ async fn sensor_task(gyro_spi: Option<GyroSpi>, accel_i2c: AccelI2c) -> ! {
             idle().await
         }
     };
-    let gyro_name = match gyro.kind() {
-        GyroKind::L3gd20 => "L3GD20",
-        GyroKind::I3g4250d => "I3G4250D",
-    };
-    let accel_name = match accel.kind() {
-        AccelKind::Lsm303dlhc => "LSM303DLHC",
-        AccelKind::Lsm303agr => "LSM303AGR",
-    };
-    defmt::info!("sensors: {} + {}", gyro_name, accel_name);
 
     let mut ticker = Ticker::every(Duration::from_millis(CONTROL_PERIOD_MS));
     status.send(SensorStatus {
@@ -384,8 +365,7 @@ async fn sensor_task(gyro_spi: Option<GyroSpi>, accel_i2c: AccelI2c) -> ! {
                 status.send(fault(Fault::CalibrationFailed));
                 idle().await
             }
-            CalibrationStatus::Retrying { attempt } => defmt::warn!("calibration: moved, attempt {}", attempt),
-            CalibrationStatus::Collecting { .. } => {}
+            CalibrationStatus::Retrying { .. } | CalibrationStatus::Collecting { .. } => {}
         }
     };
     status.send(SensorStatus {
@@ -431,9 +411,7 @@ async fn idle() -> ! {
 #[embassy_executor::task]
 async fn sonar_task(mut trigger: Output<'static>, mut capture: InputCapture<'static, TIM3>) -> ! {
     let config = SonarConfig::default();
-    let mut health = SonarHealth::default();
     let mut ticker = Ticker::every(Duration::from_millis(u64::from(config.period_ms)));
-    let mut was_missing = false;
     loop {
         ticker.next().await;
         trigger.set_high();
@@ -447,13 +425,8 @@ async fn sonar_task(mut trigger: Output<'static>, mut capture: InputCapture<'sta
         .await
         .ok();
         let echo = sonar::classify(&config, width);
-        health.note(echo);
         if let Echo::Range(range_m) = echo {
             RANGE.signal(range_m);
-        }
-        if health.missing() != was_missing {
-            was_missing = health.missing();
-            defmt::warn!("hc-sr04: missing = {}", was_missing);
         }
     }
 }
