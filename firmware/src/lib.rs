@@ -21,6 +21,7 @@
 //! - [`accel`]: LSM303DLHC / LSM303AGR accelerometer on an embedded-hal 1.0
 //!   `I2c` at 0x19, detected at boot;
 //! - [`sonar`]: HC-SR04 echo time → height, timeout, capture-edge logic;
+//! - [`golden`]: the golden run shared by the host test and the QEMU test;
 //! - [`glue`]: pure task glue: sensor sample → core `SensorData`, USB
 //!   packet planning (64-byte packets, zero-length packet), link chunks,
 //!   LED state from the vehicle mode, the board's vehicle set-up.
@@ -31,6 +32,7 @@
 pub mod accel;
 pub mod calibration;
 pub mod glue;
+pub mod golden;
 pub mod gyro;
 pub mod led;
 pub mod pulse;
