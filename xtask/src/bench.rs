@@ -19,6 +19,7 @@ pub fn main() -> Result<()> {
     let root = crate::root();
     let dist = root.join("dist");
     transfer_size(&dist)?;
+    firmware_size()?;
     let native = core_benches()?;
     let base = crate::serve::spawn_static(dist)?;
     let out = Command::new("node")
@@ -51,6 +52,16 @@ pub fn main() -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+/// The firmware's flash and static RAM (issue 13 budgets: 96 KiB, 16 KiB),
+/// from a fresh chip build.
+fn firmware_size() -> Result<()> {
+    crate::firmware::build()?;
+    let s = crate::firmware::size()?;
+    figure("firmware-flash", s.flash, "bytes");
+    figure("firmware-static-ram", s.ram, "bytes");
     Ok(())
 }
 

@@ -4,6 +4,7 @@
 
 mod bench;
 mod csp;
+mod firmware;
 mod serve;
 mod setup;
 mod test;
@@ -20,6 +21,9 @@ Commands:
   test [--only STAGE]      set up, then run every test stage (see --list)
   test --list              list the test stages
   bench                    print one JSON line per measured figure
+  firmware build|size|flash|test
+                           the STM32F3Discovery firmware: build (zero warnings),
+                           flash/RAM sizes, probe-rs flash, host + QEMU tests
   csp INDEX_HTML           write the Content-Security-Policy into a built page
                            (trunk's post-build hook runs it)
 ";
@@ -39,6 +43,7 @@ fn main() -> ExitCode {
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),
         Some("csp") => csp::main(&args[1..]),
+        Some("firmware") => firmware::main(&args[1..]),
         Some("-h") | Some("--help") | Some("help") | None => {
             print!("{USAGE}");
             Ok(())

@@ -125,6 +125,8 @@ fn debian_packages(needs: Needs) -> Vec<(&'static str, &'static str)> {
         pkgs.extend([
             ("chromium", "/usr/bin/chromium"),
             ("chromium-driver", "/usr/bin/chromedriver"),
+            // The firmware's QEMU test (Cortex-M4F on mps2-an386).
+            ("qemu-system-arm", "/usr/bin/qemu-system-arm"),
             (
                 "mesa-vulkan-drivers",
                 "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json",

@@ -60,7 +60,7 @@ const STAGES: &[Stage] = &[
     Stage {
         name: "firmware",
         group: "firmware",
-        what: "firmware build for the STM32F3Discovery",
+        what: "firmware: chip build (0 warnings), sizes, host tests, QEMU test",
         run: firmware,
     },
     Stage {
@@ -281,13 +281,9 @@ fn wasm_webgpu() -> Result<()> {
 }
 
 fn firmware() -> Result<()> {
-    let dir = crate::root().join("firmware");
-    if !dir.join("Cargo.toml").exists() {
-        println!("xtask: firmware/ has no crate yet: nothing to build");
-        return Ok(());
-    }
-    // Run from firmware/ so its .cargo/config.toml (target, runner) applies.
-    run(cargo(&["build", "--release"]).current_dir(&dir))
+    // Build for the chip with zero warnings, print flash/RAM against the
+    // budgets, run the library's host tests and the QEMU test.
+    crate::firmware::test()
 }
 
 /// The end-to-end scripts: every `tests/e2e/*.mjs` except the shared
