@@ -80,10 +80,8 @@ impl<I2C: I2c> Accel<I2C> {
             AccelKind::Lsm303agr
         } else {
             let mut id = [0u8; 3];
-            let dlhc = i2c
-                .write_read(MAG_ADDRESS, &[REG_IRA_M], &mut id)
-                .is_ok()
-                && id == DLHC_MAG_ID;
+            let dlhc =
+                i2c.write_read(MAG_ADDRESS, &[REG_IRA_M], &mut id).is_ok() && id == DLHC_MAG_ID;
             if !dlhc {
                 return Err(AccelError::UnknownDevice { who_am_i });
             }
@@ -115,7 +113,10 @@ impl<I2C: I2c> Accel<I2C> {
 
     /// The specific force (x, y, z) in the sensor's axes \[m/s²\].
     pub fn read_m_s2(&mut self) -> Result<[f32; 3], I2C::Error> {
-        Ok(accel_m_s2(self.read_raw()?, self.kind == AccelKind::Lsm303agr))
+        Ok(accel_m_s2(
+            self.read_raw()?,
+            self.kind == AccelKind::Lsm303agr,
+        ))
     }
 
     /// Gives the I2C bus back.
@@ -175,8 +176,12 @@ mod tests {
     #[test]
     fn no_acknowledge_at_0x19_is_not_answering() {
         let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
-        let mut i2c = Mock::new(&[Transaction::write_read(0x19, vec![0x0F], vec![0x00]).with_error(nack)]);
-        assert_eq!(Accel::new(&mut i2c).unwrap_err(), AccelError::NotAnswering(nack));
+        let mut i2c =
+            Mock::new(&[Transaction::write_read(0x19, vec![0x0F], vec![0x00]).with_error(nack)]);
+        assert_eq!(
+            Accel::new(&mut i2c).unwrap_err(),
+            AccelError::NotAnswering(nack)
+        );
         i2c.done();
     }
 
@@ -186,7 +191,10 @@ mod tests {
             Transaction::write_read(0x19, vec![0x0F], vec![0x44]),
             Transaction::write_read(0x1E, vec![0x0A], b"XYZ".to_vec()),
         ]);
-        assert_eq!(Accel::new(&mut i2c).unwrap_err(), AccelError::UnknownDevice { who_am_i: 0x44 });
+        assert_eq!(
+            Accel::new(&mut i2c).unwrap_err(),
+            AccelError::UnknownDevice { who_am_i: 0x44 }
+        );
         i2c.done();
     }
 }

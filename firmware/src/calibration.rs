@@ -104,14 +104,20 @@ impl GyroCalibrator {
             return self.status;
         }
         for axis in 0..3 {
-            let r = if rate_rad_s[axis].is_finite() { rate_rad_s[axis] } else { f32::INFINITY };
+            let r = if rate_rad_s[axis].is_finite() {
+                rate_rad_s[axis]
+            } else {
+                f32::INFINITY
+            };
             self.sum[axis] += f64::from(r);
             self.min[axis] = self.min[axis].min(r);
             self.max[axis] = self.max[axis].max(r);
         }
         self.n += 1;
         if self.n < self.config.n_samples.max(1) {
-            self.status = CalibrationStatus::Collecting { attempt: self.attempt };
+            self.status = CalibrationStatus::Collecting {
+                attempt: self.attempt,
+            };
             return self.status;
         }
         let n = f64::from(self.n);
@@ -129,7 +135,9 @@ impl GyroCalibrator {
         } else {
             self.attempt += 1;
             self.restart_window();
-            CalibrationStatus::Retrying { attempt: self.attempt }
+            CalibrationStatus::Retrying {
+                attempt: self.attempt,
+            }
         };
         self.status
     }
@@ -166,7 +174,10 @@ mod tests {
     fn a_still_board_gives_the_mean_as_offsets() {
         let mut cal = GyroCalibrator::new(small());
         for i in 0..9 {
-            assert_eq!(cal.push(still(i)), CalibrationStatus::Collecting { attempt: 1 });
+            assert_eq!(
+                cal.push(still(i)),
+                CalibrationStatus::Collecting { attempt: 1 }
+            );
         }
         let CalibrationStatus::Done { offsets_rad_s } = cal.push(still(9)) else {
             panic!("not done: {:?}", cal.status());
@@ -175,7 +186,10 @@ mod tests {
         for (got, want) in offsets_rad_s.iter().zip([0.01, -0.02, 0.03]) {
             assert!((got - want).abs() < 1e-6, "{offsets_rad_s:?}");
         }
-        assert_eq!(apply_offsets([0.11, -0.02, 0.03], offsets_rad_s).map(|v| (v * 100.0).round()), [10.0, 0.0, 0.0]);
+        assert_eq!(
+            apply_offsets([0.11, -0.02, 0.03], offsets_rad_s).map(|v| (v * 100.0).round()),
+            [10.0, 0.0, 0.0]
+        );
     }
 
     #[test]
@@ -185,9 +199,15 @@ mod tests {
             cal.push(still(i));
         }
         // A bump of 0.5 rad/s on y in the first window.
-        assert_eq!(cal.push([0.0, 0.5, 0.0]), CalibrationStatus::Retrying { attempt: 2 });
+        assert_eq!(
+            cal.push([0.0, 0.5, 0.0]),
+            CalibrationStatus::Retrying { attempt: 2 }
+        );
         for i in 0..9 {
-            assert_eq!(cal.push(still(i)), CalibrationStatus::Collecting { attempt: 2 });
+            assert_eq!(
+                cal.push(still(i)),
+                CalibrationStatus::Collecting { attempt: 2 }
+            );
         }
         assert!(matches!(cal.push(still(9)), CalibrationStatus::Done { .. }));
     }
@@ -215,8 +235,15 @@ mod tests {
         }
         assert_eq!(cal.status(), CalibrationStatus::Retrying { attempt: 2 });
         for i in 0..9 {
-            cal.push(if i == 4 { [f32::NAN, 0.0, 0.0] } else { still(i) });
+            cal.push(if i == 4 {
+                [f32::NAN, 0.0, 0.0]
+            } else {
+                still(i)
+            });
         }
-        assert_eq!(cal.push(still(9)), CalibrationStatus::Retrying { attempt: 3 });
+        assert_eq!(
+            cal.push(still(9)),
+            CalibrationStatus::Retrying { attempt: 3 }
+        );
     }
 }

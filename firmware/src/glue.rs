@@ -4,6 +4,7 @@
 //! sample into the core's [`SensorData`], plans USB packets, carries link
 //! bytes between tasks, and picks the LED state.
 
+use quadlab_core::VehicleParams;
 use quadlab_core::actuator::ThrustCurve;
 use quadlab_core::commander::Reference;
 use quadlab_core::controller::pid::PidGains;
@@ -17,7 +18,6 @@ use quadlab_core::stabilizer::{
     SensorData, Setpoint, Stabilizer, StabilizerConfig, default_controller_config,
 };
 use quadlab_core::supervisor::SupervisorConfig;
-use quadlab_core::VehicleParams;
 
 use crate::led::LedState;
 
@@ -102,7 +102,9 @@ pub fn board_vehicle() -> Result<Vehicle, SetupError> {
         telemetry_rate_hz: TELEMETRY_RATE_HZ,
         ..*vehicle.defaults()
     };
-    vehicle.set_defaults(defaults).map_err(|_| SetupError::Vehicle)?;
+    vehicle
+        .set_defaults(defaults)
+        .map_err(|_| SetupError::Vehicle)?;
     Ok(vehicle)
 }
 
@@ -168,7 +170,10 @@ impl RxChunk {
         let n = data.len().min(USB_PACKET_LEN);
         bytes[..n].copy_from_slice(&data[..n]);
         // n ≤ 64, so it fits in a u8.
-        RxChunk { len: n as u8, bytes }
+        RxChunk {
+            len: n as u8,
+            bytes,
+        }
     }
 
     /// The bytes.
@@ -203,7 +208,10 @@ pub enum Fault {
 /// Two upper-case hex digits of `byte`.
 fn hex_byte(byte: u8) -> [u8; 2] {
     const DIGITS: &[u8; 16] = b"0123456789ABCDEF";
-    [DIGITS[usize::from(byte >> 4)], DIGITS[usize::from(byte & 0x0F)]]
+    [
+        DIGITS[usize::from(byte >> 4)],
+        DIGITS[usize::from(byte & 0x0F)],
+    ]
 }
 
 /// `head`, the hex digits of `byte`, then `tail` (no `core::fmt`: it would
@@ -234,7 +242,9 @@ pub fn fault_report(fault: Fault) -> Report {
         Fault::AccelUnknown { who_am_i } => {
             with_hex("fault: unknown accelerometer, WHO_AM_I 0x", who_am_i, "")
         }
-        Fault::CalibrationFailed => LogText::truncated("fault: board moved during gyro calibration"),
+        Fault::CalibrationFailed => {
+            LogText::truncated("fault: board moved during gyro calibration")
+        }
         Fault::SensorLost => LogText::truncated("fault: sensors stopped answering"),
     };
     Report::Text {
@@ -311,10 +321,20 @@ mod tests {
     /// A handshaken, armed board vehicle at t = 0.1 s.
     fn armed() -> Vehicle {
         let mut v = board_vehicle().unwrap();
-        send(&mut v, 0.0, &Command::Hello { seq: 1, protocol_version: PROTOCOL_VERSION });
+        send(
+            &mut v,
+            0.0,
+            &Command::Hello {
+                seq: 1,
+                protocol_version: PROTOCOL_VERSION,
+            },
+        );
         send(&mut v, 0.0, &Command::Heartbeat { seq: 2 });
         for i in 0..10 {
-            v.tick(f64::from(i) * CONTROL_PERIOD_S, &sensor_data(Some(&level())));
+            v.tick(
+                f64::from(i) * CONTROL_PERIOD_S,
+                &sensor_data(Some(&level())),
+            );
         }
         send(&mut v, 0.1, &Command::Arm { seq: 3 });
         assert!(v.armed(), "{:?}", reports(&mut v));
@@ -333,7 +353,14 @@ mod tests {
         assert!(!v.armed());
         assert_eq!(v.params().telemetry_rate_hz, 100.0);
         assert_eq!(v.defaults().telemetry_rate_hz, 100.0);
-        send(&mut v, 0.0, &Command::Hello { seq: 1, protocol_version: PROTOCOL_VERSION });
+        send(
+            &mut v,
+            0.0,
+            &Command::Hello {
+                seq: 1,
+                protocol_version: PROTOCOL_VERSION,
+            },
+        );
         let Report::Version { kind, firmware, .. } = reports(&mut v)[0] else {
             panic!("no version");
         };
@@ -341,9 +368,15 @@ mod tests {
         assert!(firmware.as_str().starts_with("quadlab-firmware "));
         // 100 Hz on a 10 ms tick: a telemetry frame every tick.
         for i in 0..10 {
-            v.tick(f64::from(i) * CONTROL_PERIOD_S, &sensor_data(Some(&level())));
+            v.tick(
+                f64::from(i) * CONTROL_PERIOD_S,
+                &sensor_data(Some(&level())),
+            );
         }
-        let n = reports(&mut v).iter().filter(|r| matches!(r, Report::Telemetry(_))).count();
+        let n = reports(&mut v)
+            .iter()
+            .filter(|r| matches!(r, Report::Telemetry(_)))
+            .count();
         assert_eq!(n, 10);
     }
 
@@ -351,18 +384,38 @@ mod tests {
     fn manual_commands_reach_the_esc_pulses_only_when_armed() {
         let mut v = board_vehicle().unwrap();
         let commands = v.tick(0.0, &sensor_data(Some(&level())));
-        assert_eq!(motor_pulses_us(v.armed(), &commands.commands_pct), [MIN_PULSE_US; 4]);
+        assert_eq!(
+            motor_pulses_us(v.armed(), &commands.commands_pct),
+            [MIN_PULSE_US; 4]
+        );
         let mut v = armed();
-        send(&mut v, 0.1, &Command::ManualMotors { seq: 4, pct: [10, 20, 30, 40] });
+        send(
+            &mut v,
+            0.1,
+            &Command::ManualMotors {
+                seq: 4,
+                pct: [10, 20, 30, 40],
+            },
+        );
         send(&mut v, 0.1, &Command::Heartbeat { seq: 5 });
         let commands = v.tick(0.11, &sensor_data(Some(&level())));
-        assert_eq!(motor_pulses_us(v.armed(), &commands.commands_pct), [1100, 1200, 1300, 1400]);
+        assert_eq!(
+            motor_pulses_us(v.armed(), &commands.commands_pct),
+            [1100, 1200, 1300, 1400]
+        );
     }
 
     #[test]
     fn losing_the_heartbeat_for_half_a_second_forces_minimum_pulses_and_reports_the_failsafe() {
         let mut v = armed();
-        send(&mut v, 0.1, &Command::ManualMotors { seq: 4, pct: [50; 4] });
+        send(
+            &mut v,
+            0.1,
+            &Command::ManualMotors {
+                seq: 4,
+                pct: [50; 4],
+            },
+        );
         send(&mut v, 0.1, &Command::Heartbeat { seq: 5 });
         let mut t = 0.11;
         let mut pulses = [0u16; 4];
@@ -395,7 +448,11 @@ mod tests {
         let mut v = armed();
         send(&mut v, 0.1, &Command::Heartbeat { seq: 4 });
         for i in 0..15 {
-            send(&mut v, 0.1 + f64::from(i) * 0.01, &Command::Heartbeat { seq: 5 + i as u16 });
+            send(
+                &mut v,
+                0.1 + f64::from(i) * 0.01,
+                &Command::Heartbeat { seq: 5 + i as u16 },
+            );
             v.tick(0.1 + f64::from(i) * 0.01, &sensor_data(None));
         }
         assert!(!v.armed());
@@ -406,15 +463,32 @@ mod tests {
     fn modes_switch_and_show_on_the_leds() {
         let mut v = armed();
         assert_eq!(led_state(v.mode(), false, None), LedState::Armed);
-        send(&mut v, 0.1, &Command::SetMode { seq: 4, mode: ControlMode::SingleAxis });
+        send(
+            &mut v,
+            0.1,
+            &Command::SetMode {
+                seq: 4,
+                mode: ControlMode::SingleAxis,
+            },
+        );
         assert_eq!(v.control_mode(), ControlMode::SingleAxis);
         assert_eq!(v.mode(), VehicleMode::SingleAxis);
-        send(&mut v, 0.1, &Command::SetMode { seq: 5, mode: ControlMode::SquareWave });
+        send(
+            &mut v,
+            0.1,
+            &Command::SetMode {
+                seq: 5,
+                mode: ControlMode::SquareWave,
+            },
+        );
         assert_eq!(v.mode(), VehicleMode::SquareWave);
         send(&mut v, 0.1, &Command::Disarm { seq: 6 });
         assert_eq!(led_state(v.mode(), false, None), LedState::Disarmed);
         assert_eq!(led_state(v.mode(), true, None), LedState::Calibrating);
-        assert_eq!(led_state(v.mode(), true, Some(Fault::GyroBus)), LedState::Fault);
+        assert_eq!(
+            led_state(v.mode(), true, Some(Fault::GyroBus)),
+            LedState::Fault
+        );
         send(&mut v, 0.1, &Command::EmergencyStop { seq: 7 });
         assert_eq!(led_state(v.mode(), false, None), LedState::Failsafe);
     }
@@ -454,13 +528,25 @@ mod tests {
 
     #[test]
     fn faults_are_reported_as_error_texts() {
-        let Report::Text { level, text } = fault_report(Fault::GyroUnknown { who_am_i: 0xFF }) else {
+        let Report::Text { level, text } = fault_report(Fault::GyroUnknown { who_am_i: 0xFF })
+        else {
             panic!("not a text");
         };
         assert_eq!(level, TextLevel::Error);
-        assert_eq!(text.as_str(), "fault: gyro WHO_AM_I 0xFF (want 0xD4 or 0xD3)");
-        for f in [Fault::GyroBus, Fault::AccelNotAnswering, Fault::AccelUnknown { who_am_i: 1 }, Fault::CalibrationFailed, Fault::SensorLost] {
-            let Report::Text { text, .. } = fault_report(f) else { panic!() };
+        assert_eq!(
+            text.as_str(),
+            "fault: gyro WHO_AM_I 0xFF (want 0xD4 or 0xD3)"
+        );
+        for f in [
+            Fault::GyroBus,
+            Fault::AccelNotAnswering,
+            Fault::AccelUnknown { who_am_i: 1 },
+            Fault::CalibrationFailed,
+            Fault::SensorLost,
+        ] {
+            let Report::Text { text, .. } = fault_report(f) else {
+                panic!()
+            };
             assert!(text.as_str().starts_with("fault: "), "{f:?}");
         }
     }
@@ -473,7 +559,10 @@ mod tests {
             // Tolerance: the example data carry measurement noise; 2 % of
             // full thrust is well inside what the PID tolerates.
             let (b, e) = (board.thrust_n(u), example.thrust_n(u));
-            assert!((b - e).abs() < 0.02 * example.max_thrust_n(), "{u} %: {b} vs {e}");
+            assert!(
+                (b - e).abs() < 0.02 * example.max_thrust_n(),
+                "{u} %: {b} vs {e}"
+            );
         }
     }
 

@@ -38,12 +38,24 @@ pub struct Golden {
 fn scripted(k: u32) -> Option<Command> {
     let seq = (k % 60_000) as u16;
     match k {
-        0 => Some(Command::Hello { seq, protocol_version: PROTOCOL_VERSION }),
+        0 => Some(Command::Hello {
+            seq,
+            protocol_version: PROTOCOL_VERSION,
+        }),
         20 => Some(Command::Arm { seq }),
-        25 => Some(Command::ManualMotors { seq, pct: [20, 30, 40, 50] }),
-        100 => Some(Command::SetMode { seq, mode: ControlMode::SingleAxis }),
+        25 => Some(Command::ManualMotors {
+            seq,
+            pct: [20, 30, 40, 50],
+        }),
+        100 => Some(Command::SetMode {
+            seq,
+            mode: ControlMode::SingleAxis,
+        }),
         110 => Some(Command::SetReference { seq, roll_rad: 0.1 }),
-        200 => Some(Command::SetMode { seq, mode: ControlMode::SquareWave }),
+        200 => Some(Command::SetMode {
+            seq,
+            mode: ControlMode::SquareWave,
+        }),
         _ if k % 10 == 1 => Some(Command::Heartbeat { seq }),
         _ => None,
     }
@@ -58,7 +70,11 @@ fn sample(k: u32) -> SensorSample {
         fresh: true,
         gyro_rad_s: [0.4 * libm::cosf(2.0 * t), 0.01, -0.02],
         accel_m_s2: [0.0, 9.81 * libm::sinf(roll), 9.81 * libm::cosf(roll)],
-        range_m: if k % 6 == 0 { Some(0.5 + 0.1 * libm::sinf(t)) } else { None },
+        range_m: if k % 6 == 0 {
+            Some(0.5 + 0.1 * libm::sinf(t))
+        } else {
+            None
+        },
     }
 }
 

@@ -74,11 +74,18 @@ pub struct Gyro<SPI> {
 
 fn read_register<SPI: SpiDevice>(spi: &mut SPI, register: u8) -> Result<u8, SPI::Error> {
     let mut value = [0u8; 1];
-    spi.transaction(&mut [Operation::Write(&[READ | register]), Operation::Read(&mut value)])?;
+    spi.transaction(&mut [
+        Operation::Write(&[READ | register]),
+        Operation::Read(&mut value),
+    ])?;
     Ok(value[0])
 }
 
-fn write_register<SPI: SpiDevice>(spi: &mut SPI, register: u8, value: u8) -> Result<(), SPI::Error> {
+fn write_register<SPI: SpiDevice>(
+    spi: &mut SPI,
+    register: u8,
+    value: u8,
+) -> Result<(), SPI::Error> {
     spi.write(&[register, value])
 }
 
@@ -87,7 +94,8 @@ impl<SPI: SpiDevice> Gyro<SPI> {
     /// block data update and `range`.
     pub fn new(mut spi: SPI, range: GyroRange) -> Result<Gyro<SPI>, GyroError<SPI::Error>> {
         let who_am_i = read_register(&mut spi, REG_WHO_AM_I).map_err(GyroError::Spi)?;
-        let kind = GyroKind::from_who_am_i(who_am_i).ok_or(GyroError::UnknownDevice { who_am_i })?;
+        let kind =
+            GyroKind::from_who_am_i(who_am_i).ok_or(GyroError::UnknownDevice { who_am_i })?;
         write_register(&mut spi, REG_CTRL1, CTRL1_190HZ_XYZ).map_err(GyroError::Spi)?;
         write_register(&mut spi, REG_CTRL4, CTRL4_BDU | range.ctrl_reg4_fs_bits())
             .map_err(GyroError::Spi)?;
@@ -224,7 +232,9 @@ pub enum CsDeviceError<B, P> {
     Pin(P),
 }
 
-impl<B: embedded_hal::spi::Error, P: core::fmt::Debug> embedded_hal::spi::Error for CsDeviceError<B, P> {
+impl<B: embedded_hal::spi::Error, P: core::fmt::Debug> embedded_hal::spi::Error
+    for CsDeviceError<B, P>
+{
     fn kind(&self) -> embedded_hal::spi::ErrorKind {
         match self {
             CsDeviceError::Bus(b) => b.kind(),
@@ -233,13 +243,15 @@ impl<B: embedded_hal::spi::Error, P: core::fmt::Debug> embedded_hal::spi::Error 
     }
 }
 
-impl<BUS: embedded_hal::spi::ErrorType, CS: embedded_hal::digital::OutputPin> embedded_hal::spi::ErrorType
-    for CsDevice<BUS, CS>
+impl<BUS: embedded_hal::spi::ErrorType, CS: embedded_hal::digital::OutputPin>
+    embedded_hal::spi::ErrorType for CsDevice<BUS, CS>
 {
     type Error = CsDeviceError<BUS::Error, CS::Error>;
 }
 
-impl<BUS: embedded_hal::spi::SpiBus, CS: embedded_hal::digital::OutputPin> SpiDevice for CsDevice<BUS, CS> {
+impl<BUS: embedded_hal::spi::SpiBus, CS: embedded_hal::digital::OutputPin> SpiDevice
+    for CsDevice<BUS, CS>
+{
     fn transaction(&mut self, operations: &mut [Operation<'_, u8>]) -> Result<(), Self::Error> {
         self.cs.set_low().map_err(CsDeviceError::Pin)?;
         let mut result = Ok(());

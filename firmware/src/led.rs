@@ -53,7 +53,11 @@ const CLOCKWISE_BITS: [u8; 8] = [1, 2, 3, 4, 5, 6, 7, 0];
 
 /// On for the first half of every `period_ms` \[ms\].
 fn blink(mask: u8, now_ms: u32, period_ms: u32) -> u8 {
-    if now_ms % period_ms < period_ms / 2 { mask } else { 0 }
+    if now_ms % period_ms < period_ms / 2 {
+        mask
+    } else {
+        0
+    }
 }
 
 /// The LEDs lit in `state` at `now_ms` \[ms\] since boot (bit `i` = PE(8 + i));
@@ -87,7 +91,9 @@ mod tests {
 
     #[test]
     fn calibration_runs_one_led_clockwise_from_north() {
-        let seen: Vec<u8> = (0..9).map(|i| pattern(LedState::Calibrating, i * 100)).collect();
+        let seen: Vec<u8> = (0..9)
+            .map(|i| pattern(LedState::Calibrating, i * 100))
+            .collect();
         assert_eq!(seen, [0x02, 0x04, 0x08, 0x10, 0x20, 0x40, 0x80, 0x01, 0x02]);
         assert!(seen.iter().all(|p| p.count_ones() == 1));
     }

@@ -236,7 +236,11 @@ async fn main(spawner: Spawner) {
         &mut [],
         CONTROL_BUF.init([0; 64]),
     );
-    let class = CdcAcmClass::new(&mut builder, CDC_STATE.init(State::new()), USB_PACKET_LEN as u16);
+    let class = CdcAcmClass::new(
+        &mut builder,
+        CDC_STATE.init(State::new()),
+        USB_PACKET_LEN as u16,
+    );
     let usb_device = builder.build();
     let (sender, receiver, control) = class.split_with_control();
 
@@ -286,7 +290,12 @@ async fn link_rx_task(mut rx: Receiver<'static, UsbDriver>, control: ControlChan
         rx.wait_connection().await;
         loop {
             port.send(control.dtr());
-            match with_timeout(Duration::from_millis(LINK_CHECK_PERIOD_MS), rx.read_packet(&mut buf)).await {
+            match with_timeout(
+                Duration::from_millis(LINK_CHECK_PERIOD_MS),
+                rx.read_packet(&mut buf),
+            )
+            .await
+            {
                 Ok(Ok(n)) => RX.send(RxChunk::new(buf.get(..n).unwrap_or(&[]))).await,
                 Ok(Err(EndpointError::BufferOverflow)) => {}
                 Ok(Err(EndpointError::Disabled)) => break,
@@ -358,7 +367,9 @@ async fn sensor_task(gyro_spi: GyroSpi, accel_i2c: AccelI2c) -> ! {
     let mut calibrator = GyroCalibrator::new(CalibrationConfig::default());
     let offsets_rad_s = loop {
         ticker.next().await;
-        let Ok(rate) = gyro.read_rad_s() else { continue };
+        let Ok(rate) = gyro.read_rad_s() else {
+            continue;
+        };
         match calibrator.push(GYRO_MOUNTING.to_body(rate)) {
             CalibrationStatus::Done { offsets_rad_s } => break offsets_rad_s,
             CalibrationStatus::Failed => {
@@ -459,7 +470,10 @@ async fn control_task(mut esc: SimplePwm<'static, TIM4>) -> ! {
             fault: None,
         });
         let allowed = vehicle.armed() && status.fault.is_none();
-        write_pulses(&mut esc, pulse::motor_pulses_us(allowed, &commands.commands_pct));
+        write_pulses(
+            &mut esc,
+            pulse::motor_pulses_us(allowed, &commands.commands_pct),
+        );
 
         if let Some(f) = status.fault
             && now_us >= last_fault_report_us + FAULT_REPORT_PERIOD_US
@@ -473,7 +487,11 @@ async fn control_task(mut esc: SimplePwm<'static, TIM4>) -> ! {
         } else {
             vehicle.outbox_mut().clear();
         }
-        LED.sender().send(glue::led_state(vehicle.mode(), status.calibrating, status.fault));
+        LED.sender().send(glue::led_state(
+            vehicle.mode(),
+            status.calibrating,
+            status.fault,
+        ));
     }
 }
 
@@ -488,7 +506,11 @@ async fn led_task(mut leds: [Output<'static>; 8]) -> ! {
         let now_ms = (Instant::now().as_micros() as u32) / 1000;
         let bits = led::pattern(state, now_ms);
         for (i, pin) in leds.iter_mut().enumerate() {
-            pin.set_level(if bits & (1 << i) != 0 { Level::High } else { Level::Low });
+            pin.set_level(if bits & (1 << i) != 0 {
+                Level::High
+            } else {
+                Level::Low
+            });
         }
     }
 }

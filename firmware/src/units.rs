@@ -106,16 +106,28 @@ mod tests {
     #[track_caller]
     fn close(got: [f32; 3], want: [f32; 3]) {
         for (g, w) in got.iter().zip(want) {
-            assert!((g - w).abs() <= 1e-5 * w.abs().max(1.0), "{got:?} vs {want:?}");
+            assert!(
+                (g - w).abs() <= 1e-5 * w.abs().max(1.0),
+                "{got:?} vs {want:?}"
+            );
         }
     }
 
     #[test]
     fn gyro_counts_become_radians_per_second() {
         // 1000 counts at ±500 °/s = 17.5 °/s.
-        close(gyro_rad_s([1000, -1000, 0], GyroRange::Dps500), [0.305_432_6, -0.305_432_6, 0.0]);
-        close(gyro_rad_s([i16::MAX, 0, 0], GyroRange::Dps2000), [32767.0 * 0.07 * RAD_PER_DEG, 0.0, 0.0]);
-        close(gyro_rad_s([8, 0, 0], GyroRange::Dps250), [0.07 * RAD_PER_DEG, 0.0, 0.0]);
+        close(
+            gyro_rad_s([1000, -1000, 0], GyroRange::Dps500),
+            [0.305_432_6, -0.305_432_6, 0.0],
+        );
+        close(
+            gyro_rad_s([i16::MAX, 0, 0], GyroRange::Dps2000),
+            [32767.0 * 0.07 * RAD_PER_DEG, 0.0, 0.0],
+        );
+        close(
+            gyro_rad_s([8, 0, 0], GyroRange::Dps250),
+            [0.07 * RAD_PER_DEG, 0.0, 0.0],
+        );
     }
 
     #[test]
@@ -125,7 +137,10 @@ mod tests {
         // Negative values keep their sign through the arithmetic shift.
         close(accel_m_s2([-500 * 16, 0, 0], false), [-9.806_65, 0.0, 0.0]);
         // LSM303AGR: 1.95 mg per count → 1 g ≈ 513 counts.
-        close(accel_m_s2([0, 0, 513 * 16], true), [0.0, 0.0, 513.0 * 1.95e-3 * 9.806_65]);
+        close(
+            accel_m_s2([0, 0, 513 * 16], true),
+            [0.0, 0.0, 513.0 * 1.95e-3 * 9.806_65],
+        );
     }
 
     #[test]

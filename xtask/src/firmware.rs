@@ -38,7 +38,9 @@ fn cargo() -> Command {
 /// `deny_warnings`) if the compiler printed a warning.
 fn run_checked(cmd: &mut Command, deny_warnings: bool) -> Result<String> {
     let line = format!("{cmd:?}");
-    let out = cmd.output().with_context(|| format!("could not start {line}"))?;
+    let out = cmd
+        .output()
+        .with_context(|| format!("could not start {line}"))?;
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     eprint!("{stderr}");
@@ -47,9 +49,15 @@ fn run_checked(cmd: &mut Command, deny_warnings: bool) -> Result<String> {
         bail!("{line} failed ({})", out.status);
     }
     if deny_warnings {
-        let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning")).collect();
+        let warnings: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.starts_with("warning"))
+            .collect();
         if !warnings.is_empty() {
-            bail!("{line}: {} warning line(s), the firmware must build without warnings", warnings.len());
+            bail!(
+                "{line}: {} warning line(s), the firmware must build without warnings",
+                warnings.len()
+            );
         }
     }
     Ok(stdout)
@@ -62,7 +70,10 @@ pub fn build() -> Result<()> {
     let main = dir().join("src/main.rs");
     let text = std::fs::read(&main).with_context(|| format!("reading {}", main.display()))?;
     std::fs::write(&main, text).with_context(|| format!("touching {}", main.display()))?;
-    run_checked(cargo().args(["build", "--release"]).current_dir(dir()), true)?;
+    run_checked(
+        cargo().args(["build", "--release"]).current_dir(dir()),
+        true,
+    )?;
     Ok(())
 }
 
@@ -77,7 +88,8 @@ pub struct Sizes {
 
 /// Reads the section sizes of `path`.
 pub fn sizes(path: &Path) -> Result<Sizes> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {} (build it first)", path.display()))?;
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("reading {} (build it first)", path.display()))?;
     let file = object::File::parse(&*bytes).context("parsing the firmware ELF")?;
     let size_of = |name: &str| file.section_by_name(name).map_or(0, |s| s.size());
     let data = size_of(".data");
@@ -119,10 +131,14 @@ pub fn host_tests() -> Result<()> {
 /// The QEMU test; prints its report.
 pub fn qemu_test() -> Result<()> {
     if which("qemu-system-arm").is_none() {
-        bail!("qemu-system-arm is missing: run `cargo xtask setup --browser` (Debian package qemu-system-arm)");
+        bail!(
+            "qemu-system-arm is missing: run `cargo xtask setup --browser` (Debian package qemu-system-arm)"
+        );
     }
     let out = run_checked(
-        cargo().args(["run", "--release"]).current_dir(dir().join("qemu")),
+        cargo()
+            .args(["run", "--release"])
+            .current_dir(dir().join("qemu")),
         true,
     )?;
     if !out.contains("qemu: PASS") {

@@ -69,13 +69,21 @@ fn main() -> ! {
     let calib_ticks = ticks(|| known_loop(CALIBRATION_ITERATIONS));
     let cyc_after = DWT::cycle_count();
     let calib_insns = 2.0 * f64::from(CALIBRATION_ITERATIONS);
-    let insns_per_tick = if calib_ticks > 0 { calib_insns / f64::from(calib_ticks) } else { 0.0 };
+    let insns_per_tick = if calib_ticks > 0 {
+        calib_insns / f64::from(calib_ticks)
+    } else {
+        0.0
+    };
     hprintln!(
         "qemu: DWT CYCCNT over {} instructions: {} (0 = not modelled)",
         calib_insns as u64,
         cyc_after.wrapping_sub(cyc_before)
     );
-    hprintln!("qemu: SysTick calibration: {} ticks, {} instructions per tick", calib_ticks, insns_per_tick);
+    hprintln!(
+        "qemu: SysTick calibration: {} ticks, {} instructions per tick",
+        calib_ticks,
+        insns_per_tick
+    );
 
     let Ok(mut golden) = Golden::new() else {
         hprintln!("qemu: FAIL: the board vehicle could not be built");
@@ -105,7 +113,11 @@ fn main() -> ! {
         max_load_pct as f32
     );
     let digest = golden.digest();
-    hprintln!("qemu: digest {:#018x}, host {:#018x}", digest, GOLDEN_DIGEST);
+    hprintln!(
+        "qemu: digest {:#018x}, host {:#018x}",
+        digest,
+        GOLDEN_DIGEST
+    );
     if digest == GOLDEN_DIGEST {
         hprintln!("qemu: PASS: the Cortex-M4F outputs equal the host's");
         debug::exit(debug::EXIT_SUCCESS);
