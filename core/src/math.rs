@@ -25,6 +25,21 @@ pub fn sqrt(x: f64) -> f64 {
     }
 }
 
+/// `x` limited to `lo..=hi` (for `lo <= hi`); a NaN `x` stays NaN, as with
+/// `f64::clamp`. Not `f64::clamp` itself: its `lo <= hi` assertion formats
+/// floats in its panic message, which costs the firmware about 10 KiB of
+/// flash (measured), and the core never panics on input anyway.
+#[inline]
+pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
 /// Absolute value of `x`.
 #[inline]
 pub fn abs(x: f64) -> f64 {

@@ -353,7 +353,7 @@ fn margins(
 
 /// Second-order settling rule from the bandwidth and phase margin.
 fn settling_rule(bandwidth: Option<f64>, pm_deg: f64) -> f64 {
-    let zeta = (pm_deg / 100.0).clamp(0.1, 0.99);
+    let zeta = crate::math::clamp(pm_deg / 100.0, 0.1, 0.99);
     let z2 = zeta * zeta;
     let factor = libm::sqrt(1.0 - 2.0 * z2 + libm::sqrt(4.0 * z2 * z2 - 4.0 * z2 + 2.0));
     match bandwidth {

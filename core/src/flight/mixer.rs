@@ -133,7 +133,7 @@ impl Mixer {
             lambda = good;
         }
         let (lo, hi) = range(lambda);
-        let s = thrust.clamp(lo, hi.max(lo));
+        let s = crate::math::clamp(thrust, lo, hi.max(lo));
         let mut out = MotorCommands {
             saturated: attitude_saturated || s != thrust,
             ..MotorCommands::default()
@@ -143,11 +143,9 @@ impl Mixer {
             if !(t_min..=t_max).contains(&raw) {
                 out.n_clamped += 1;
             }
-            let ti = (s * v[i] + lambda * a[i]).clamp(t_min, t_max);
-            out.commands_pct[i] = self
-                .curve
-                .command_for_thrust(ti)
-                .clamp(0.0, MAX_COMMAND_PCT);
+            let ti = crate::math::clamp(s * v[i] + lambda * a[i], t_min, t_max);
+            out.commands_pct[i] =
+                crate::math::clamp(self.curve.command_for_thrust(ti), 0.0, MAX_COMMAND_PCT);
         }
         out
     }

@@ -116,7 +116,7 @@ impl Vehicle {
         let angle = base_controller.angle;
         let curve = stabilizer.mixer().curve();
         let per_motor_n = base_controller.hover_thrust_n / N_MOTORS as f64;
-        let base_throttle = curve.command_for_thrust(per_motor_n).clamp(0.0, 100.0);
+        let base_throttle = crate::math::clamp(curve.command_for_thrust(per_motor_n), 0.0, 100.0);
         let builtin = ParamValues::default();
         let defaults = ParamValues {
             filter_alpha: match stabilizer.estimator {
@@ -449,7 +449,7 @@ impl Vehicle {
         let state = self.stabilizer.supervisor_state();
         Telemetry {
             seq: self.telemetry_seq,
-            time_ms: (now_s * 1000.0).clamp(0.0, f64::from(u32::MAX)) as u32,
+            time_ms: crate::math::clamp(now_s * 1000.0, 0.0, f64::from(u32::MAX)) as u32,
             euler_rad: to_f32(estimate.euler_rad),
             body_rates_rad_s: to_f32(estimate.body_rates_rad_s),
             gyro_rad_s: to_f32(self.last_sensors.gyro_rad_s),

@@ -357,7 +357,7 @@ pub fn clamp_command(command_pct: f64) -> f64 {
     if command_pct.is_nan() {
         0.0
     } else {
-        command_pct.clamp(0.0, MAX_COMMAND_PCT)
+        crate::math::clamp(command_pct, 0.0, MAX_COMMAND_PCT)
     }
 }
 

@@ -224,7 +224,7 @@ impl Dp45 {
             let factor = if err == 0.0 {
                 5.0
             } else {
-                (0.9 * libm::pow(err, -0.2)).clamp(0.2, 5.0)
+                crate::math::clamp(0.9 * libm::pow(err, -0.2), 0.2, 5.0)
             };
             h *= factor;
             if h < self.h_min_s && t < duration_s {

@@ -30,3 +30,21 @@ fn core_sources_do_not_use_alloc() {
         }
     }
 }
+
+/// The core calls no `f64::clamp`: its `min <= max` assertion formats floats
+/// in the panic message, which cost the firmware about 10 KiB of its 96 KiB
+/// flash (measured on the F3Discovery build); `math::clamp` is the same
+/// limit without it.
+#[test]
+fn core_sources_do_not_call_f64_clamp() {
+    for (name, text) in core_sources() {
+        for (line_idx, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            assert!(
+                !code.contains(".clamp("),
+                "core/src/{name}:{}: use crate::math::clamp, not .clamp(",
+                line_idx + 1
+            );
+        }
+    }
+}

@@ -163,8 +163,11 @@ impl Controller {
                     self.angle[i].update_with_rate(reference[i], measured[i], rates[i], dt_s)
                 }
                 AttitudeMode::Cascaded => {
-                    let rate_ref = (c.angle_to_rate_kp[i] * (reference[i] - measured[i]))
-                        .clamp(-c.max_rate_rad_s, c.max_rate_rad_s);
+                    let rate_ref = crate::math::clamp(
+                        c.angle_to_rate_kp[i] * (reference[i] - measured[i]),
+                        -c.max_rate_rad_s,
+                        c.max_rate_rad_s,
+                    );
                     self.rate[i].update(rate_ref, rates[i], dt_s)
                 }
             };
@@ -183,7 +186,7 @@ impl Controller {
             c.hover_thrust_n
         };
         Control {
-            thrust_n: (collective / tilt).clamp(0.0, c.max_thrust_n),
+            thrust_n: crate::math::clamp(collective / tilt, 0.0, c.max_thrust_n),
             torque_in_body_n_m: torque,
         }
     }

@@ -118,7 +118,7 @@ impl Pid {
         self.prev_measurement = Some(measurement);
         self.filtered_setpoint = Some(setpoint);
         let p = self.gains.kp * (self.gains.setpoint_weight * setpoint - measurement);
-        self.integral = (output_in_effect - p).clamp(self.output_min, self.output_max);
+        self.integral = crate::math::clamp(output_in_effect - p, self.output_min, self.output_max);
         self.saturated = false;
     }
 
@@ -166,13 +166,13 @@ impl Pid {
         let winding_up = (unclamped > self.output_max && g.ki * error > 0.0)
             || (unclamped < self.output_min && g.ki * error < 0.0);
         if !winding_up {
-            self.integral = candidate.clamp(self.output_min, self.output_max);
+            self.integral = crate::math::clamp(candidate, self.output_min, self.output_max);
         }
         let u = p + self.integral - self.derivative;
         let out = if u.is_nan() {
             0.0
         } else {
-            u.clamp(self.output_min, self.output_max)
+            crate::math::clamp(u, self.output_min, self.output_max)
         };
         self.saturated = out != u;
         out

@@ -61,7 +61,7 @@ impl ComplementaryFilter {
     pub fn new(alpha: f64, gravity_m_s2: f64) -> ComplementaryFilter {
         ComplementaryFilter {
             alpha: if alpha.is_finite() {
-                alpha.clamp(0.0, 0.9999)
+                crate::math::clamp(alpha, 0.0, 0.9999)
             } else {
                 DEFAULT_ALPHA
             },

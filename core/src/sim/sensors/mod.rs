@@ -16,7 +16,7 @@ pub fn quantize(value: f64, lsb: f64, range: f64) -> f64 {
         value
     };
     if range > 0.0 {
-        q.clamp(-range, range)
+        crate::math::clamp(q, -range, range)
     } else {
         q
     }
