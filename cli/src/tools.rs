@@ -200,7 +200,7 @@ fn columns(name: &str, text: &str, wanted: &[&str]) -> Result<Vec<Vec<f64>>> {
 
 /// `quadlab identify RUN.csv`.
 pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result<()> {
-    let text = read(path)?;
+    let text = quadlab_lab::read_csv(path)?;
     let name = path.display().to_string();
     if !(args.order == 1 || args.order == 2) {
         bail!("--order: must be 1 or 2, got {}", args.order);

@@ -81,3 +81,54 @@ fn lessons_check_prints_file_line_col_and_fails_on_the_broken_fixture() {
     let o = quadlab(&["lessons", "check", lessons]).expect("run quadlab");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
 }
+
+/// Issue 14, item 4: a path that names a device (`/dev/zero` grew to 9.3 GB
+/// in 20 s) or a huge file is refused at once, with the limit in the error.
+#[test]
+fn issue_14_4_devices_and_huge_files_are_refused_before_reading() {
+    let dir = std::env::temp_dir().join(format!("quadlab-bin-bounds-{}", std::process::id()));
+    assert!(std::fs::create_dir_all(&dir).is_ok());
+    let huge = dir.join("blank-lines.toml");
+    assert!(std::fs::write(&huge, "\n".repeat(2 << 20)).is_ok());
+    let huge = huge.to_string_lossy().to_string();
+    let closed = dir.join("thrust-from-dev-zero.toml");
+    let example = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/fig8-roll-step.toml"
+    ))
+    .unwrap_or_default();
+    assert!(example.contains("[controller]"));
+    let text = format!("{example}\n[actuator]\nthrust_csv = \"/dev/zero\"\n");
+    assert!(std::fs::write(&closed, text).is_ok());
+    let closed = closed.to_string_lossy().to_string();
+    let cases: [(&[&str], &str); 7] = [
+        (&["identify", "/dev/zero"], "not a regular file"),
+        (
+            &[
+                "lagrange",
+                "--vehicle",
+                "/dev/zero",
+                "--eta",
+                "0,0,0",
+                "--eta-dot",
+                "0,0,0",
+            ],
+            "not a regular file",
+        ),
+        (&["identify", "/dev/urandom"], "not a regular file"),
+        (
+            &["dh", "0", "0", "0", "0", "--table", "/dev/zero"],
+            "not a regular file",
+        ),
+        (&["simulate", "/dev/zero"], "not a regular file"),
+        (&["simulate", &closed], "not a regular file"),
+        (&["simulate", &huge], "above the limit of 1048576 bytes"),
+    ];
+    for (args, expected) in cases {
+        let o = quadlab(args).expect("run quadlab");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    }
+}

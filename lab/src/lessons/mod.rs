@@ -136,8 +136,8 @@ pub fn check_dir(dir: &Path) -> Result<Vec<Diagnostic>, LessonsError> {
         let is_md = path.extension().is_some_and(|e| e == "md");
         let is_readme = path.file_name().is_some_and(|n| n == "README.md");
         if is_md && !is_readme {
-            let text =
-                std::fs::read_to_string(&path).map_err(|source| read_error(&path, source))?;
+            let text = crate::read_limited(&path, crate::MAX_TEXT_FILE_BYTES)
+                .map_err(|source| read_error(&path, source))?;
             files.push(LessonFile { path, text });
         }
     }

@@ -852,8 +852,8 @@ pub fn build_static(
             .unwrap_or("")
             .to_owned();
         if name.ends_with(".md") && name != "README.md" {
-            let text =
-                std::fs::read_to_string(&path).map_err(|source| read_error(&path, source))?;
+            let text = crate::read_limited(&path, crate::MAX_TEXT_FILE_BYTES)
+                .map_err(|source| read_error(&path, source))?;
             files.push((name, text));
         }
     }

@@ -181,14 +181,15 @@ fn parse_actuator(
         Some(p) => {
             let dir = Path::new(src.name).parent().unwrap_or(Path::new("."));
             let path = dir.join(p.get_ref());
-            let text = std::fs::read_to_string(&path).map_err(|e| ScenarioError {
-                source: Some(e),
-                ..src.error(
-                    "actuator.thrust_csv",
-                    &p.span(),
-                    format!("cannot read {}", path.display()),
-                )
-            })?;
+            let text =
+                crate::read_limited(&path, crate::MAX_CSV_BYTES).map_err(|e| ScenarioError {
+                    source: Some(e),
+                    ..src.error(
+                        "actuator.thrust_csv",
+                        &p.span(),
+                        format!("cannot read {}", path.display()),
+                    )
+                })?;
             ThrustCurve::fit_csv(&text, degree).map_err(|e| {
                 src.error_without_line(
                     Some("actuator.thrust_csv"),

@@ -7,9 +7,11 @@
 //! - [`equations`]: every equation (1)–(24) of the paper and its Table 1 is
 //!   cited as `eq. (N)` (or `Table 1`) in the doc comment of a public core
 //!   function;
-//! - [`imports`]: there are no import circles between the core's modules.
+//! - [`imports`]: there are no import circles between the core's modules;
+//! - [`docs`]: ARCHITECTURE.md is short and every path it names exists.
 
 mod boundaries;
+mod docs;
 mod equations;
 mod imports;
 mod no_alloc;

@@ -14,6 +14,7 @@
 
 pub mod frame;
 pub mod messages;
+pub mod nack;
 pub mod params;
 pub mod text;
 pub mod vectors;

@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::messages::NackReason;
+use super::nack::NackReason;
 
 /// Version of the parameter table [`PARAM_SPECS`] (bumped when an id's
 /// meaning, unit or range changes, or one is added).
