@@ -132,3 +132,47 @@ fn issue_14_4_devices_and_huge_files_are_refused_before_reading() {
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
     }
 }
+
+/// Issue 14, item 5: arrays must have exactly their length; extra elements
+/// were ignored whatever their type, and the run exited 0.
+#[test]
+fn issue_14_5_arrays_of_the_wrong_length_are_errors() {
+    let dir = std::env::temp_dir().join(format!("quadlab-bin-arrays-{}", std::process::id()));
+    assert!(std::fs::create_dir_all(&dir).is_ok());
+    let hover = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/hover-open-loop.toml"
+    ))
+    .unwrap_or_default();
+    let line = "rotor_speeds = [620.6107, 620.6107, 620.6107, 620.6107]";
+    assert!(hover.contains(line));
+    let cases = [
+        (
+            hover.replace(
+                line,
+                "rotor_speeds = [620.6107, 620.6107, 620.6107, 620.6107, nan]",
+            ),
+            "inputs.rotor_speeds: invalid length 5, expected an array of exactly 4 numbers",
+        ),
+        (
+            "dt = 0.001\nduration = 0.01\n[initial]\neuler = [0, 0, 0, \"junk\"]\n".to_owned(),
+            "initial.euler: invalid length 4, expected an array of exactly 3 numbers (line 4)",
+        ),
+        (
+            "dt = 0.001\nduration = 0.01\n[vehicle]\ninertia = [1, 2, 3, 4]\n".to_owned(),
+            "vehicle.inertia: invalid length 4, expected an array of exactly 3 numbers (line 4)",
+        ),
+        (
+            "dt = 0.001\nduration = 0.01\n[initial]\neuler = [0, 0]\n".to_owned(),
+            "initial.euler: invalid length 2, expected an array of exactly 3 numbers (line 4)",
+        ),
+    ];
+    for (i, (text, expected)) in cases.iter().enumerate() {
+        let path = dir.join(format!("case{i}.toml"));
+        assert!(std::fs::write(&path, text).is_ok());
+        let o = quadlab(&["simulate", &path.to_string_lossy()]).expect("run quadlab");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        assert!(err.contains(expected), "case {i}: {err}");
+    }
+}

@@ -121,7 +121,10 @@ mod tests {
         let big = dir.join("big.txt");
         std::fs::write(&big, "x".repeat(11)).unwrap();
         let e = read_limited(&big, 10).unwrap_err();
-        assert_eq!(e.to_string(), "the file is 11 bytes, above the limit of 10 bytes");
+        assert_eq!(
+            e.to_string(),
+            "the file is 11 bytes, above the limit of 10 bytes"
+        );
         let bad = dir.join("bad.txt");
         std::fs::write(&bad, b"ok\nab\xffc").unwrap();
         let e = read_limited(&bad, 100).unwrap_err();

@@ -8,6 +8,52 @@ use toml::Spanned;
 
 use crate::error::ScenarioError;
 
+/// A TOML array of exactly `N` numbers. serde's `[f64; N]` takes the first
+/// `N` elements of a longer array and ignores the rest, whatever their type
+/// (`rotor_speeds = [620.6, 620.6, 620.6, 620.6, nan]` passed); this refuses
+/// any other length with "expected exactly N numbers".
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exact<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> std::ops::Deref for Exact<N> {
+    type Target = [f64; N];
+    fn deref(&self) -> &[f64; N] {
+        &self.0
+    }
+}
+
+impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<const N: usize>;
+        impl<'de, const N: usize> serde::de::Visitor<'de> for V<N> {
+            type Value = Exact<N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an array of exactly {N} numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Exact<N>, A::Error> {
+                let mut out = [0.0; N];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                let mut extra = 0usize;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    extra += 1;
+                }
+                if extra > 0 {
+                    return Err(serde::de::Error::invalid_length(N + extra, &self));
+                }
+                Ok(Exact(out))
+            }
+        }
+        d.deserialize_seq(V::<N>)
+    }
+}
+
 /// A scenario file's text with its name, to turn byte spans into lines.
 pub struct Source<'a> {
     /// File name shown in messages.
@@ -154,31 +200,31 @@ pub(super) struct VehicleTable {
     pub(super) thrust_coefficient: Option<Spanned<f64>>,
     pub(super) torque_coefficient: Option<Spanned<f64>>,
     pub(super) linear_drag: Option<Spanned<f64>>,
-    pub(super) inertia: Option<Spanned<[f64; 3]>>,
+    pub(super) inertia: Option<Spanned<Exact<3>>>,
     pub(super) motors: Option<Spanned<Vec<MotorTable>>>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct MotorTable {
-    pub(super) position: Spanned<[f64; 2]>,
+    pub(super) position: Spanned<Exact<2>>,
     pub(super) spin: Spanned<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct InitialTable {
-    pub(super) position: Option<Spanned<[f64; 3]>>,
-    pub(super) velocity: Option<Spanned<[f64; 3]>>,
-    pub(super) euler: Option<Spanned<[f64; 3]>>,
-    pub(super) body_rates: Option<Spanned<[f64; 3]>>,
+    pub(super) position: Option<Spanned<Exact<3>>>,
+    pub(super) velocity: Option<Spanned<Exact<3>>>,
+    pub(super) euler: Option<Spanned<Exact<3>>>,
+    pub(super) body_rates: Option<Spanned<Exact<3>>>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct InputEntry {
     pub(super) t: Spanned<f64>,
-    pub(super) rotor_speeds: Spanned<[f64; 4]>,
+    pub(super) rotor_speeds: Spanned<Exact<4>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -288,7 +334,7 @@ pub(super) struct SensorsTable {
     pub(super) alpha: Option<Spanned<f64>>,
     pub(super) time_constant: Option<Spanned<f64>>,
     pub(super) gyro_noise: Option<Spanned<f64>>,
-    pub(super) gyro_bias: Option<Spanned<[f64; 3]>>,
+    pub(super) gyro_bias: Option<Spanned<Exact<3>>>,
     pub(super) gyro_bias_walk: Option<Spanned<f64>>,
     pub(super) accel_noise: Option<Spanned<f64>>,
     pub(super) sonar_noise: Option<Spanned<f64>>,
@@ -312,8 +358,8 @@ pub(super) struct DisturbanceTable {
     pub(super) duration: Option<Spanned<f64>>,
     pub(super) hold: Option<Spanned<f64>>,
     pub(super) seed: Option<u64>,
-    pub(super) force: Option<Spanned<[f64; 3]>>,
-    pub(super) torque: Option<Spanned<[f64; 3]>>,
+    pub(super) force: Option<Spanned<Exact<3>>>,
+    pub(super) torque: Option<Spanned<Exact<3>>>,
 }
 
 /// `[rig]`.

@@ -12,7 +12,7 @@ use quadlab_core::sim::integrate::Integrator;
 use quadlab_core::sim::{MAX_ABS_PITCH_RAD, ModelKind};
 use toml::Spanned;
 
-use super::parse::{ScenarioFile, Source, VehicleFile, VehicleTable};
+use super::parse::{Exact, ScenarioFile, Source, VehicleFile, VehicleTable};
 use super::validate_closed::{Sections, closed_spec};
 use super::{RIG_MODEL, Scenario};
 use crate::error::ScenarioError;
@@ -57,7 +57,7 @@ fn vehicle_params(src: &Source, v: &VehicleTable) -> Result<VehicleParams, Scena
     set(&mut spec.torque_coefficient, &v.torque_coefficient);
     set(&mut spec.linear_drag, &v.linear_drag);
     if let Some(i) = &v.inertia {
-        spec.inertia_kg_m2 = *i.get_ref();
+        spec.inertia_kg_m2 = i.get_ref().0;
     }
     spec.layout = MotorLayout::preset(preset.layout(), spec.arm_length_m);
     if let Some(motors) = &v.motors {
@@ -81,7 +81,7 @@ fn vehicle_params(src: &Source, v: &VehicleTable) -> Result<VehicleParams, Scena
                 )
             })?;
             *slot = Motor {
-                position_m: *m.position.get_ref(),
+                position_m: m.position.get_ref().0,
                 spin,
             };
         }
@@ -125,7 +125,7 @@ fn vehicle_params(src: &Source, v: &VehicleTable) -> Result<VehicleParams, Scena
 fn finite3(
     src: &Source,
     key: &str,
-    v: &Option<Spanned<[f64; 3]>>,
+    v: &Option<Spanned<Exact<3>>>,
 ) -> Result<Vector3<f64>, ScenarioError> {
     let Some(v) = v else {
         return Ok(Vector3::zeros());
@@ -139,7 +139,7 @@ fn finite3(
             ));
         }
     }
-    Ok(Vector3::from(*v.get_ref()))
+    Ok(Vector3::from(v.get_ref().0))
 }
 
 impl Scenario {
@@ -265,7 +265,7 @@ fn validate(src: &Source, file: ScenarioFile) -> Result<Scenario, ScenarioError>
                 format!("must come at least one step (dt) after the previous entry, got {t}"),
             ));
         }
-        let w = *e.rotor_speeds.get_ref();
+        let w = e.rotor_speeds.get_ref().0;
         for (m, wi) in w.iter().enumerate() {
             if !(wi.is_finite() && *wi >= 0.0) {
                 return Err(src.error(

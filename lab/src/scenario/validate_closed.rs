@@ -26,8 +26,8 @@ use quadlab_core::sim::sensors::sonar::SonarConfig;
 use toml::Spanned;
 
 use super::parse::{
-    ActuatorTable, ControllerTable, DisturbanceTable, ReferenceTable, RigTable, SensorsTable,
-    Source, any, non_negative, positive,
+    ActuatorTable, ControllerTable, DisturbanceTable, Exact, ReferenceTable, RigTable,
+    SensorsTable, Source, any, non_negative, positive,
 };
 use super::{AXES, ClosedSpec};
 use crate::error::ScenarioError;
@@ -408,7 +408,7 @@ fn parse_sensors(
         if !b.get_ref().iter().all(|v| v.is_finite()) {
             return Err(src.error("sensors.gyro_bias", &b.span(), "must be finite".to_string()));
         }
-        imu.gyro_bias_rad_s = Vector3::from(*b.get_ref());
+        imu.gyro_bias_rad_s = Vector3::from(b.get_ref().0);
     }
     let mut sonar = SonarConfig::default();
     sonar.noise_m = src.opt(
@@ -470,11 +470,11 @@ fn parse_sensors(
 fn vec3(
     src: &Source,
     key: &str,
-    v: &Option<Spanned<[f64; 3]>>,
+    v: &Option<Spanned<Exact<3>>>,
 ) -> Result<Vector3<f64>, ScenarioError> {
     match v {
         None => Ok(Vector3::zeros()),
-        Some(v) if v.get_ref().iter().all(|x| x.is_finite()) => Ok(Vector3::from(*v.get_ref())),
+        Some(v) if v.get_ref().iter().all(|x| x.is_finite()) => Ok(Vector3::from(v.get_ref().0)),
         Some(v) => Err(src.error(key, &v.span(), "must be finite".to_string())),
     }
 }
