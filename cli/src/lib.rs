@@ -251,8 +251,10 @@ fn simulate(path: &Path, out_path: Option<&Path>, out: &mut dyn Write) -> Result
 /// line on stderr, also when a step failed. Rows already written stay
 /// written if the run stops early; the error names time and variable.
 fn write_run(scenario: Scenario, out: &mut dyn Write) -> Result<()> {
+    let total = scenario.n_steps;
     let mut run = Run::start(scenario)?;
-    let result = match csv::write_run(out, &mut run) {
+    let mut progress = Progress::new(total);
+    let result = match csv::write_run_observed(out, &mut run, |n| progress.step(n)) {
         Ok(()) => Ok(()),
         Err(csv::WriteRunError::Run(e)) => Err(e),
         Err(e @ csv::WriteRunError::Write(_)) => return Err(e.into()),
@@ -265,6 +267,51 @@ fn write_run(scenario: Scenario, out: &mut dyn Write) -> Result<()> {
         );
     }
     Ok(result?)
+}
+
+/// A progress line on stderr for a long run: after the first
+/// [`Progress::QUIET`], every [`Progress::EVERY`], steps done, total and the
+/// time left at the rate so far.
+struct Progress {
+    total: u64,
+    started: Instant,
+    last: Instant,
+}
+
+impl Progress {
+    /// Runs shorter than this print nothing.
+    const QUIET: Duration = Duration::from_secs(3);
+    /// How often a long run reports.
+    const EVERY: Duration = Duration::from_secs(5);
+
+    fn new(total: u64) -> Progress {
+        let now = Instant::now();
+        Progress {
+            total,
+            started: now,
+            last: now,
+        }
+    }
+
+    fn step(&mut self, n: u64) {
+        // Reading the clock every step would cost more than the step.
+        if n % 4096 != 0 {
+            return;
+        }
+        let now = Instant::now();
+        let elapsed = now.duration_since(self.started);
+        if elapsed < Self::QUIET || now.duration_since(self.last) < Self::EVERY {
+            return;
+        }
+        self.last = now;
+        let done = n as f64 / self.total.max(1) as f64;
+        let left_s = elapsed.as_secs_f64() * (1.0 - done) / done.max(1e-9);
+        eprintln!(
+            "quadlab: step {n} of {} ({:.0} %), about {left_s:.0} s left",
+            self.total,
+            100.0 * done
+        );
+    }
 }
 
 fn rows(m: &Matrix3<f64>) -> serde_json::Value {

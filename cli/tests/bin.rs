@@ -176,3 +176,75 @@ fn issue_14_5_arrays_of_the_wrong_length_are_errors() {
         assert!(err.contains(expected), "case {i}: {err}");
     }
 }
+
+/// Issue 14, item 3: values that made `simulate` and `tune` run for minutes
+/// (a crossover of 1e-9 rad/s, a billion steps) fail at once with the reason.
+#[test]
+fn issue_14_3_values_that_would_hang_are_refused_with_their_range() {
+    let dir = std::env::temp_dir().join(format!("quadlab-bin-hangs-{}", std::process::id()));
+    assert!(std::fs::create_dir_all(&dir).is_ok());
+    let fig8 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/fig8-roll-step.toml"
+    ))
+    .unwrap_or_default();
+    assert!(fig8.contains("[controller]\n"));
+    let with_controller =
+        |line: &str| fig8.replace("[controller]\n", &format!("[controller]\n{line}\n"));
+    let hover = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/hover-open-loop.toml"
+    ))
+    .unwrap_or_default();
+    let dt_line = hover
+        .lines()
+        .find(|l| l.starts_with("dt"))
+        .unwrap_or("dt = 0.001")
+        .to_owned();
+    let duration_line = hover
+        .lines()
+        .find(|l| l.starts_with("duration"))
+        .unwrap_or("duration = 1")
+        .to_owned();
+    let cases = [
+        (
+            fig8.replace("roll_crossover = 6.0", "roll_crossover = 1e-9"),
+            "controller.roll_crossover: must be >= 0.01 rad/s",
+        ),
+        (
+            with_controller("pitch_crossover = 1e-3"),
+            "controller.pitch_crossover: must be >= 0.01 rad/s",
+        ),
+        (
+            with_controller("altitude_crossover = 400.0"),
+            "controller.altitude_crossover: must be below the Nyquist limit π/period = 314.2 rad/s",
+        ),
+        (
+            fig8.replace("period = 0.01", "period = 5.0"),
+            "controller.period: must be in (0, 0.5] s",
+        ),
+        (
+            hover.replace(&duration_line, "duration = 1e6"),
+            "duration: must be >= 0 and at most 100000000 steps",
+        ),
+        (
+            hover
+                .replace(&dt_line, "dt = 1e-9")
+                .replace(&duration_line, "duration = 1"),
+            "at most 100000000 steps",
+        ),
+    ];
+    for (i, (text, expected)) in cases.iter().enumerate() {
+        let path = dir.join(format!("case{i}.toml"));
+        assert!(std::fs::write(&path, text).is_ok());
+        for cmd in ["simulate", "tune"] {
+            if cmd == "tune" && i >= 4 {
+                continue; // open-loop scenarios have nothing to tune
+            }
+            let o = quadlab(&[cmd, &path.to_string_lossy()]).expect("run quadlab");
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd} case {i}: {err}");
+            assert!(err.contains(expected), "{cmd} case {i}: {err}");
+        }
+    }
+}

@@ -98,10 +98,23 @@ pub enum WriteRunError {
 /// the current row, then one row per step (what `quadlab simulate` writes).
 /// Does not flush.
 pub fn write_run(out: &mut dyn Write, run: &mut Run) -> Result<(), WriteRunError> {
+    write_run_observed(out, run, |_| {})
+}
+
+/// [`write_run`], calling `on_step(n)` after each step `n` (1-based), so a
+/// caller can show progress on a long run.
+pub fn write_run_observed(
+    out: &mut dyn Write,
+    run: &mut Run,
+    mut on_step: impl FnMut(u64),
+) -> Result<(), WriteRunError> {
     write_header(out, run).map_err(WriteRunError::Write)?;
     write_row(out, run).map_err(WriteRunError::Write)?;
+    let mut n = 0u64;
     while run.step()? {
         write_row(out, run).map_err(WriteRunError::Write)?;
+        n += 1;
+        on_step(n);
     }
     Ok(())
 }

@@ -17,6 +17,11 @@ use super::validate_closed::{Sections, closed_spec};
 use super::{RIG_MODEL, Scenario};
 use crate::error::ScenarioError;
 
+/// The most steps a scenario may ask for: 1e8 (about half a minute of
+/// Newton–Euler RK4 on one core, a few minutes closed loop), where 1e9 would
+/// have run for some 40 minutes.
+pub const MAX_STEPS: u64 = 100_000_000;
+
 impl VehicleFile {
     /// The validated vehicle.
     pub fn params(&self, src: &Source) -> Result<VehicleParams, ScenarioError> {
@@ -190,11 +195,15 @@ fn validate(src: &Source, file: ScenarioFile) -> Result<Scenario, ScenarioError>
         return Err(src.error("dt", &file.dt.span(), format!("must be > 0, got {dt_s}")));
     }
     let duration = *file.duration.get_ref();
-    if !(duration.is_finite() && duration >= 0.0) || duration / dt_s > 1e9 {
+    if !(duration.is_finite() && duration >= 0.0) || duration / dt_s > MAX_STEPS as f64 {
         return Err(src.error(
             "duration",
             &file.duration.span(),
-            format!("must be >= 0 and at most 1e9 steps, got {duration}"),
+            format!(
+                "must be >= 0 and at most {MAX_STEPS} steps of dt = {dt_s} s, got {duration} s \
+                 ({:.3e} steps)",
+                duration / dt_s
+            ),
         ));
     }
     let n_steps = (duration / dt_s).round() as u64;

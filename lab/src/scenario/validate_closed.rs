@@ -32,6 +32,14 @@ use super::parse::{
 use super::{AXES, ClosedSpec};
 use crate::error::ScenarioError;
 
+/// The lowest crossover a scenario may ask the tuner for \[rad/s\]: below it
+/// the tuning and the settling take minutes (1e-3 rad/s ran 27 s).
+pub const MIN_CROSSOVER_RAD_S: f64 = 0.01;
+
+/// The longest control period a scenario may set \[s\] (2 Hz): the paper's
+/// loop runs at 100 Hz (10 ms).
+pub const MAX_CONTROL_PERIOD_S: f64 = 0.5;
+
 /// The closed-loop tables of a scenario file.
 pub(super) struct Sections<'a> {
     /// `[controller]`.
@@ -70,7 +78,13 @@ pub(super) fn closed_spec(
             )
         })?;
     }
-    let period_s = src.opt("controller.period", &c.period, 0.01, positive, "> 0")?;
+    let period_s = src.opt(
+        "controller.period",
+        &c.period,
+        0.01,
+        |x| x > 0.0 && x <= MAX_CONTROL_PERIOD_S,
+        "in (0, 0.5] s",
+    )?;
     let steps = (period_s / dt_s).round();
     if steps < 1.0 || ((steps * dt_s) - period_s).abs() > 1e-9 * period_s.max(1.0) {
         let span = c.period.as_ref().map(Spanned::span).unwrap_or(0..0);
@@ -111,8 +125,29 @@ pub(super) fn closed_spec(
     let mut specs = AXES.map(TuneSpec::default_for);
     for (i, (axis, w)) in AXES.iter().zip(crossovers).enumerate() {
         let key = format!("controller.{}_crossover", axis.name());
-        specs[i].crossover_rad_s =
-            src.opt(&key, w, specs[i].crossover_rad_s, positive, "> 0 rad/s")?;
+        specs[i].crossover_rad_s = src.opt(
+            &key,
+            w,
+            specs[i].crossover_rad_s,
+            |x| x >= MIN_CROSSOVER_RAD_S,
+            ">= 0.01 rad/s (a lower crossover takes minutes to tune and to settle)",
+        )?;
+        // The sampled loop cannot have a crossover at or past the Nyquist
+        // frequency of its control period.
+        let nyquist_rad_s = std::f64::consts::PI / period_s;
+        if let Some(w) = w
+            && *w.get_ref() >= nyquist_rad_s
+        {
+            return Err(src.error(
+                &key,
+                &w.span(),
+                format!(
+                    "must be below the Nyquist limit π/period = {nyquist_rad_s:.1} rad/s \
+                     (controller.period = {period_s} s), got {}",
+                    w.get_ref()
+                ),
+            ));
+        }
         specs[i].phase_margin_deg = pm;
         specs[i].integral_ratio = ratio;
     }

@@ -126,10 +126,16 @@ fn mass_outputs(m: &Matrix3<f64>) -> Vec<f64> {
 /// The supervisor alone, updated every 10 ms with heartbeats until
 /// `link_loss_s`: the time [s] it forces the motors to 0.
 fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, ComputeError> {
-    if !(timeout_s.is_finite() && timeout_s > 0.0 && link_loss_s.is_finite() && link_loss_s >= 0.0)
+    // Bounded work: at most (3600 + 60 + 1) s / 10 ms ≈ 366,000 updates
+    // (a link loss at 1e308 s ran for minutes).
+    if !(timeout_s.is_finite()
+        && timeout_s > 0.0
+        && timeout_s <= 60.0
+        && link_loss_s.is_finite()
+        && (0.0..=3600.0).contains(&link_loss_s))
     {
         return Err(ComputeError::Invalid(
-            "link_loss must be ≥ 0 s and heartbeat_timeout > 0 s",
+            "link_loss must be in 0..=3600 s and heartbeat_timeout in (0, 60] s",
         ));
     }
     let mut s = Supervisor::new(SupervisorConfig {

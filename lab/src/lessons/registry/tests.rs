@@ -291,3 +291,30 @@ fn exercise_answers_match_hand_calculations() {
             == Some(true)
     );
 }
+
+/// Issue 14, item 3: a link-loss time of 1e308 s made this exercise loop for
+/// minutes; its inputs now have a range that bounds the work.
+#[test]
+fn issue_14_3_supervisor_exercise_refuses_unbounded_times() {
+    let Some(f) = exercise_fn("flight::supervisor::Supervisor::update") else {
+        panic!("the supervisor exercise is missing");
+    };
+    for (loss, timeout) in [
+        (1e308, 0.5),
+        (1e7, 0.5),
+        (3601.0, 0.5),
+        (1.0, 61.0),
+        (-1.0, 0.5),
+    ] {
+        let got = (f.eval)(&[loss, timeout]);
+        assert!(
+            matches!(&got, Err(e) if e.to_string().contains("0..=3600 s")),
+            "link_loss {loss}, timeout {timeout}: {got:?}"
+        );
+    }
+    let cut = (f.eval)(&[1.0, 0.5]).unwrap_or_default();
+    assert!(
+        (cut.first().copied().unwrap_or(0.0) - 1.5).abs() <= 0.011,
+        "{cut:?}"
+    );
+}
