@@ -295,7 +295,7 @@ impl Progress {
 
     fn step(&mut self, n: u64) {
         // Reading the clock every step would cost more than the step.
-        if n % 4096 != 0 {
+        if !n.is_multiple_of(4096) {
             return;
         }
         let now = Instant::now();

@@ -152,19 +152,19 @@ fn issue_14_5_arrays_of_the_wrong_length_are_errors() {
                 line,
                 "rotor_speeds = [620.6107, 620.6107, 620.6107, 620.6107, nan]",
             ),
-            "inputs.rotor_speeds: invalid length 5, expected an array of exactly 4 numbers",
+            "inputs.rotor_speeds: invalid length 5, expected an array of length 4",
         ),
         (
             "dt = 0.001\nduration = 0.01\n[initial]\neuler = [0, 0, 0, \"junk\"]\n".to_owned(),
-            "initial.euler: invalid length 4, expected an array of exactly 3 numbers (line 4)",
+            "initial.euler: invalid length 4, expected an array of length 3 (line 4)",
         ),
         (
             "dt = 0.001\nduration = 0.01\n[vehicle]\ninertia = [1, 2, 3, 4]\n".to_owned(),
-            "vehicle.inertia: invalid length 4, expected an array of exactly 3 numbers (line 4)",
+            "vehicle.inertia: invalid length 4, expected an array of length 3 (line 4)",
         ),
         (
             "dt = 0.001\nduration = 0.01\n[initial]\neuler = [0, 0]\n".to_owned(),
-            "initial.euler: invalid length 2, expected an array of exactly 3 numbers (line 4)",
+            "initial.euler: invalid length 2, expected an array of length 3 (line 4)",
         ),
     ];
     for (i, (text, expected)) in cases.iter().enumerate() {

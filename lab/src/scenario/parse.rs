@@ -11,7 +11,7 @@ use crate::error::ScenarioError;
 /// A TOML array of exactly `N` numbers. serde's `[f64; N]` takes the first
 /// `N` elements of a longer array and ignores the rest, whatever their type
 /// (`rotor_speeds = [620.6, 620.6, 620.6, 620.6, nan]` passed); this refuses
-/// any other length with "expected exactly N numbers".
+/// any other length with "expected an array of length N".
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Exact<const N: usize>(pub [f64; N]);
 
@@ -28,7 +28,7 @@ impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
         impl<'de, const N: usize> serde::de::Visitor<'de> for V<N> {
             type Value = Exact<N>;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                write!(f, "an array of exactly {N} numbers")
+                write!(f, "an array of length {N}")
             }
             fn visit_seq<A: serde::de::SeqAccess<'de>>(
                 self,
