@@ -17,6 +17,8 @@
 //! - [`plot`]: the live plots' ring buffer and min/max decimation;
 //! - [`lessons`]: the lesson format (`lessons/README.md`): parse, check,
 //!   render to HTML with MathML;
+//! - [`virtual_quad`]: the virtual quadcopter, the core vehicle program on a
+//!   simulated rig or free vehicle, bytes in and out (the Device page, `quadlab sitl`);
 //! - [`error`]: the error types ([`error::ScenarioError`] names key and line).
 //!
 //! Everything here is `std` but platform-free: no file system except
@@ -34,6 +36,7 @@ pub mod run;
 pub mod scenario;
 pub mod session;
 pub mod setup;
+pub mod virtual_quad;
 
 /// Reads a text file, naming it in the error.
 pub fn read(path: &Path) -> Result<String, error::ReadError> {

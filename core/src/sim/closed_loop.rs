@@ -1,5 +1,6 @@
-//! The closed-loop simulator: plant, motors, sensors and disturbances around
-//! one [`Stabilizer`], as the browser, the CLI and the benches run it.
+//! The closed-loop simulator: plant, motors, sensors and disturbances
+//! ([`PlantSim`]) around one [`Stabilizer`], as the browser, the CLI and the
+//! benches run it.
 //!
 //! Each call of [`ClosedLoop::step`] advances the plant one integration step
 //! `dt`. At t = 0 and then every `control_period_steps` steps (10 × 1 ms =
@@ -13,28 +14,23 @@
 // The errors are small; `no_std` has no `Box`.
 #![allow(clippy::result_large_err)]
 
-use nalgebra::Vector3;
-
 use crate::flight::commander::Reference;
 use crate::flight::controller::ControllerConfig;
 use crate::flight::estimator::Estimator;
 use crate::flight::mixer::MixerError;
 use crate::flight::stabilizer::{Stabilizer, StabilizerConfig};
 use crate::flight::supervisor::LinkEvents;
-use crate::flight::types::{SensorData, StateEstimate};
-use crate::kinematics::rotation;
 use crate::model::actuator::{Motors, ThrustCurve};
-use crate::model::newton_euler::{
-    Dynamics, ModelError, StateVector, Wrench, linear_drag_in_world_eq4,
-};
+use crate::model::newton_euler::{Dynamics, ModelError, StateVector, Wrench};
 use crate::model::params::VehicleParams;
 use crate::model::rig::RigModel;
 use crate::model::state::{N_MOTORS, State};
+use crate::sim::Model;
 use crate::sim::disturbance::Disturbances;
 use crate::sim::integrate::Integrator;
-use crate::sim::sensors::imu::{Imu, ImuConfig};
-use crate::sim::sensors::sonar::{Sonar, SonarConfig};
-use crate::sim::{DIVERGENCE_LIMIT, MAX_ABS_PITCH_RAD, Model};
+pub use crate::sim::plant_sim::PlantSim;
+use crate::sim::sensors::imu::ImuConfig;
+use crate::sim::sensors::sonar::SonarConfig;
 
 /// What is being flown.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,24 +163,11 @@ pub enum ClosedLoopError {
     },
 }
 
-const NAMES: [&str; 12] = crate::model::state::VARIABLE_NAMES;
-
-/// A closed-loop run.
+/// A closed-loop run: the plant side ([`PlantSim`]) around one [`Stabilizer`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosedLoop {
-    plant: Plant,
-    params: VehicleParams,
-    config: ClosedLoopConfig,
-    n_steps: u64,
-    x: StateVector,
-    motors: Motors,
+    sim: PlantSim,
     stabilizer: Stabilizer,
-    imu: Imu,
-    sonar: Sonar,
-    /// The plant's wrench for `wrench_speeds`, cached: without motor lag the
-    /// rotor speeds change only at control ticks.
-    rotor_wrench: Wrench,
-    wrench_speeds: [f64; N_MOTORS],
 }
 
 impl ClosedLoop {
@@ -201,58 +184,31 @@ impl ClosedLoop {
         config: ClosedLoopConfig,
         initial: &State,
     ) -> Result<ClosedLoop, ClosedLoopError> {
-        if !(config.dt_s.is_finite() && config.dt_s > 0.0) || config.control_period_steps == 0 {
-            return Err(ClosedLoopError::InvalidTimeStep { dt_s: config.dt_s });
-        }
-        if let Some((variable, value)) = initial.first_non_finite() {
-            return Err(ClosedLoopError::InvalidInitialState { variable, value });
-        }
-        let x = plant
-            .vector_from_state(initial)
-            .map_err(|source| ClosedLoopError::Model { t_s: 0.0, source })?;
+        let sim = PlantSim::new(plant, params, curve, config, initial)?;
         let mut stab_config = stabilizer_config;
-        stab_config.control_period_s = config.dt_s * f64::from(config.control_period_steps);
+        stab_config.control_period_s = sim.control_period_s();
         let stabilizer = Stabilizer::new(&params, curve, stab_config, estimator, reference)
             .map_err(ClosedLoopError::Mixer)?;
-        let mut motors = Motors::new(curve, params.thrust_coefficient(), config.motor_lag_s);
-        motors.set_rotor_speeds(initial.rotor_speeds);
-        let (imu_cfg, sonar_cfg, seed) = match config.sensors {
-            SensorMode::Ideal => (ImuConfig::perfect(), SonarConfig::default(), 0),
-            SensorMode::Simulated { imu, sonar, seed } => (imu, sonar, seed),
-        };
-        let mut sim = ClosedLoop {
-            plant,
-            params,
-            config,
-            n_steps: 0,
-            x,
-            motors,
-            stabilizer,
-            imu: Imu::new(imu_cfg, seed),
-            sonar: Sonar::new(sonar_cfg, seed.wrapping_add(1)),
-            rotor_wrench: plant.wrench(&initial.rotor_speeds),
-            wrench_speeds: initial.rotor_speeds,
-        };
-        sim.tick();
-        Ok(sim)
+        let mut run = ClosedLoop { sim, stabilizer };
+        run.tick();
+        Ok(run)
     }
 
     /// Time t = n·dt \[s\].
     pub fn time_s(&self) -> f64 {
-        self.n_steps as f64 * self.config.dt_s
+        self.sim.time_s()
     }
     /// Steps taken.
     pub fn n_steps(&self) -> u64 {
-        self.n_steps
+        self.sim.n_steps()
     }
     /// The plant step \[s\].
     pub fn dt_s(&self) -> f64 {
-        self.config.dt_s
+        self.sim.dt_s()
     }
     /// The true state.
     pub fn state(&self) -> State {
-        self.plant
-            .state_from_vector(&self.x, &self.motors.rotor_speeds_rad_s())
+        self.sim.state()
     }
     /// The stabilizer (estimate, setpoint, control, commands, stats).
     pub fn stabilizer(&self) -> &Stabilizer {
@@ -272,13 +228,7 @@ impl ClosedLoop {
     }
     /// Switches the sensor simulation (new noise streams from its seed).
     pub fn set_sensor_mode(&mut self, sensors: SensorMode) {
-        let (imu, sonar, seed) = match sensors {
-            SensorMode::Ideal => (ImuConfig::perfect(), SonarConfig::default(), 0),
-            SensorMode::Simulated { imu, sonar, seed } => (imu, sonar, seed),
-        };
-        self.imu = Imu::new(imu, seed);
-        self.sonar = Sonar::new(sonar, seed.wrapping_add(1));
-        self.config.sensors = sensors;
+        self.sim.set_sensor_mode(sensors);
     }
     /// Switches the estimator (the complementary filter restarts from the
     /// next accelerometer reading).
@@ -287,150 +237,39 @@ impl ClosedLoop {
     }
     /// Sets the motor lag τ \[s\] (`None`: off).
     pub fn set_motor_lag(&mut self, lag_s: Option<f64>) {
-        let speeds = self.motors.rotor_speeds_rad_s();
-        self.motors = Motors::new(
-            *self.motors.curve(),
-            self.params.thrust_coefficient(),
-            lag_s,
-        );
-        self.motors.set_rotor_speeds(speeds);
-        self.config.motor_lag_s = self.motors.lag_time_constant_s();
+        self.sim.set_motor_lag(lag_s);
     }
     /// The disturbances, to add or clear some.
     pub fn disturbances_mut(&mut self) -> &mut Disturbances {
-        &mut self.config.disturbances
+        self.sim.disturbances_mut()
     }
     /// The settings.
     pub fn config(&self) -> &ClosedLoopConfig {
-        &self.config
+        self.sim.config()
     }
     /// The vehicle.
     pub fn params(&self) -> &VehicleParams {
-        &self.params
+        self.sim.params()
     }
     /// The plant.
     pub fn plant(&self) -> &Plant {
-        &self.plant
+        self.sim.plant()
     }
     /// The motors (rotor speeds).
     pub fn motors(&self) -> &Motors {
-        &self.motors
+        self.sim.motors()
     }
-
-    /// The plant's wrench for `rotor_speeds` plus the disturbance
-    /// (`force_in_world`, `torque_in_body`) at `state`.
-    fn wrench_with(
-        &mut self,
-        rotor_speeds: &[f64; N_MOTORS],
-        force_in_world: &Vector3<f64>,
-        torque_in_body: &Vector3<f64>,
-        state_euler: &Vector3<f64>,
-    ) -> Wrench {
-        if *rotor_speeds != self.wrench_speeds {
-            self.rotor_wrench = self.plant.wrench(rotor_speeds);
-            self.wrench_speeds = *rotor_speeds;
-        }
-        let mut w = self.rotor_wrench;
-        if let Plant::Free(_) = self.plant
-            && *force_in_world != Vector3::zeros()
-        {
-            let body_from_world = rotation::world_from_body(state_euler).inverse();
-            let disturbance_in_body = body_from_world * force_in_world;
-            w.force_in_body += disturbance_in_body;
-        }
-        w.torque_in_body += torque_in_body;
-        w
-    }
-
-    fn sensor_data(&mut self, t_s: f64, state: &State, wrench: &Wrench) -> SensorData {
-        let body_from_world = state.world_from_body().inverse();
-        let gravity_up = Vector3::new(0.0, 0.0, self.params.gravity_m_s2());
-        let specific_force_in_body = match self.plant {
-            // The pivot holds the frame: the accelerometer reads −gravity.
-            Plant::Rig(_) => body_from_world * gravity_up,
-            Plant::Free(_) => {
-                let drag_in_world =
-                    linear_drag_in_world_eq4(self.params.linear_drag(), &state.velocity);
-                (wrench.force_in_body + body_from_world * drag_in_world) / self.params.mass_kg()
-            }
-        };
-        let truth = StateEstimate {
-            euler_rad: state.euler,
-            body_rates_rad_s: state.body_rates,
-            altitude_m: state.position.z,
-            vertical_velocity_m_s: state.velocity.z,
-        };
-        let period = self.stabilizer.control_period_s();
-        match self.config.sensors {
-            SensorMode::Ideal => SensorData {
-                fresh: true,
-                gyro_rad_s: state.body_rates,
-                accel_m_s2: specific_force_in_body,
-                range_m: Some(state.position.z),
-                truth: Some(truth),
-            },
-            SensorMode::Simulated { .. } => {
-                let s = self
-                    .imu
-                    .sample(&state.body_rates, &specific_force_in_body, period);
-                let (c_phi, c_theta) = (libm::cos(state.euler.x), libm::cos(state.euler.y));
-                SensorData {
-                    fresh: true,
-                    gyro_rad_s: s.gyro_rad_s,
-                    accel_m_s2: s.accel_m_s2,
-                    range_m: self.sonar.sample(t_s, state.position.z, c_phi, c_theta),
-                    truth: Some(truth),
-                }
-            }
-        }
+    /// The plant side.
+    pub fn plant_sim(&self) -> &PlantSim {
+        &self.sim
     }
 
     /// Advances one plant step; on a control tick first runs the stabilizer.
     /// On error the state stays at the last good step and nothing non-finite
     /// enters it.
     pub fn step(&mut self) -> Result<(), ClosedLoopError> {
-        let dt = self.config.dt_s;
-        let t_s = self.time_s();
-        let euler = nalgebra::Vector3::new(self.x[6], self.x[7], self.x[8]);
-        let (force_in_world, torque_in_body) = self.config.disturbances.at(t_s);
-        let rotor_speeds = self.motors.advance(dt);
-        let wrench = self.wrench_with(&rotor_speeds, &force_in_world, &torque_in_body, &euler);
-        let t_next = t_s + dt;
-        let next = self
-            .config
-            .integrator
-            .step(&self.plant, &self.x, &wrench, dt)
-            .map_err(|source| ClosedLoopError::Model {
-                t_s: t_next,
-                source,
-            })?;
-        for (i, v) in next.iter().enumerate() {
-            if !v.is_finite() || v.abs() > DIVERGENCE_LIMIT {
-                return Err(ClosedLoopError::Diverged {
-                    t_s: t_next,
-                    variable: NAMES[i],
-                    value: if v.is_finite() { *v } else { self.x[i] },
-                    limit: DIVERGENCE_LIMIT,
-                });
-            }
-        }
-        let limit = self.config.max_tilt_rad.min(MAX_ABS_PITCH_RAD);
-        for i in [6, 7] {
-            if next[i].abs() > limit {
-                return Err(ClosedLoopError::Diverged {
-                    t_s: t_next,
-                    variable: NAMES[i],
-                    value: next[i],
-                    limit,
-                });
-            }
-        }
-        self.x = next;
-        self.n_steps += 1;
-        if self
-            .n_steps
-            .is_multiple_of(u64::from(self.config.control_period_steps))
-        {
+        self.sim.step()?;
+        if self.sim.at_control_tick() {
             self.tick();
         }
         Ok(())
@@ -439,22 +278,14 @@ impl ClosedLoop {
     /// A control tick at the current time: sensors → [`Stabilizer::step`] →
     /// motor commands, which then hold until the next tick.
     fn tick(&mut self) {
-        let t_s = self.time_s();
-        let state = self.state();
-        let (force_in_world, torque_in_body) = self.config.disturbances.at(t_s);
-        let wrench = self.wrench_with(
-            &state.rotor_speeds,
-            &force_in_world,
-            &torque_in_body,
-            &state.euler,
-        );
-        let sensors = self.sensor_data(t_s, &state, &wrench);
+        let t_s = self.sim.time_s();
+        let sensors = self.sim.sample_sensors(self.stabilizer.control_period_s());
         let link = LinkEvents {
-            heartbeat: self.config.link_loss_at_s.is_none_or(|t| t_s < t),
-            arm: self.n_steps == 0,
+            heartbeat: self.sim.config().link_loss_at_s.is_none_or(|t| t_s < t),
+            arm: self.sim.n_steps() == 0,
             disarm: false,
         };
         let commands = self.stabilizer.step(t_s, &sensors, &link);
-        self.motors.set_commands(&commands.commands_pct);
+        self.sim.set_commands(&commands.commands_pct);
     }
 }

@@ -15,6 +15,7 @@
 pub mod closed_loop;
 pub mod disturbance;
 pub mod integrate;
+pub mod plant_sim;
 pub mod rng;
 pub mod sensors;
 
