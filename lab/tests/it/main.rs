@@ -1,0 +1,3 @@
+//! `quadlab-lab`'s integration tests, one binary.
+
+mod virtual_quad;

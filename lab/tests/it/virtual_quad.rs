@@ -1,0 +1,311 @@
+//! The virtual quadcopter driven by core's `Ground` over its bytes, on a
+//! simulated 10 ms clock: handshake, arming, every mode, parameters, the
+//! emergency stop and the heartbeat watchdog.
+
+use quadlab_core::flight::ground::{Ground, GroundConfig, GroundEvent, LinkState};
+use quadlab_core::flight::protocol::{
+    Command, ControlMode, NackReason, ParamId, Telemetry, VehicleKind, VehicleMode,
+};
+use quadlab_lab::virtual_quad::{VirtualPlant, VirtualQuad, VirtualQuadConfig};
+
+/// The ground's loop period \[s\].
+const DT: f64 = 0.01;
+
+struct Bench {
+    quad: VirtualQuad,
+    ground: Ground,
+    events: Vec<GroundEvent>,
+    /// Whether the ground's bytes reach the vehicle.
+    uplink: bool,
+}
+
+impl Bench {
+    fn new(plant: VirtualPlant) -> Bench {
+        let quad = VirtualQuad::new(VirtualQuadConfig { plant, seed: 3 }).unwrap();
+        Bench {
+            quad,
+            ground: Ground::new(GroundConfig::default()),
+            events: Vec::new(),
+            uplink: true,
+        }
+    }
+
+    fn t(&self) -> f64 {
+        self.quad.time_s()
+    }
+
+    /// One 10 ms period: ground → vehicle, physics, vehicle → ground.
+    fn step(&mut self) {
+        let up = self.ground.outbox_mut().pending().to_vec();
+        self.ground.outbox_mut().clear();
+        if self.uplink {
+            self.quad.push_bytes(&up);
+        }
+        self.quad.advance(DT);
+        let mut down = Vec::new();
+        self.quad.drain_output(&mut down);
+        let t = self.t();
+        let events = &mut self.events;
+        self.ground.on_bytes(t, &down, |e| events.push(e));
+        self.ground.tick(t, |e| events.push(e));
+    }
+
+    fn run(&mut self, seconds: f64) {
+        for _ in 0..(seconds / DT).round() as u64 {
+            self.step();
+        }
+    }
+
+    /// Connects and waits for the handshake.
+    fn connect(&mut self) {
+        self.ground.connect(self.t());
+        self.run(0.3);
+        assert_eq!(self.ground.state(), LinkState::Connected);
+        let info = self.ground.vehicle().unwrap();
+        assert_eq!(info.kind, VehicleKind::Virtual);
+    }
+
+    /// Sends `command` and returns its answer (Ack, Nack or Params).
+    fn send(&mut self, command: Command) -> GroundEvent {
+        let seq = self.ground.send(self.t(), command).unwrap();
+        for _ in 0..100 {
+            self.step();
+            let answer = self.events.iter().copied().find(|e| {
+                matches!(*e,
+                    GroundEvent::Acked { seq: s }
+                    | GroundEvent::Nacked { seq: s, .. }
+                    | GroundEvent::Params { seq: s, .. } if s == seq)
+            });
+            if let Some(a) = answer {
+                return a;
+            }
+        }
+        panic!("no answer to {command:?}: {:?}", self.events)
+    }
+
+    fn acked(&mut self, command: Command) {
+        let answer = self.send(command);
+        assert!(
+            matches!(answer, GroundEvent::Acked { .. }),
+            "{command:?}: {answer:?}"
+        );
+    }
+
+    fn telemetry(&self) -> Vec<Telemetry> {
+        self.events
+            .iter()
+            .filter_map(|e| match e {
+                GroundEvent::Telemetry(t) => Some(*t),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn armed_in(&mut self, mode: ControlMode) {
+        self.connect();
+        self.acked(Command::Arm { seq: 0 });
+        if mode != ControlMode::Manual {
+            self.acked(Command::SetMode { seq: 0, mode });
+        }
+        assert!(self.quad.state().armed);
+    }
+}
+
+#[test]
+fn handshake_then_telemetry_flows_and_nothing_spins() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.connect();
+    b.run(1.0);
+    let tel = b.telemetry();
+    // 50 Hz telemetry for about a second.
+    assert!(tel.len() >= 45, "{}", tel.len());
+    assert!(tel.iter().all(|t| !t.armed && t.motors_pct == [0.0; 4]));
+    assert_eq!(b.ground.stats().sequence_gaps, 0);
+    assert_eq!(b.quad.state().mode, VehicleMode::Disarmed);
+}
+
+#[test]
+fn manual_update_spins_the_motors_it_names() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.armed_in(ControlMode::Manual);
+    b.acked(Command::ManualMotors {
+        seq: 0,
+        pct: [30, 10, 30, 10],
+    });
+    b.run(0.1);
+    let s = b.quad.state();
+    assert_eq!(s.mode, VehicleMode::Manual);
+    assert_eq!(s.motors_pct, [30.0, 10.0, 30.0, 10.0]);
+    assert!(s.state.rotor_speeds.iter().all(|w| *w > 0.0));
+    // Out of range: refused, not applied.
+    let answer = b.send(Command::ManualMotors {
+        seq: 0,
+        pct: [30, 101, 30, 10],
+    });
+    assert!(
+        matches!(
+            answer,
+            GroundEvent::Nacked {
+                reason: NackReason::MotorOutOfRange { motor_idx: 1 },
+                ..
+            }
+        ),
+        "{answer:?}"
+    );
+    assert_eq!(b.quad.state().motors_pct, [30.0, 10.0, 30.0, 10.0]);
+}
+
+#[test]
+fn single_axis_holds_the_roll_reference_on_the_rig() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.armed_in(ControlMode::SingleAxis);
+    let reference_rad = 10f32.to_radians();
+    b.acked(Command::SetReference {
+        seq: 0,
+        roll_rad: reference_rad,
+    });
+    b.run(5.0);
+    let phi = b.quad.state().state.euler.x;
+    // 1.5°: the tuned PID settles in about 1 s; the rest is IMU noise and
+    // the complementary filter's bias on the hanging rig.
+    assert!(
+        (phi - f64::from(reference_rad)).abs() < 1.5f64.to_radians(),
+        "phi = {} deg",
+        phi.to_degrees()
+    );
+    let last = *b.telemetry().last().unwrap();
+    assert_eq!(last.mode, VehicleMode::SingleAxis);
+    assert!((last.reference_roll_rad - reference_rad).abs() < 1e-6);
+    assert!(b.quad.state().fault.is_none());
+}
+
+#[test]
+fn square_wave_swings_the_reference_with_its_period() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.armed_in(ControlMode::SquareWave);
+    b.run(3.0);
+    let refs: Vec<f32> = b.telemetry().iter().map(|t| t.reference_roll_rad).collect();
+    let amplitude = b.quad.vehicle().params().square_amplitude_rad;
+    let tail = &refs[refs.len() - 100..];
+    // Two seconds of telemetry at 50 Hz span two 1 s periods: both levels.
+    assert!(
+        tail.iter().any(|r| (r - amplitude).abs() < 1e-6),
+        "{tail:?}"
+    );
+    assert!(
+        tail.iter().any(|r| (r + amplitude).abs() < 1e-6),
+        "{tail:?}"
+    );
+    assert_eq!(b.quad.state().mode, VehicleMode::SquareWave);
+}
+
+#[test]
+fn a_parameter_set_is_read_back() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.connect();
+    b.acked(Command::SetParam {
+        seq: 0,
+        id: ParamId::FilterAlpha as u8,
+        value: 0.95,
+    });
+    let GroundEvent::Params { values, .. } = b.send(Command::GetParams { seq: 0 }) else {
+        panic!("no params")
+    };
+    assert_eq!(values.filter_alpha, 0.95);
+    let answer = b.send(Command::SetParam {
+        seq: 0,
+        id: ParamId::FilterAlpha as u8,
+        value: f32::NAN,
+    });
+    assert!(matches!(answer, GroundEvent::Nacked { .. }), "{answer:?}");
+    assert_eq!(b.quad.vehicle().params().filter_alpha, 0.95);
+}
+
+#[test]
+fn emergency_stop_stops_the_motors_and_latches() {
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.armed_in(ControlMode::Manual);
+    b.acked(Command::ManualMotors {
+        seq: 0,
+        pct: [40; 4],
+    });
+    b.run(0.2);
+    b.acked(Command::EmergencyStop { seq: 0 });
+    b.run(0.02);
+    let s = b.quad.state();
+    assert_eq!(s.mode, VehicleMode::EmergencyStop);
+    assert_eq!(s.motors_pct, [0.0; 4]);
+    let answer = b.send(Command::Arm { seq: 0 });
+    assert!(
+        matches!(
+            answer,
+            GroundEvent::Nacked {
+                reason: NackReason::EmergencyStopLatched,
+                ..
+            }
+        ),
+        "{answer:?}"
+    );
+}
+
+#[test]
+fn no_heartbeat_means_motors_zero_and_disarmed_within_timeout_plus_one_period() {
+    for plant in [VirtualPlant::Rig, VirtualPlant::FreeFlight] {
+        let mut b = Bench::new(plant);
+        b.armed_in(ControlMode::Manual);
+        b.acked(Command::ManualMotors {
+            seq: 0,
+            pct: [20; 4],
+        });
+        b.run(0.5);
+        assert_eq!(b.quad.state().motors_pct, [20.0; 4]);
+        // The cable is cut: the last heartbeat arrived at or before now.
+        b.uplink = false;
+        let cut_s = b.t();
+        let timeout_s = f64::from(b.quad.vehicle().params().link_timeout_s);
+        let mut stopped_s = None;
+        while b.t() < cut_s + 2.0 {
+            b.quad.advance(0.001);
+            let s = b.quad.state();
+            if !s.armed && s.motors_pct == [0.0; 4] {
+                stopped_s = Some(s.time_s);
+                break;
+            }
+        }
+        let stopped_s = stopped_s.unwrap();
+        // One control period of slack, plus one plant step of rounding.
+        assert!(
+            stopped_s - cut_s <= timeout_s + 0.01 + 0.001 + 1e-9,
+            "{plant:?}: {} s",
+            stopped_s - cut_s
+        );
+        assert_eq!(b.quad.state().mode, VehicleMode::Failsafe);
+    }
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let run = || {
+        let mut b = Bench::new(VirtualPlant::Rig);
+        b.armed_in(ControlMode::SingleAxis);
+        b.run(1.0);
+        b.telemetry()
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn free_flight_rests_on_the_floor_then_climbs_in_manual() {
+    let mut b = Bench::new(VirtualPlant::FreeFlight);
+    b.armed_in(ControlMode::Manual);
+    b.run(1.0);
+    assert_eq!(b.quad.state().state.position.z, 0.0);
+    b.acked(Command::ManualMotors {
+        seq: 0,
+        pct: [100; 4],
+    });
+    b.run(0.5);
+    let s = b.quad.state();
+    assert!(s.state.position.z > 0.05, "{}", s.state.position.z);
+    assert!(s.fault.is_none());
+}
