@@ -20,6 +20,7 @@ use serde_json::json;
 use toml::Spanned;
 
 pub use quadlab_lab::{csv, lessons, read, scenario};
+pub mod sitl;
 pub mod tools;
 
 use quadlab_lab::run::Run;
@@ -113,6 +114,27 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
+    /// Run the virtual quadcopter in real time, speaking the link protocol
+    /// (docs/protocol.md) on a new pseudo-terminal or on stdin/stdout
+    /// (see docs/sitl.md).
+    #[command(group(clap::ArgGroup::new("link").required(true).args(["pty", "stdio"])))]
+    Sitl {
+        /// Create a pseudo-terminal and print its path on the first stdout line.
+        #[arg(long)]
+        pty: bool,
+        /// Speak the protocol on stdin (commands) and stdout (reports); EOF ends the run.
+        #[arg(long)]
+        stdio: bool,
+        /// Fly the paper's single-axis rig (the default).
+        #[arg(long, conflicts_with = "free_flight")]
+        rig: bool,
+        /// Fly the free vehicle instead of the rig (it starts on a floor at z = 0).
+        #[arg(long)]
+        free_flight: bool,
+        /// Seed of the simulated IMU and sonar noise.
+        #[arg(long, default_value_t = 11)]
+        seed: u64,
+    },
     /// Lessons: check the lesson files, or build their static HTML pages (see lessons/README.md).
     Lessons {
         #[command(subcommand)]
@@ -178,6 +200,24 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             out: out_path,
         }) => simulate(&scenario, out_path.as_deref(), out),
         Some(Command::Dh { q, table }) => dh(&q, table.as_deref(), out),
+        Some(Command::Sitl {
+            pty,
+            free_flight,
+            seed,
+            ..
+        }) => {
+            let link = if pty {
+                sitl::Link::Pty
+            } else {
+                sitl::Link::Stdio
+            };
+            let plant = if free_flight {
+                quadlab_lab::virtual_quad::VirtualPlant::FreeFlight
+            } else {
+                quadlab_lab::virtual_quad::VirtualPlant::Rig
+            };
+            sitl::run(link, plant, seed, out)
+        }
         Some(Command::Lagrange {
             vehicle,
             eta,
