@@ -117,10 +117,9 @@ enum Command {
     /// Run the virtual quadcopter in real time, speaking the link protocol
     /// (docs/protocol.md) on a new pseudo-terminal or on stdin/stdout
     /// (see docs/sitl.md).
-    #[command(group(clap::ArgGroup::new("link").required(true).args(["pty", "stdio"])))]
     Sitl {
         /// Create a pseudo-terminal and print its path on the first stdout line.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "stdio")]
         pty: bool,
         /// Speak the protocol on stdin (commands) and stdout (reports); EOF ends the run.
         #[arg(long)]
@@ -202,14 +201,15 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
         Some(Command::Dh { q, table }) => dh(&q, table.as_deref(), out),
         Some(Command::Sitl {
             pty,
+            stdio,
             free_flight,
             seed,
             ..
         }) => {
-            let link = if pty {
-                sitl::Link::Pty
-            } else {
-                sitl::Link::Stdio
+            let link = match (pty, stdio) {
+                (true, _) => sitl::Link::Pty,
+                (_, true) => sitl::Link::Stdio,
+                _ => bail!("sitl: choose a link: --pty (a new pseudo-terminal) or --stdio"),
             };
             let plant = if free_flight {
                 quadlab_lab::virtual_quad::VirtualPlant::FreeFlight

@@ -2,6 +2,9 @@
 
 use std::process::{Command, Output};
 
+#[path = "bin/sitl.rs"]
+mod sitl;
+
 fn quadlab(args: &[&str]) -> std::io::Result<Output> {
     Command::new(env!("CARGO_BIN_EXE_quadlab"))
         .args(args)
