@@ -5,6 +5,9 @@
 //! Deadlines are generous (wall clock, shared machine); the assertions are
 //! on what the vehicle reports.
 
+// Test code: a failed set-up or check should stop the test loudly.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
