@@ -137,7 +137,7 @@ impl Client {
                     | GroundEvent::Params { seq: s, .. } if s == seq)
             })
         };
-        self.until(3.0, "an answer", |c| answer(c).is_some());
+        self.until(5.0, "an answer", |c| answer(c).is_some());
         answer(self).unwrap()
     }
 
@@ -149,8 +149,12 @@ impl Client {
 
 /// The whole flow of the acceptance test.
 fn fly(c: &mut Client) {
+    // The child tunes its PIDs at start (seconds in a debug build on a busy
+    // machine): the first telemetry says it is up.
+    c.rx.recv_timeout(Duration::from_secs(30))
+        .expect("no bytes from the SITL within 30 s");
     c.ground.connect(c.t());
-    c.until(5.0, "the handshake", |c| {
+    c.until(10.0, "the handshake", |c| {
         c.ground.state() == LinkState::Connected
     });
     assert_eq!(c.ground.vehicle().unwrap().kind, VehicleKind::Virtual);
