@@ -6,6 +6,7 @@
 //! renderer and the pure parts of the shell compile everywhere so that they
 //! are tested natively too.
 
+pub mod devview;
 pub mod live;
 pub mod persist;
 pub mod plotview;
