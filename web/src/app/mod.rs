@@ -3,6 +3,7 @@
 //! missing elements and failed APIs degrade to a message.
 
 mod bench;
+mod device;
 mod dom;
 mod lessons_loader;
 mod router;
@@ -33,6 +34,7 @@ pub fn start() {
     router::install(&document);
     lessons_loader::install(&document);
     sim::start(&document);
+    device::start(&document);
     view3d::start(&document);
 }
 
