@@ -646,9 +646,9 @@ fn connect_clicked(page: &Rc<RefCell<Page>>) {
         storage_set(KIND_KEY, kind.key());
         if kind == ConnectionKind::Virtual {
             let now = now_ms() / 1000.0;
-            match Loopback::test(now) {
-                Some(l) => p.attach(Transport::Loopback(Box::new(l)), kind),
-                None => p.say("The virtual quadcopter could not be built."),
+            match transport::VirtualLink::new(now) {
+                Ok(v) => p.attach(Transport::Virtual(Box::new(v)), kind),
+                Err(e) => p.say(&format!("The virtual quadcopter could not be built: {e}")),
             }
             return;
         }
@@ -1102,4 +1102,21 @@ pub fn device_csv() -> Result<String, JsValue> {
         .try_borrow()
         .map_err(|_| JsValue::from_str("the Device page is busy"))?;
     Ok(p.recorder.csv())
+}
+
+/// Test hook: connect through the test transport (the core vehicle on a
+/// level, motionless rig, no plant).
+#[wasm_bindgen]
+pub fn device_connect_test() -> Result<(), JsValue> {
+    let page = page()?;
+    let mut p = page
+        .try_borrow_mut()
+        .map_err(|_| JsValue::from_str("the Device page is busy"))?;
+    if p.transport.is_some() {
+        return Err(JsValue::from_str("already connected"));
+    }
+    let l = Loopback::test(now_ms() / 1000.0)
+        .ok_or_else(|| JsValue::from_str("the test vehicle could not be built"))?;
+    p.attach(Transport::Loopback(Box::new(l)), ConnectionKind::Virtual);
+    Ok(())
 }

@@ -19,6 +19,7 @@ use quadlab_core::flight::types::{SensorData, Setpoint};
 use quadlab_core::flight::vehicle::{Vehicle, VehicleConfig};
 use quadlab_core::model::actuator::ThrustCurve;
 use quadlab_core::{VehicleParams, nalgebra::Vector3};
+use quadlab_lab::virtual_quad::{VirtualQuad, VirtualQuadConfig};
 use std::cell::RefCell;
 use std::rc::Rc;
 use wasm_bindgen::JsCast;
@@ -38,8 +39,42 @@ pub enum TransportEvent {
 pub enum Transport {
     /// A WebSerial port.
     Serial(SerialLink),
-    /// The core vehicle stepped in the page.
+    /// The virtual quadcopter (`quadlab_lab::virtual_quad`: the core
+    /// vehicle on the paper's rig), stepped in real time in the page.
+    Virtual(Box<VirtualLink>),
+    /// The test transport: the core vehicle stepped in the page, no plant.
     Loopback(Box<Loopback>),
+}
+
+/// The virtual quadcopter and its clock origin.
+pub struct VirtualLink {
+    quad: VirtualQuad,
+    /// Page time of the quadcopter's t = 0 [s].
+    origin_s: f64,
+}
+
+/// Longest real-time catch-up of the virtual quadcopter per poll [s] (a
+/// hidden tab's backlog beyond this is skipped, not simulated).
+const MAX_CATCH_UP_S: f64 = 0.25;
+
+impl VirtualLink {
+    /// A virtual quadcopter on the rig, starting now.
+    pub fn new(now_s: f64) -> Result<VirtualLink, String> {
+        let quad = VirtualQuad::new(VirtualQuadConfig::default()).map_err(|e| e.to_string())?;
+        Ok(VirtualLink {
+            quad,
+            origin_s: now_s,
+        })
+    }
+
+    fn step_to(&mut self, now_s: f64, out: &mut Vec<u8>) {
+        let behind_s = now_s - self.origin_s - self.quad.time_s();
+        if behind_s > MAX_CATCH_UP_S {
+            self.origin_s += behind_s - MAX_CATCH_UP_S;
+        }
+        self.quad.advance_to(now_s - self.origin_s);
+        self.quad.drain_output(out);
+    }
 }
 
 impl Transport {
@@ -47,6 +82,7 @@ impl Transport {
     pub fn write(&mut self, now_s: f64, bytes: &[u8]) {
         match self {
             Transport::Serial(s) => s.write(bytes),
+            Transport::Virtual(v) => v.quad.push_bytes(bytes),
             Transport::Loopback(l) => l.vehicle.on_bytes(now_s, bytes),
         }
     }
@@ -59,6 +95,10 @@ impl Transport {
                 let mut shared = s.shared.borrow_mut();
                 out.append(&mut shared.rx);
                 shared.events.pop()
+            }
+            Transport::Virtual(v) => {
+                v.step_to(now_s, out);
+                None
             }
             Transport::Loopback(l) => {
                 l.step_to(now_s, out);
