@@ -73,18 +73,18 @@ for (const backend of BACKENDS) {
 
   await check(`${backend.name}: parameters read back; a bad value is refused before sending`, async () => {
     await waitStatus(page, () => window.wasmBindings.device_status().params !== undefined, 'no read-back');
-    await page.locator('#device-param-square_period_s').fill('2');
-    await page.locator('#device-param-square_period_s-set').click();
-    await waitStatus(page, () => window.wasmBindings.device_status().params?.square_period_s === 2, 'no read-back of 2 s');
-    const answer = await page.locator('#device-param-square_period_s-answer').textContent();
+    await page.locator('#device-param-square_period').fill('2');
+    await page.locator('#device-param-square_period-set').click();
+    await waitStatus(page, () => window.wasmBindings.device_status().params?.square_period === 2, 'no read-back of 2 s');
+    const answer = await page.locator('#device-param-square_period-answer').textContent();
     assert(answer.includes('✓'), `answer '${answer}'`);
-    await page.locator('#device-param-square_period_s').fill('-1');
-    await page.locator('#device-param-square_period_s-set').click();
-    const refused = await page.locator('#device-param-square_period_s-answer').textContent();
+    await page.locator('#device-param-square_period').fill('-1');
+    await page.locator('#device-param-square_period-set').click();
+    const refused = await page.locator('#device-param-square_period-answer').textContent();
     assert(/✗ not sent/.test(refused), `answer '${refused}'`);
-    assert((await status(page)).params.square_period_s === 2, 'the bad value reached the vehicle');
+    assert((await status(page)).params.square_period === 2, 'the bad value reached the vehicle');
     await page.locator('#device-params-revert').click();
-    await waitStatus(page, () => window.wasmBindings.device_status().params?.square_period_s === 1, 'revert did not read back 1 s');
+    await waitStatus(page, () => window.wasmBindings.device_status().params?.square_period === 1, 'revert did not read back 1 s');
   });
 
   await check(`${backend.name}: arm, manual mode (Update), single axis, square wave`, async () => {
@@ -156,7 +156,7 @@ for (const backend of BACKENDS) {
     await page.reload();
     await page.waitForFunction(() => window.wasmBindings?.device_status !== undefined, null, { timeout: 60_000 });
     assert((await page.locator('#device-kind').inputValue()) === 'virtual', 'kind not kept');
-    const v = await page.locator('#device-param-square_period_s').inputValue();
+    const v = await page.locator('#device-param-square_period').inputValue();
     assert(Number(v) === 1, `square period field '${v}'`);
   });
 
