@@ -6,6 +6,11 @@
 // The errors are small; `no_std` has no `Box`.
 #![allow(clippy::result_large_err)]
 
+use crate::flight::mixer::MixerError;
+use crate::model::newton_euler::ModelError;
+use crate::model::rig::RigModel;
+use crate::sim::Model;
+use crate::sim::integrate::Integrator;
 use nalgebra::Vector3;
 
 use crate::flight::types::{SensorData, StateEstimate};
@@ -16,7 +21,6 @@ use crate::model::params::VehicleParams;
 use crate::model::state::{N_MOTORS, State};
 use crate::sim::DIVERGENCE_LIMIT;
 use crate::sim::MAX_ABS_PITCH_RAD;
-use crate::sim::closed_loop::{ClosedLoopConfig, ClosedLoopError, Plant, SensorMode};
 use crate::sim::disturbance::Disturbances;
 use crate::sim::sensors::imu::{Imu, ImuConfig};
 use crate::sim::sensors::sonar::{Sonar, SonarConfig};
@@ -296,4 +300,135 @@ impl PlantSim {
         self.n_steps += 1;
         Ok(())
     }
+}
+
+/// What is being flown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Plant {
+    /// The free vehicle (any [`crate::sim::ModelKind`]).
+    Free(Model),
+    /// The single-axis rig (`model = "rig-single-axis"` in scenario files).
+    Rig(RigModel),
+}
+
+impl Dynamics for Plant {
+    #[inline]
+    fn derivative(&self, x: &StateVector, wrench: &Wrench) -> Result<StateVector, ModelError> {
+        match self {
+            Plant::Free(m) => m.derivative(x, wrench),
+            Plant::Rig(m) => m.derivative(x, wrench),
+        }
+    }
+    fn wrench(&self, rotor_speeds: &[f64; N_MOTORS]) -> Wrench {
+        match self {
+            Plant::Free(m) => m.wrench(rotor_speeds),
+            Plant::Rig(m) => m.wrench(rotor_speeds),
+        }
+    }
+    fn vector_from_state(&self, state: &State) -> Result<StateVector, ModelError> {
+        match self {
+            Plant::Free(m) => m.vector_from_state(state),
+            Plant::Rig(m) => m.vector_from_state(state),
+        }
+    }
+    fn state_from_vector(&self, x: &StateVector, rotor_speeds: &[f64; N_MOTORS]) -> State {
+        match self {
+            Plant::Free(m) => m.state_from_vector(x, rotor_speeds),
+            Plant::Rig(m) => m.state_from_vector(x, rotor_speeds),
+        }
+    }
+}
+
+/// Sensor simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorMode {
+    /// Exact gyro, accelerometer and range (and the truth for [`Estimator::Ideal`]).
+    Ideal,
+    /// The simulated IMU and HC-SR04, seeded.
+    Simulated {
+        /// IMU settings.
+        imu: ImuConfig,
+        /// Sonar settings.
+        sonar: SonarConfig,
+        /// Seed of the sensor noise (the sonar uses `seed + 1`).
+        seed: u64,
+    },
+}
+
+/// Closed-loop run settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosedLoopConfig {
+    /// Plant step \[s\] (default 0.001).
+    pub dt_s: f64,
+    /// Integrator (default RK4).
+    pub integrator: Integrator,
+    /// Plant steps per control tick (default 10: 10 ms at dt = 1 ms).
+    pub control_period_steps: u32,
+    /// Motor lag τ \[s\] (default `None`, as in the paper).
+    pub motor_lag_s: Option<f64>,
+    /// Sensors (default ideal).
+    pub sensors: SensorMode,
+    /// Disturbances (default none).
+    pub disturbances: Disturbances,
+    /// Time at which the link (heartbeat) is lost \[s\], to show the failsafe.
+    pub link_loss_at_s: Option<f64>,
+    /// A roll or pitch beyond this \[rad\] counts as divergence (default π/2).
+    pub max_tilt_rad: f64,
+}
+
+impl Default for ClosedLoopConfig {
+    fn default() -> Self {
+        ClosedLoopConfig {
+            dt_s: 1e-3,
+            integrator: Integrator::Rk4,
+            control_period_steps: 10,
+            motor_lag_s: None,
+            sensors: SensorMode::Ideal,
+            disturbances: Disturbances::none(),
+            link_loss_at_s: None,
+            max_tilt_rad: core::f64::consts::FRAC_PI_2,
+        }
+    }
+}
+
+/// Why a closed-loop run stopped or could not start.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ClosedLoopError {
+    /// `dt` or the control period is not positive.
+    #[error("dt: must be finite and > 0 with at least one step per control period, got {dt_s}")]
+    InvalidTimeStep {
+        /// The step \[s\].
+        dt_s: f64,
+    },
+    /// An initial state variable is not finite.
+    #[error("initial state: {variable} must be finite, got {value}")]
+    InvalidInitialState {
+        /// Variable name.
+        variable: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The layout cannot be mixed.
+    #[error("{0}")]
+    Mixer(MixerError),
+    /// A variable left its range: the loop is unstable.
+    #[error("closed loop diverged at t = {t_s:.3} s: {variable} = {value} (limit {limit})")]
+    Diverged {
+        /// Time \[s\].
+        t_s: f64,
+        /// Variable (`"phi"`, `"theta"`, `"x"`, …).
+        variable: &'static str,
+        /// Its value (finite: the last computed value, or the last good one if that was NaN).
+        value: f64,
+        /// The limit it crossed.
+        limit: f64,
+    },
+    /// The model failed (e.g. Euler-angle singularity).
+    #[error("model failed at t = {t_s:.3} s: {source}")]
+    Model {
+        /// Time \[s\].
+        t_s: f64,
+        /// The model's error.
+        source: ModelError,
+    },
 }
