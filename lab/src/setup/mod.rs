@@ -17,7 +17,7 @@
 
 use std::collections::BTreeMap;
 
-use quadlab_core::model::params::VehiclePreset;
+use quadlab_core::model::params::{VehicleParams, VehiclePreset};
 use quadlab_core::sim::ModelKind;
 use toml::{Table, Value};
 
@@ -576,115 +576,25 @@ impl Setup {
     }
 
     fn gain(&self, axis: &str, which: &str) -> Option<f64> {
-        let key = format!("{axis}_{which}");
-        if let Some(v) = self.overrides.get(key.as_str()) {
-            return v.parse().ok();
-        }
-        let base: Table = toml::from_str(self.base_text()).ok()?;
-        base.get("controller")?
-            .get(axis)?
-            .get(which)?
-            .as_float()
-            .or_else(|| {
-                base.get("controller")?
-                    .get(axis)?
-                    .get(which)?
-                    .as_integer()
-                    .map(|i| i as f64)
-            })
+        let base: Option<Table> = toml::from_str(self.base_text()).ok();
+        gain_in(self, base.as_ref(), axis, which)
     }
 
     /// The text of field `key` as the panel shows it: the override, else the
     /// value in effect (from the base scenario and the vehicle preset);
-    /// empty for an auto-tuned gain or an unset optional value.
+    /// empty for an auto-tuned gain or an unset optional value. To read
+    /// many fields, take [`Setup::values`] once.
     pub fn get(&self, key: &str) -> String {
-        if key == "scenario" {
-            return self.scenario.clone();
-        }
-        if let Some(v) = self.overrides.get(key) {
-            return v.clone();
-        }
-        if let Some((_, v)) = PUSH_DEFAULTS.iter().find(|(k, _)| *k == key) {
-            return (*v).to_string();
-        }
-        let Ok(base) = toml::from_str::<Table>(self.base_text()) else {
-            return String::new();
-        };
-        let text = |v: &Value| match v {
-            Value::String(s) => s.clone(),
-            Value::Integer(i) => i.to_string(),
-            Value::Float(x) => format!("{x}"),
-            Value::Boolean(b) => b.to_string(),
-            other => other.to_string(),
-        };
-        let at = |path: &[&str]| -> Option<String> {
-            let mut v = base.get(path[0])?;
-            for p in &path[1..] {
-                v = v.get(*p)?;
-            }
-            Some(text(v))
-        };
-        let params = || {
-            let toml = self.scenario_toml().ok()?;
-            Scenario::parse(&Source {
-                name: "setup",
-                text: &toml,
-            })
-            .ok()
-            .map(|s| s.params)
-        };
-        match key {
-            "model" => at(&["model"]).unwrap_or_else(|| "newton-euler".to_string()),
-            "compare" => "none".to_string(),
-            "duration" => at(&["duration"]).unwrap_or_default(),
-            "seed" => at(&["sensors", "seed"]).unwrap_or_else(|| "1".to_string()),
-            "preset" => at(&["vehicle", "preset"])
-                .unwrap_or_else(|| VehiclePreset::ALL[0].name().to_string()),
-            "mass" => params()
-                .map(|p| format!("{}", p.mass_kg()))
-                .unwrap_or_default(),
-            "arm_length" => params()
-                .map(|p| format!("{}", p.arm_length_m()))
-                .unwrap_or_default(),
-            "thrust_coefficient" => params()
-                .map(|p| format!("{}", p.thrust_coefficient()))
-                .unwrap_or_default(),
-            "torque_coefficient" => params()
-                .map(|p| format!("{}", p.torque_coefficient()))
-                .unwrap_or_default(),
-            "linear_drag" => params()
-                .map(|p| format!("{}", p.linear_drag()))
-                .unwrap_or_default(),
-            "ixx" | "iyy" | "izz" => {
-                let i = ["ixx", "iyy", "izz"].iter().position(|k| *k == key);
-                params()
-                    .zip(i)
-                    .map(|(p, i)| format!("{}", p.inertia_kg_m2()[i]))
-                    .unwrap_or_default()
-            }
-            "roll_crossover" | "phase_margin" => at(&["controller", key]).unwrap_or_default(),
-            "sensors" => at(&["sensors", "kind"]).unwrap_or_else(|| "ideal".to_string()),
-            "estimator" => at(&["sensors", "estimator"]).unwrap_or_else(|| {
-                if at(&["sensors", "kind"]).as_deref() == Some("simulated") {
-                    "complementary".to_string()
-                } else {
-                    "ideal".to_string()
-                }
-            }),
-            "alpha" | "gyro_noise" | "accel_noise" => at(&["sensors", key]).unwrap_or_default(),
-            k => {
-                for axis in AXES {
-                    for which in ["kp", "ki", "kd"] {
-                        if k == format!("{axis}_{which}") {
-                            return self
-                                .gain(axis, which)
-                                .map(|x| format!("{x}"))
-                                .unwrap_or_default();
-                        }
-                    }
-                }
-                String::new()
-            }
+        self.values().get(key)
+    }
+
+    /// Every field's value from one parse of the base scenario (and at most
+    /// one of the whole scenario, for the vehicle's parameters).
+    pub fn values(&self) -> Values<'_> {
+        Values {
+            setup: self,
+            base: toml::from_str(self.base_text()).ok(),
+            params: std::cell::OnceCell::new(),
         }
     }
 
@@ -985,136 +895,124 @@ impl Setup {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The set-up's field values, read from one parse ([`Setup::values`]).
+pub struct Values<'a> {
+    setup: &'a Setup,
+    /// The base scenario's tables (`None` if it does not parse).
+    base: Option<Table>,
+    /// The vehicle's parameters in effect, parsed on first use.
+    params: std::cell::OnceCell<Option<VehicleParams>>,
+}
 
-    #[test]
-    fn every_builtin_parses_and_the_default_is_fig8() {
-        for (name, text) in BUILTIN_SCENARIOS {
-            assert!(
-                Scenario::parse(&Source { name, text }).is_ok(),
-                "{name} does not parse"
-            );
-        }
-        let s = Setup::default();
-        assert_eq!(s.scenario(), "fig8-roll-step");
-        assert_eq!(s.scenario_toml().unwrap(), s.base_text());
-        assert_eq!(s.to_query(), "v=1&scenario=fig8-roll-step");
+/// Gain `which` of `axis`: the override, else the base scenario's.
+fn gain_in(setup: &Setup, base: Option<&Table>, axis: &str, which: &str) -> Option<f64> {
+    let key = format!("{axis}_{which}");
+    if let Some(v) = setup.overrides.get(key.as_str()) {
+        return v.parse().ok();
     }
+    let v = base?.get("controller")?.get(axis)?.get(which)?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
 
-    #[test]
-    fn bad_values_are_rejected_and_the_last_valid_one_is_kept() {
-        let mut s = Setup::default();
-        s.set("mass", "0.5").unwrap();
-        for bad in ["-1", "NaN", "abc", "inf", ""] {
-            let e = s.set("mass", bad).unwrap_err().to_string();
-            assert!(e.contains("mass"), "{bad}: {e}");
+impl Values<'_> {
+    fn at(&self, path: &[&str]) -> Option<String> {
+        let (first, rest) = path.split_first()?;
+        let mut v = self.base.as_ref()?.get(*first)?;
+        for p in rest {
+            v = v.get(*p)?;
         }
-        assert_eq!(s.get("mass"), "0.5");
-        let e = s.set("mass", "-1").unwrap_err().to_string();
-        assert!(e.contains("must be > 0"), "{e}");
-        assert!(!e.contains("line"), "{e}");
-        assert!(s.set("model", "lagrange-typo").is_err());
-        assert!(s.set("nope", "1").is_err());
-        assert!(s.set("roll_ki", "0.1").is_err(), "ki without kp");
-    }
-
-    #[test]
-    fn overrides_reach_the_scenario_file() {
-        let mut s = Setup::default();
-        s.set("mass", "0.5").unwrap();
-        s.set("model", "lagrange").unwrap();
-        s.set("roll_kp", "0.2").unwrap();
-        s.set("roll_kd", "0.03").unwrap();
-        s.set("iyy", "0.006").unwrap();
-        s.set("random_torque", "0.0002").unwrap();
-        s.set("seed", "7").unwrap();
-        let text = s.scenario_toml().unwrap();
-        let scn = Scenario::parse(&Source {
-            name: "t",
-            text: &text,
+        Some(match v {
+            Value::String(s) => s.clone(),
+            Value::Integer(i) => i.to_string(),
+            Value::Float(x) => format!("{x}"),
+            Value::Boolean(b) => b.to_string(),
+            other => other.to_string(),
         })
-        .unwrap();
-        assert_eq!(scn.params.mass_kg(), 0.5);
-        assert_eq!(scn.model, ModelKind::Lagrange);
-        assert_eq!(scn.params.inertia_kg_m2().y, 0.006);
-        let spec = scn.closed.as_ref().unwrap();
-        assert_eq!(spec.base.angle[0].kp, 0.2);
-        assert_eq!(spec.base.angle[0].kd, 0.03);
-        assert!(spec.given[0] && !spec.given[1]);
-        assert_eq!(spec.disturbances.iter().count(), 1);
-        assert!(text.contains("seed = 7"), "{text}");
-        // Back to auto-tuned.
-        s.set("roll_kp", "").unwrap();
-        assert_eq!(s.get("roll_kd"), "");
-        let scn = Scenario::parse(&Source {
-            name: "t",
-            text: &s.scenario_toml().unwrap(),
-        })
-        .unwrap();
-        assert!(!scn.closed.unwrap().given[0]);
     }
 
-    #[test]
-    fn permalink_round_trip_and_rejections() {
-        let mut s = Setup::default();
-        s.set("scenario", "fig9-roll-step-perturbed").unwrap();
-        s.set("mass", "0.52").unwrap();
-        s.set("compare", "lagrange-printed").unwrap();
-        s.set("roll_kp", "0.25").unwrap();
-        s.set("alpha", "0.97").unwrap();
-        let q = s.to_query();
-        let (back, rejected) = Setup::from_query(&q);
-        assert!(rejected.is_empty(), "{rejected:?}");
-        assert_eq!(back, s);
-        assert_eq!(back.compare(), Some(ModelKind::LagrangePrinted));
-
-        let (back, rejected) =
-            Setup::from_query("v=1&scenario=roll-step&mass=-3&foo=1&model=newton-euler&ixx=abc");
-        assert_eq!(back.scenario(), "roll-step");
-        assert_eq!(back.get("model"), "newton-euler");
-        assert_eq!(rejected.len(), 3, "{rejected:?}");
-        assert!(rejected.iter().any(|r| r.contains("mass")));
-        assert!(rejected.iter().any(|r| r.contains("unknown field `foo`")));
-        assert!(rejected.iter().any(|r| r.contains("ixx")));
-
-        let (back, rejected) = Setup::from_query("v=99&mass=1");
-        assert_eq!(back, Setup::default());
-        assert!(rejected[0].contains("version 99"), "{rejected:?}");
-        let (_, rejected) = Setup::from_query("mass=1");
-        assert!(rejected[0].contains("no version"), "{rejected:?}");
+    fn params(&self) -> Option<&VehicleParams> {
+        self.params
+            .get_or_init(|| {
+                let toml = self.setup.scenario_toml().ok()?;
+                Scenario::parse(&Source {
+                    name: "setup",
+                    text: &toml,
+                })
+                .ok()
+                .map(|s| s.params)
+            })
+            .as_ref()
     }
 
-    #[test]
-    fn custom_files_round_trip_through_the_link() {
-        let text = BUILTIN_SCENARIOS[2]
-            .1
-            .replace("duration = ", "duration = 1.5 # was ");
-        let mut s = Setup::default();
-        assert!(
-            s.load_scenario_file("bad.toml", "dt = -1\nduration = 1\n")
-                .is_err()
-        );
-        assert_eq!(s, Setup::default());
-        s.load_scenario_file("mine.toml", &text).unwrap();
-        assert_eq!(s.scenario(), CUSTOM);
-        let (back, rejected) = Setup::from_query(&s.to_query());
-        assert!(rejected.is_empty(), "{rejected:?}");
-        assert_eq!(back, s);
-        assert!(base64url_decode("***").is_err());
-        for n in 0..10 {
-            let data: Vec<u8> = (0..n).map(|i| (i * 37 + 5) as u8).collect();
-            assert_eq!(base64url_decode(&base64url_encode(&data)).unwrap(), data);
+    /// The text of field `key`, as [`Setup::get`] gives it.
+    pub fn get(&self, key: &str) -> String {
+        let setup = self.setup;
+        if key == "scenario" {
+            return setup.scenario.clone();
         }
-    }
-
-    #[test]
-    fn open_loop_scenarios_have_no_controller_fields() {
-        let mut s = Setup::default();
-        s.set("scenario", "hover-open-loop").unwrap();
-        let e = s.set("roll_kp", "1").unwrap_err().to_string();
-        assert!(e.contains("open loop"), "{e}");
-        s.set("mass", "0.47").unwrap();
+        if let Some(v) = setup.overrides.get(key) {
+            return v.clone();
+        }
+        if let Some((_, v)) = PUSH_DEFAULTS.iter().find(|(k, _)| *k == key) {
+            return (*v).to_string();
+        }
+        if self.base.is_none() {
+            return String::new();
+        }
+        let param = |f: fn(&VehicleParams) -> f64| {
+            self.params()
+                .map(|p| format!("{}", f(p)))
+                .unwrap_or_default()
+        };
+        match key {
+            "model" => self
+                .at(&["model"])
+                .unwrap_or_else(|| "newton-euler".to_string()),
+            "compare" => "none".to_string(),
+            "duration" => self.at(&["duration"]).unwrap_or_default(),
+            "seed" => self
+                .at(&["sensors", "seed"])
+                .unwrap_or_else(|| "1".to_string()),
+            "preset" => self
+                .at(&["vehicle", "preset"])
+                .unwrap_or_else(|| VehiclePreset::ALL[0].name().to_string()),
+            "mass" => param(VehicleParams::mass_kg),
+            "arm_length" => param(VehicleParams::arm_length_m),
+            "thrust_coefficient" => param(VehicleParams::thrust_coefficient),
+            "torque_coefficient" => param(VehicleParams::torque_coefficient),
+            "linear_drag" => param(VehicleParams::linear_drag),
+            "ixx" => param(|p| p.inertia_kg_m2()[0]),
+            "iyy" => param(|p| p.inertia_kg_m2()[1]),
+            "izz" => param(|p| p.inertia_kg_m2()[2]),
+            "roll_crossover" | "phase_margin" => self.at(&["controller", key]).unwrap_or_default(),
+            "sensors" => self
+                .at(&["sensors", "kind"])
+                .unwrap_or_else(|| "ideal".to_string()),
+            "estimator" => self.at(&["sensors", "estimator"]).unwrap_or_else(|| {
+                if self.at(&["sensors", "kind"]).as_deref() == Some("simulated") {
+                    "complementary".to_string()
+                } else {
+                    "ideal".to_string()
+                }
+            }),
+            "alpha" | "gyro_noise" | "accel_noise" => {
+                self.at(&["sensors", key]).unwrap_or_default()
+            }
+            k => {
+                for axis in AXES {
+                    for which in ["kp", "ki", "kd"] {
+                        if k == format!("{axis}_{which}") {
+                            return gain_in(setup, self.base.as_ref(), axis, which)
+                                .map(|x| format!("{x}"))
+                                .unwrap_or_default();
+                        }
+                    }
+                }
+                String::new()
+            }
+        }
     }
 }
+
+#[cfg(test)]
+mod tests;

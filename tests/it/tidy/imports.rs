@@ -1,9 +1,9 @@
-//! No import circles inside the core: a module graph built from the source
+//! No import circles inside the core or the lab: a module graph built from the source
 //! text over `crate::`, `super::`, `self::` and child-module paths.
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use super::core_sources;
+use super::{core_sources, crate_sources};
 
 /// `text` with comments, string literals and char literals blanked out
 /// (newlines kept), so that braces and paths inside them do not count.
@@ -250,11 +250,12 @@ fn module_edges(sources: &[(String, String)]) -> BTreeSet<(Vec<String>, Vec<Stri
             child.push(word.clone());
             let starts_path = chars[end..].starts_with(&[':', ':']) || {
                 // `use child;`, with no `::` after the name.
-                let before: String = chars[..i].iter().collect();
-                before
-                    .trim_end()
-                    .strip_suffix("use")
-                    .is_some_and(|b| !b.ends_with(|ch: char| ch.is_alphanumeric() || ch == '_'))
+                // (Looks back from `i` only: no copy of the text before it.)
+                let mut j = i;
+                while j > 0 && chars[j - 1].is_whitespace() {
+                    j -= 1;
+                }
+                j >= 3 && chars[j - 3..j] == ['u', 's', 'e'] && (j == 3 || !is_ident(chars[j - 4]))
             };
             let is_root = matches!(word.as_str(), "crate" | "super" | "self");
             if !(starts_path && (is_root || modules.contains(&child))) {
@@ -402,6 +403,32 @@ fn core_modules_import_each_other_without_circles() {
     assert!(
         found.is_empty(),
         "import circles in quadlab-core: {}",
+        found
+            .iter()
+            .map(|c| c.join(" → "))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+}
+
+#[test]
+fn lab_modules_import_each_other_without_circles() {
+    let sources = crate_sources("lab");
+    assert!(
+        sources
+            .iter()
+            .any(|(n, _)| n.starts_with("lessons/registry/")),
+        "the walk missed lab's subfolders"
+    );
+    let edges = module_edges(&sources);
+    // The graph is real: the run drives the scenario, the session the run.
+    for (from, to) in [("run", "scenario"), ("session", "run")] {
+        assert!(edges.contains(&edge(from, to)), "no edge {from} → {to}");
+    }
+    let found = circles(&edges);
+    assert!(
+        found.is_empty(),
+        "import circles in quadlab-lab: {}",
         found
             .iter()
             .map(|c| c.join(" → "))

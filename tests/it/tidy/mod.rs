@@ -7,7 +7,8 @@
 //! - [`equations`]: every equation (1)–(24) of the paper and its Table 1 is
 //!   cited as `eq. (N)` (or `Table 1`) in the doc comment of a public core
 //!   function;
-//! - [`imports`]: there are no import circles between the core's modules;
+//! - [`imports`]: there are no import circles between the modules of the
+//!   core or of the lab;
 //! - [`docs`]: ARCHITECTURE.md is short and every path it names exists.
 
 mod boundaries;
@@ -21,7 +22,28 @@ use std::path::Path;
 /// Every `.rs` file under core/src, as (path relative to core/src with `/`,
 /// text), sorted by path.
 fn core_sources() -> Vec<(String, String)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+    let sources = crate_sources("core");
+    assert!(
+        sources
+            .iter()
+            .any(|(n, _)| n.starts_with("flight/controller/")),
+        "the walk missed the subfolders"
+    );
+    assert!(
+        sources.len() >= 30,
+        "only {} files in core/src",
+        sources.len()
+    );
+    sources
+}
+
+/// Every `.rs` file under `<dir>/src` of the workspace, as (path relative to
+/// that `src` with `/`, text), sorted by path.
+fn crate_sources(dir: &str) -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(dir)
+        .join("src");
     assert!(root.is_dir(), "cannot read {}", root.display());
     let mut sources = Vec::new();
     let mut dirs = vec![root.clone()];
@@ -46,16 +68,5 @@ fn core_sources() -> Vec<(String, String)> {
         }
     }
     sources.sort();
-    assert!(
-        sources
-            .iter()
-            .any(|(n, _)| n.starts_with("flight/controller/")),
-        "the walk missed the subfolders"
-    );
-    assert!(
-        sources.len() >= 30,
-        "only {} files in core/src",
-        sources.len()
-    );
     sources
 }

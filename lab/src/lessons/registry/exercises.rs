@@ -23,7 +23,7 @@ use super::estimation::{identify, rig_params, rig_record};
 use super::helpers::{default_params, layout_params, rad_vec_to_deg, row_major};
 use super::lagrange::min_eigenvalue_of_symmetric_part;
 use super::thrust::points_csv;
-use super::{ExerciseFn, Quantity};
+use super::types::{ExerciseFn, Quantity};
 use crate::lessons::error::ComputeError;
 
 const fn q(name: &'static str, unit: &'static str) -> Quantity {

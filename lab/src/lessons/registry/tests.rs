@@ -1,7 +1,7 @@
 //! Unit tests of the registries.
 
 use super::*;
-use crate::lessons::view::{ParamValue, ViewItem};
+use crate::lessons::view::{ParamValue, ViewItem, WidgetView};
 
 #[test]
 fn every_exercise_function_is_a_listed_core_function() {

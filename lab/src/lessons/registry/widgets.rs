@@ -8,7 +8,7 @@ use super::estimation::{complementary_filter, square_wave_id};
 use super::frames::{euler_rates, rotation_matrix};
 use super::lagrange::{energy_trajectory, lagrange_drift, mass_coriolis};
 use super::thrust::{hover_speed, linear_drag, mixer, rotor_thrust, rotor_torques, throttle_fit};
-use super::{ParamKind, Widget, WidgetParam};
+use super::types::{ParamKind, Widget, WidgetParam};
 use crate::lessons::view::ParamValue;
 
 const fn num(

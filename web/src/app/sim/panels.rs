@@ -224,8 +224,9 @@ fn show_error(view: &FieldView, error: Option<&str>) {
 
 /// Show the set-up's values in every control and clear the errors.
 pub fn refresh(views: &[FieldView], setup: &Setup) {
+    let values = setup.values();
     for view in views {
-        let value = setup.get(view.field.key);
+        let value = values.get(view.field.key);
         match &view.control {
             Control::Input(i) => i.set_value(&value),
             Control::Select(s) => {
