@@ -2,6 +2,10 @@
 //! from the frame rate, through an accumulator with a cap on the catch-up
 //! steps per frame. Pure and tested natively; the browser loop in
 //! `app::sim` asks it how many physics steps each animation frame runs.
+//! Beside it, [`SlowMeter`]: whether the run fell behind real time in the
+//! recent past (the clock's "slowed" notice).
+
+use std::collections::VecDeque;
 
 /// The speeds the speed selector offers (simulated seconds per wall second).
 pub const SPEEDS: [f64; 7] = [0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0];
@@ -135,6 +139,127 @@ impl LiveClock {
     }
 }
 
+/// How far back [`SlowMeter`] looks [s] (default 2.0).
+pub const SLOW_WINDOW_S: f64 = 2.0;
+
+/// Simulated time dropped within [`SLOW_WINDOW_S`] above which the run
+/// counts as slowed [s] (default 0.01: a frame or two of jitter is not).
+pub const SLOW_THRESHOLD_S: f64 = 0.01;
+
+/// Frames [`SlowMeter`] keeps at most (default 2048), whatever their rate.
+const SLOW_MAX_FRAMES: usize = 2048;
+
+/// One frame as [`SlowMeter`] remembers it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SlowFrame {
+    /// Wall time the frame accounts for [s].
+    wall_s: f64,
+    /// Simulated time the frame should have run [s] (0 when not counted).
+    wanted_s: f64,
+    /// Simulated time it did not run [s].
+    dropped_s: f64,
+}
+
+/// Whether the live run fell behind real time within the last
+/// [`SLOW_WINDOW_S`] of wall time, and how fast it went meanwhile.
+///
+/// Fed once per animation frame with the frame's wall time and what the
+/// page dropped: time the step budget or the clock's step cap did not run,
+/// and the part of a late frame beyond [`MAX_FRAME_GAP_S`], which the clock
+/// never runs. A frame that does not count (paused, or the first frame
+/// after a hidden tab or another page) only ages the window, so pausing
+/// never shows the notice and one hitch shows it for at most the window.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SlowMeter {
+    frames: VecDeque<SlowFrame>,
+}
+
+impl SlowMeter {
+    /// Account for one frame of `frame_dt_s` wall time [s] at `speed`
+    /// (simulated seconds per wall second), of which `dropped_s` simulated
+    /// seconds were not run by the page (budget and step cap). `counts` is
+    /// false for a paused run or a frame after the page was not shown.
+    pub fn frame(&mut self, frame_dt_s: f64, speed: f64, dropped_s: f64, counts: bool) {
+        let wall_s = if frame_dt_s.is_finite() {
+            frame_dt_s.max(0.0)
+        } else {
+            0.0
+        };
+        let speed = if speed.is_finite() { speed.max(0.0) } else { 0.0 };
+        let dropped_s = if dropped_s.is_finite() {
+            dropped_s.max(0.0)
+        } else {
+            0.0
+        };
+        let frame = if counts {
+            let late_s = (wall_s - MAX_FRAME_GAP_S).max(0.0) * speed;
+            SlowFrame {
+                wall_s,
+                wanted_s: wall_s * speed,
+                dropped_s: dropped_s + late_s,
+            }
+        } else {
+            SlowFrame {
+                wall_s,
+                wanted_s: 0.0,
+                dropped_s: 0.0,
+            }
+        };
+        self.frames.push_back(frame);
+        // Keep the newest frames that cover the window (the oldest kept one
+        // may start before it).
+        let mut covered_s = 0.0;
+        let mut keep = 0;
+        for f in self.frames.iter().rev() {
+            keep += 1;
+            covered_s += f.wall_s;
+            if covered_s >= SLOW_WINDOW_S {
+                break;
+            }
+        }
+        let keep = keep.min(SLOW_MAX_FRAMES);
+        while self.frames.len() > keep {
+            self.frames.pop_front();
+        }
+    }
+
+    /// Forget the past (a new run).
+    pub fn clear(&mut self) {
+        self.frames.clear();
+    }
+
+    /// Simulated time dropped within the window [s].
+    pub fn dropped_s(&self) -> f64 {
+        self.frames.iter().map(|f| f.dropped_s).sum()
+    }
+
+    /// `Some(rate)` while the run is slowed: more than
+    /// [`SLOW_THRESHOLD_S`] dropped within the window; `rate` is the
+    /// simulated seconds run per wall second over the counted frames of the
+    /// window (×1 is real time). `None` when it keeps up.
+    pub fn slowed(&self) -> Option<f64> {
+        let dropped_s = self.dropped_s();
+        if dropped_s <= SLOW_THRESHOLD_S {
+            return None;
+        }
+        let (wall_s, wanted_s) = self
+            .frames
+            .iter()
+            .filter(|f| f.wanted_s > 0.0)
+            .fold((0.0, 0.0), |(w, s), f| (w + f.wall_s, s + f.wanted_s));
+        if wall_s <= 0.0 {
+            return None;
+        }
+        Some(((wanted_s - dropped_s).max(0.0) / wall_s).max(0.0))
+    }
+}
+
+/// The clock's notice while `rate` (from [`SlowMeter::slowed`]) is below
+/// the chosen speed: how fast the run goes against real time.
+pub fn slowed_notice(rate: f64) -> String {
+    format!(" (slowed: this computer cannot keep up at this speed; the run goes at ×{rate:.2} of real time)")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -203,5 +328,64 @@ mod tests {
         let mut clock = LiveClock::default();
         assert_eq!(clock.advance(0.016, 0.0).steps, 0);
         assert_eq!(clock.advance(0.016, f64::NAN).steps, 0);
+    }
+
+    /// Frames of 1/60 s at ×1 and dt = 1 ms, as the Simulator runs them:
+    /// the clock's steps and the meter, for `seconds` of wall time.
+    fn run_frames(clock: &mut LiveClock, meter: &mut SlowMeter, seconds: f64) {
+        let frame_dt_s = 1.0 / 60.0;
+        for _ in 0..(seconds * 60.0).round() as u32 {
+            let f = clock.advance(frame_dt_s, 0.001);
+            meter.frame(frame_dt_s, clock.speed(), f.dropped_s, !clock.paused());
+        }
+    }
+
+    #[test]
+    fn issue_19_a_late_frame_shows_slowed_then_it_clears() {
+        let mut clock = LiveClock::default();
+        let mut meter = SlowMeter::default();
+        run_frames(&mut clock, &mut meter, 1.0);
+        assert_eq!(meter.slowed(), None, "normal frames are not slowed");
+        // One frame 0.5 s late: the clock runs 0.1 s of it, 0.4 s is lost.
+        let f = clock.advance(0.5, 0.001);
+        meter.frame(0.5, clock.speed(), f.dropped_s, true);
+        let rate = meter.slowed().expect("the hitch shows the notice");
+        // The window holds 1.5 s of wall time, 0.4 s of it not run: ×0.73.
+        assert!((rate - 1.1 / 1.5).abs() < 1e-9, "rate {rate}");
+        assert!(slowed_notice(rate).contains("×0.73 of real time"), "{}", slowed_notice(rate));
+        run_frames(&mut clock, &mut meter, 1.0);
+        assert!(meter.slowed().is_some(), "still within the window");
+        run_frames(&mut clock, &mut meter, 2.0);
+        assert_eq!(meter.slowed(), None, "clears once the run keeps up");
+    }
+
+    #[test]
+    fn issue_19_pausing_never_shows_slowed() {
+        let mut clock = LiveClock::default();
+        let mut meter = SlowMeter::default();
+        run_frames(&mut clock, &mut meter, 0.5);
+        clock.set_paused(true);
+        // Paused frames, one of them long (a breakpoint, a hidden tab).
+        run_frames(&mut clock, &mut meter, 1.0);
+        let f = clock.advance(3.0, 0.001);
+        meter.frame(3.0, clock.speed(), f.dropped_s, !clock.paused());
+        assert_eq!(meter.slowed(), None);
+        clock.set_paused(false);
+        // The first frame after the pause does not count either.
+        meter.frame(5.0, clock.speed(), 0.0, false);
+        run_frames(&mut clock, &mut meter, 3.0);
+        assert_eq!(meter.slowed(), None);
+    }
+
+    #[test]
+    fn a_page_that_keeps_dropping_stays_slowed_with_its_rate() {
+        let mut clock = LiveClock::with_max_steps_per_frame(8);
+        let mut meter = SlowMeter::default();
+        // ×1, 60 Hz, dt = 1 ms, at most 8 steps a frame: about half real time.
+        run_frames(&mut clock, &mut meter, 5.0);
+        let rate = meter.slowed().expect("slowed");
+        assert!((rate - 0.48).abs() < 0.01, "rate {rate}");
+        meter.clear();
+        assert_eq!(meter.slowed(), None);
     }
 }

@@ -1,11 +1,14 @@
 //! The browser app: a thin shell that wires the DOM of `index.html` to the
-//! router, the status line, the Simulator page and the 3D view. Nothing here may panic on input:
+//! router, the status line, the Simulator and the Device page (each driving
+//! its plots and 3D view from its one frame loop, `frame_loop`). Nothing here may panic on input:
 //! missing elements and failed APIs degrade to a message.
 
 mod bench;
 mod device;
 mod dom;
+mod frame_loop;
 mod lessons_loader;
+mod plots;
 mod router;
 mod scene_widget;
 mod sim;
@@ -35,7 +38,6 @@ pub fn start() {
     lessons_loader::install(&document);
     sim::start(&document);
     device::start(&document);
-    view3d::start(&document);
 }
 
 /// Report a panic in the console and in the status line instead of dying

@@ -1,23 +1,25 @@
-//! The Simulator's 3D view: GPU start-up with a clear message when it cannot
-//! start, a continuous render loop, canvas sizing (CSS size × device-pixel
-//! ratio), and camera input from mouse, touch and keyboard.
+//! The wgpu 3D view as a component a page's frame loop drives: GPU
+//! start-up with a clear message when it cannot start, canvas sizing (CSS
+//! size × device-pixel ratio), camera input from mouse, touch and keyboard,
+//! and lost-device recovery.
 //!
-//! The view draws the scene the simulator page last handed to [`show`]
-//! (the live session's state and motor layout); until then, a hover. The
-//! simulation runs in its own frame loop (`sim`), so it also runs when no
-//! graphics backend starts.
+//! A page makes one [`View3d`] per canvas and calls [`View3d::frame`] from
+//! its one frame loop (`frame_loop`) with the scene of that frame; the view
+//! hands it to `Renderer::update` (where nalgebra becomes glam) and
+//! presents. Until the GPU is up, frames are skipped; the page's own work
+//! (physics, plots, text) runs regardless, so it also runs when no graphics
+//! backend starts.
 
-use super::{dom, router};
+use super::dom;
 use crate::persist;
 use crate::render::{
     self, CameraStep, FrameOutcome, GpuContext, OrbitCamera, Renderer, SceneInput,
 };
-use crate::route::Route;
 use nalgebra::Vector3;
 use quadlab_core::State;
 use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehicleSpec};
-use std::cell::RefCell;
-use std::rc::Rc;
+use std::cell::{Cell, RefCell};
+use std::rc::{Rc, Weak};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 use web_sys::{Document, Element, HtmlCanvasElement, KeyboardEvent, PointerEvent, WheelEvent};
@@ -25,34 +27,328 @@ use web_sys::{Document, Element, HtmlCanvasElement, KeyboardEvent, PointerEvent,
 /// How often a lost GPU device is recreated before the view gives up.
 const MAX_DEVICE_RESTARTS: u32 = 3;
 
-/// Start the 3D view on `#view3d-canvas`, if the page has one.
-pub fn start(document: &Document) {
-    let Some(canvas) = dom::by_id::<HtmlCanvasElement>(document, "view3d-canvas") else {
-        return;
-    };
-    let Some(figure) = document.get_element_by_id("view3d") else {
-        return;
-    };
-    let camera = Rc::new(RefCell::new(stored_camera().unwrap_or_else(default_camera)));
-    install_input(&canvas, &camera);
-    if let Some(follow) = dom::by_id::<web_sys::HtmlInputElement>(document, "view3d-follow") {
-        if let Some(stored) = stored_follow() {
-            follow.set_checked(stored);
-        }
-        FOLLOW.with(|f| f.set(follow.checked()));
-        let f2 = follow.clone();
-        dom::listen(&follow, "change", move |_: web_sys::Event| {
-            set_follow(f2.checked());
-        });
-    }
-    let document = document.clone();
-    wasm_bindgen_futures::spawn_local(async move {
-        run(document, canvas, figure, camera, 0).await;
-    });
-}
-
 /// Height of the shown hover [m].
 const HOVER_HEIGHT_M: f64 = 1.0;
+
+/// The Simulator's view: the figure id [`view3d_read_back`] and
+/// [`shared_gpu`] mean by default.
+pub const SIM_VIEW: &str = "view3d";
+
+/// Where a view lives in the document and what it keeps.
+#[derive(Clone, Copy, Debug)]
+pub struct ViewConfig {
+    /// The `<figure>` (gets the classes `running` / `failed`).
+    pub figure_id: &'static str,
+    /// The `<canvas>` inside it.
+    pub canvas_id: &'static str,
+    /// The start-up and failure message.
+    pub message_id: &'static str,
+    /// The "Camera follows the vehicle" checkbox, if the view has one.
+    pub follow_id: Option<&'static str>,
+    /// Keep the camera and the follow mode over a reload.
+    pub persist: bool,
+    /// The page's main view: it reports the backend in the status line and
+    /// marks the first frame (`data-first-frame`, `quadlab-first-frame`).
+    pub primary: bool,
+}
+
+impl ViewConfig {
+    /// The Simulator page's view (`#view3d` in `index.html`).
+    pub const SIM: ViewConfig = ViewConfig {
+        figure_id: SIM_VIEW,
+        canvas_id: "view3d-canvas",
+        message_id: "view3d-message",
+        follow_id: Some("view3d-follow"),
+        persist: true,
+        primary: true,
+    };
+}
+
+/// The GPU side of a running view.
+struct Gpu {
+    gpu: GpuContext,
+    renderer: Renderer,
+    frames: u64,
+}
+
+enum Phase {
+    /// Not started yet (see [`View3d::frame`]).
+    Idle,
+    /// Waiting for the adapter and device.
+    Starting,
+    Running(Rc<RefCell<Gpu>>),
+    /// Gave up; the message says why.
+    Failed,
+}
+
+struct Inner {
+    doc: Document,
+    config: ViewConfig,
+    figure: Element,
+    canvas: RefCell<HtmlCanvasElement>,
+    camera: Rc<RefCell<OrbitCamera>>,
+    follow: Cell<bool>,
+    phase: RefCell<Phase>,
+    restarts: Cell<u32>,
+    /// The trail is to be forgotten at the next frame.
+    trail_clear: Cell<bool>,
+    last_time_ms: Cell<Option<f64>>,
+    /// The camera as last saved to storage.
+    saved_camera: Cell<Option<OrbitCamera>>,
+}
+
+/// One 3D view on one canvas, driven by its page's frame loop.
+#[derive(Clone)]
+pub struct View3d {
+    inner: Rc<Inner>,
+}
+
+thread_local! {
+    /// The views of the page by figure id, for the test hook
+    /// [`view3d_read_back`] and for [`shared_gpu`].
+    static VIEWS: RefCell<Vec<(&'static str, Weak<Inner>)>> = const { RefCell::new(Vec::new()) };
+}
+
+impl View3d {
+    /// The view on `config`'s canvas, if the document has it. The GPU
+    /// starts at the first [`View3d::frame`], or at once with
+    /// [`View3d::start`].
+    pub fn new(document: &Document, config: ViewConfig) -> Option<View3d> {
+        let canvas = dom::by_id::<HtmlCanvasElement>(document, config.canvas_id)?;
+        let figure = document.get_element_by_id(config.figure_id)?;
+        let stored = if config.persist { stored_camera() } else { None };
+        let camera = Rc::new(RefCell::new(stored.unwrap_or_else(default_camera)));
+        let inner = Rc::new(Inner {
+            doc: document.clone(),
+            config,
+            figure,
+            canvas: RefCell::new(canvas.clone()),
+            camera,
+            follow: Cell::new(true),
+            phase: RefCell::new(Phase::Idle),
+            restarts: Cell::new(0),
+            trail_clear: Cell::new(false),
+            last_time_ms: Cell::new(None),
+            saved_camera: Cell::new(None),
+        });
+        let view = View3d { inner };
+        view.install_input(&canvas);
+        if let Some(follow) = config
+            .follow_id
+            .and_then(|id| dom::by_id::<web_sys::HtmlInputElement>(document, id))
+        {
+            if config.persist
+                && let Some(stored) = stored_follow()
+            {
+                follow.set_checked(stored);
+            }
+            view.inner.follow.set(follow.checked());
+            let (f2, weak) = (follow.clone(), Rc::downgrade(&view.inner));
+            dom::listen(&follow, "change", move |_: web_sys::Event| {
+                if let Some(inner) = weak.upgrade() {
+                    View3d { inner }.set_follow(f2.checked());
+                }
+            });
+        }
+        VIEWS.with(|v| {
+            v.borrow_mut()
+                .push((config.figure_id, Rc::downgrade(&view.inner)))
+        });
+        Some(view)
+    }
+
+    /// Start the GPU now rather than at the first frame.
+    pub fn start(&self) {
+        if matches!(*self.inner.phase.borrow(), Phase::Idle) {
+            self.spawn_start();
+        }
+    }
+
+    fn spawn_start(&self) {
+        *self.inner.phase.borrow_mut() = Phase::Starting;
+        let inner = self.inner.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            View3d { inner }.init().await;
+        });
+    }
+
+    /// Forget the vehicle's trail at the next frame (a new run starts).
+    pub fn clear_trail(&self) {
+        self.inner.trail_clear.set(true);
+    }
+
+    /// The page is not shown: the next frame does not count the time away
+    /// in the rotor animation.
+    pub fn away(&self) {
+        self.inner.last_time_ms.set(None);
+    }
+
+    /// Follow the vehicle or not, from now on (and after a reload, if the
+    /// view persists).
+    fn set_follow(&self, follow: bool) {
+        self.inner.follow.set(follow);
+        if self.inner.config.persist
+            && let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage())
+        {
+            let _ = storage.set_item(persist::FOLLOW_KEY, persist::follow_to_string(follow));
+        }
+    }
+
+    /// Draw `scene` for the animation frame at `time_ms` [ms] (each frame
+    /// adds the vehicle's position to the fading trail). Starts the GPU at
+    /// the first call; skips the frame while it starts, while a read-back
+    /// holds the view, or after it failed; restarts it after a lost device.
+    pub fn frame(&self, scene: &SceneInput, time_ms: f64) {
+        let running = match &*self.inner.phase.borrow() {
+            Phase::Running(gpu) => Some(gpu.clone()),
+            Phase::Idle => None,
+            Phase::Starting | Phase::Failed => return,
+        };
+        let Some(gpu) = running else {
+            self.spawn_start();
+            return;
+        };
+        // A read-back (`view3d_read_back`) may hold the view across an
+        // await: skip the frame rather than fight over it.
+        let Ok(mut current) = gpu.try_borrow_mut() else {
+            return;
+        };
+        if let Some(why) = current.gpu.device_lost() {
+            drop(current);
+            self.lost(&why);
+            return;
+        }
+        self.draw(&mut current, scene, time_ms);
+    }
+
+    fn lost(&self, why: &str) {
+        let inner = &self.inner;
+        let _ = inner.figure.class_list().remove_1("running");
+        let restarts = inner.restarts.get();
+        if restarts >= MAX_DEVICE_RESTARTS {
+            *inner.phase.borrow_mut() = Phase::Failed;
+            self.show_failure(
+                "The graphics device was lost several times, so the 3D view has stopped. Reload the page to try again.",
+            );
+            return;
+        }
+        inner.restarts.set(restarts + 1);
+        dom::warn(&format!("QuadLab: {why}; recreating the 3D view"));
+        dom::set_text(
+            &inner.doc,
+            inner.config.message_id,
+            "The graphics device was lost; restarting the 3D view…",
+        );
+        // A lost context cannot be reused, and a canvas that had a WebGPU
+        // context cannot give a WebGL2 one: restart on a fresh canvas
+        // element in the same place.
+        let old = inner.canvas.borrow().clone();
+        let canvas = fresh_canvas(&old).unwrap_or(old);
+        self.install_input(&canvas);
+        *inner.canvas.borrow_mut() = canvas;
+        self.spawn_start();
+    }
+
+    async fn init(self) {
+        let inner = &self.inner;
+        let canvas = inner.canvas.borrow().clone();
+        let backends = wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL;
+        let mut gpu = match render::init_for_canvas(canvas.clone(), backends).await {
+            Ok(gpu) => gpu,
+            Err(err) => {
+                *inner.phase.borrow_mut() = Phase::Failed;
+                self.show_failure(&explain(&err.to_string()));
+                return;
+            }
+        };
+        let (width, height) = canvas_size(&canvas, gpu.max_texture_dimension());
+        gpu.resize(width, height);
+        let renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), width, height);
+        if inner.config.primary {
+            dom::set_text(
+                &inner.doc,
+                "status-backend",
+                &format!(
+                    "Graphics: {}{}",
+                    gpu.backend_name(),
+                    match gpu.presentation() {
+                        render::Presentation::ReadBack =>
+                            " (software renderer: frames by read-back)",
+                        _ => "",
+                    }
+                ),
+            );
+        }
+        let _ = inner.figure.class_list().remove_1("failed");
+        let _ = inner.figure.class_list().add_1("running");
+        inner.last_time_ms.set(None);
+        *inner.phase.borrow_mut() = Phase::Running(Rc::new(RefCell::new(Gpu {
+            gpu,
+            renderer,
+            frames: 0,
+        })));
+    }
+
+    fn draw(&self, view: &mut Gpu, scene: &SceneInput, time_ms: f64) {
+        let inner = &self.inner;
+        let dt_secs = inner
+            .last_time_ms
+            .get()
+            .map(|last| ((time_ms - last) / 1000.0).clamp(0.0, 0.1))
+            .unwrap_or(0.0);
+        inner.last_time_ms.set(Some(time_ms));
+        let canvas = inner.canvas.borrow().clone();
+        let (width, height) = canvas_size(&canvas, view.gpu.max_texture_dimension());
+        if (width, height) != view.gpu.size() {
+            view.gpu.resize(width, height);
+            view.renderer.resize(&view.gpu.device, width, height);
+        }
+        if inner.trail_clear.replace(false) {
+            view.renderer.clear_trail();
+        }
+        // The renderer skips points nearer than its spacing, so a paused
+        // vehicle adds nothing.
+        view.renderer.push_trail(&scene.state.position);
+        let cam = *inner.camera.borrow();
+        if inner.config.persist && inner.saved_camera.get() != Some(cam) {
+            store_camera(&cam);
+            inner.saved_camera.set(Some(cam));
+        }
+        let shown = shown_camera(
+            &cam,
+            render::world_point(&scene.state.position),
+            inner.follow.get(),
+        );
+        view.renderer
+            .update(&view.gpu.queue, scene, &shown, dt_secs as f32);
+        match view.gpu.present(&view.renderer) {
+            FrameOutcome::Presented => {}
+            // Outdated or timed-out surface: try again next frame. Queued: a
+            // read-back frame is on its way, nothing new on the canvas yet.
+            FrameOutcome::Skipped | FrameOutcome::Queued => return,
+        }
+        view.frames += 1;
+        if view.frames == 1 && inner.config.primary {
+            if let Some(perf) = dom::window().and_then(|w| w.performance()) {
+                let _ = perf.mark("quadlab-first-frame");
+            }
+            if let Some(body) = inner.doc.body() {
+                let _ = body.set_attribute("data-first-frame", &format!("{time_ms:.0}"));
+            }
+        }
+    }
+
+    fn show_failure(&self, message: &str) {
+        let inner = &self.inner;
+        dom::warn(&format!("QuadLab: {message}"));
+        dom::set_text(&inner.doc, inner.config.message_id, message);
+        if inner.config.primary {
+            dom::set_text(&inner.doc, "status-backend", "Graphics: unavailable");
+        }
+        let _ = inner.figure.class_list().remove_1("running");
+        let _ = inner.figure.class_list().add_1("failed");
+    }
+}
 
 /// The camera looks at the hovering vehicle.
 fn default_camera() -> OrbitCamera {
@@ -68,76 +364,56 @@ fn stored_camera() -> Option<OrbitCamera> {
     persist::camera_from_str(&text)
 }
 
-/// Save the camera so that a reload shows the same view (storage may be
-/// unavailable or full: the view works without it).
 /// The follow mode kept in `localStorage`, if valid.
 fn stored_follow() -> Option<bool> {
     let storage = dom::window()?.local_storage().ok()??;
     persist::follow_from_str(&storage.get_item(persist::FOLLOW_KEY).ok()??)
 }
 
-/// Follow the vehicle or not, from now on and after a reload.
-fn set_follow(follow: bool) {
-    FOLLOW.with(|f| f.set(follow));
-    if let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage()) {
-        let _ = storage.set_item(persist::FOLLOW_KEY, persist::follow_to_string(follow));
-    }
-}
-
+/// Save the camera so that a reload shows the same view (storage may be
+/// unavailable or full: the view works without it).
 fn store_camera(camera: &OrbitCamera) {
     if let Some(Ok(Some(storage))) = dom::window().map(|w| w.local_storage()) {
         let _ = storage.set_item(persist::CAMERA_KEY, &persist::camera_to_string(camera));
     }
 }
 
-/// The state the view shows until the simulator drives it: the default
+/// What a view shows when its page has nothing to show yet: the default
 /// vehicle hovering 1 m above the ground, its rotors at the hover speed.
-fn shown_state() -> State {
+pub fn hover_scene() -> SceneInput {
     let speed = VehicleParams::new(VehicleSpec::with_default_values(LayoutPreset::X))
         .map(|p| p.hover_rotor_speed_rad_s())
         .unwrap_or(0.0);
-    State::at_rest(Vector3::new(0.0, 0.0, HOVER_HEIGHT_M), speed)
-}
-
-thread_local! {
-    /// The running view, for [`view3d_read_back`].
-    static CURRENT: RefCell<Option<Rc<RefCell<View>>>> = const { RefCell::new(None) };
-    /// The scene the simulator wants drawn next (see [`show`]).
-    static LIVE_SCENE: RefCell<Option<SceneInput>> = const { RefCell::new(None) };
-    /// Whether the camera follows the vehicle (the "Follow" checkbox).
-    static FOLLOW: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
-    /// The trail is to be forgotten at the next frame (see [`clear_trail`]).
-    static TRAIL_CLEAR: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Forget the vehicle's trail at the next frame (a new run starts).
-pub fn clear_trail() {
-    TRAIL_CLEAR.with(|c| c.set(true));
+    SceneInput::new(State::at_rest(Vector3::new(0.0, 0.0, HOVER_HEIGHT_M), speed))
 }
 
 /// The camera actually used for a frame: the user's camera, its target
 /// moved along with the vehicle while following (so the user's pan stays an
 /// offset from the vehicle). The stored camera is the user's, unmoved.
-fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3) -> OrbitCamera {
+fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3, follow: bool) -> OrbitCamera {
     let mut shown = *camera;
-    if FOLLOW.with(std::cell::Cell::get) {
+    if follow {
         let hover = glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32);
         shown.set_target(camera.target() + (vehicle_position_m - hover));
     }
     shown
 }
 
-/// Draw `scene` from the next frame on (the simulator calls this once per
-/// animation frame with the live state; each frame adds the vehicle's
-/// position to the fading trail). A view that starts later or restarts
-/// after a lost device starts from the last scene handed over.
-pub fn show(scene: SceneInput) {
-    LIVE_SCENE.with(|c| *c.borrow_mut() = Some(scene));
+/// The running view of figure `id`, if any.
+fn find(id: &str) -> Option<Rc<Inner>> {
+    VIEWS.with(|v| {
+        v.borrow()
+            .iter()
+            .find(|(fid, _)| *fid == id)
+            .and_then(|(_, w)| w.upgrade())
+    })
 }
 
-/// Render the 3D view's current scene once more, offscreen on the same
+/// Render a 3D view's current scene once more, offscreen on the same
 /// device and renderer, and read it back: `{backend, frames, width, height,
-/// rgba}` (`rgba`: a `Uint8Array`, rows top to bottom, sRGB).
+/// rgba}` (`rgba`: a `Uint8Array`, rows top to bottom, sRGB). `figure_id`
+/// picks the view (default: the Simulator's, `view3d`; the Device page's
+/// is `device-view3d`).
 ///
 /// A diagnostic hook: headless Chromium does not composite WebGPU canvases
 /// into screenshots, so the end-to-end tests check WebGPU frames through it.
@@ -145,11 +421,15 @@ pub fn show(scene: SceneInput) {
 // The borrow is held across the read-back on purpose: the frame loop uses
 // `try_borrow_mut` and skips frames meanwhile, so nothing can conflict.
 #[allow(clippy::await_holding_refcell_ref)]
-pub async fn view3d_read_back() -> Result<js_sys::Object, JsValue> {
-    let view = CURRENT
-        .with(|c| c.borrow().clone())
-        .ok_or_else(|| JsValue::from_str("the 3D view is not running"))?;
-    let view = view
+pub async fn view3d_read_back(figure_id: Option<String>) -> Result<js_sys::Object, JsValue> {
+    let id = figure_id.unwrap_or_else(|| SIM_VIEW.to_owned());
+    let not_running = || JsValue::from_str(&format!("the 3D view '{id}' is not running"));
+    let inner = find(&id).ok_or_else(not_running)?;
+    let gpu = match &*inner.phase.borrow() {
+        Phase::Running(gpu) => gpu.clone(),
+        _ => return Err(not_running()),
+    };
+    let view = gpu
         .try_borrow()
         .map_err(|_| JsValue::from_str("the 3D view is busy"))?;
     let (width, height) = view.renderer.size();
@@ -187,215 +467,23 @@ pub enum SharedGpu {
     Unavailable,
 }
 
-/// The running view's device, for the lesson widgets' offscreen renderer
+/// The Simulator view's device, for the lesson widgets' offscreen renderer
 /// (`scene_widget`), which draws on the same device rather than opening
 /// another. A lost device is not handed out: the view is then restarting.
 pub fn shared_gpu() -> SharedGpu {
-    let lost = match CURRENT.with(|c| c.borrow().clone()) {
-        Some(view) => match view.try_borrow() {
+    let Some(inner) = find(SIM_VIEW) else {
+        return SharedGpu::Unavailable;
+    };
+    match &*inner.phase.borrow() {
+        Phase::Running(gpu) => match gpu.try_borrow() {
             Ok(view) if view.gpu.device_lost().is_none() => {
-                let gpu = &view.gpu;
-                return SharedGpu::Ready(gpu.device.clone(), gpu.queue.clone(), gpu.backend_name());
+                let g = &view.gpu;
+                SharedGpu::Ready(g.device.clone(), g.queue.clone(), g.backend_name())
             }
-            _ => true,
+            _ => SharedGpu::Starting,
         },
-        None => false,
-    };
-    let Some(document) = dom::document() else {
-        return SharedGpu::Unavailable;
-    };
-    let (Some(figure), Some(_)) = (
-        document.get_element_by_id("view3d"),
-        document.get_element_by_id("view3d-canvas"),
-    ) else {
-        return SharedGpu::Unavailable;
-    };
-    let classes = figure.class_list();
-    // A lost device is noticed (and "running" removed) at the next frame.
-    if classes.contains("failed") || (classes.contains("running") && !lost) {
-        SharedGpu::Unavailable
-    } else {
-        SharedGpu::Starting
-    }
-}
-
-/// The animation-frame callback, kept alive while the loop runs.
-type FrameCallback = Closure<dyn FnMut(f64)>;
-
-struct View {
-    gpu: GpuContext,
-    renderer: Renderer,
-    scene: SceneInput,
-    last_time_ms: Option<f64>,
-    frames: u64,
-    /// The camera as last saved to storage.
-    saved_camera: Option<OrbitCamera>,
-}
-
-async fn run(
-    document: Document,
-    canvas: HtmlCanvasElement,
-    figure: Element,
-    camera: Rc<RefCell<OrbitCamera>>,
-    restarts: u32,
-) {
-    let backends = wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL;
-    let mut gpu = match render::init_for_canvas(canvas.clone(), backends).await {
-        Ok(gpu) => gpu,
-        Err(err) => {
-            show_failure(&document, &figure, &explain(&err.to_string()));
-            return;
-        }
-    };
-    let (width, height) = canvas_size(&canvas, gpu.max_texture_dimension());
-    gpu.resize(width, height);
-    let renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), width, height);
-    dom::set_text(
-        &document,
-        "status-backend",
-        &format!(
-            "Graphics: {}{}",
-            gpu.backend_name(),
-            match gpu.presentation() {
-                render::Presentation::ReadBack => " (software renderer: frames by read-back)",
-                _ => "",
-            }
-        ),
-    );
-    let _ = figure.class_list().remove_1("failed");
-    let _ = figure.class_list().add_1("running");
-    let view = Rc::new(RefCell::new(View {
-        gpu,
-        renderer,
-        scene: LIVE_SCENE
-            .with(|c| c.borrow().clone())
-            .unwrap_or_else(|| SceneInput::new(shown_state())),
-        last_time_ms: None,
-        frames: 0,
-        saved_camera: None,
-    }));
-    CURRENT.with(|c| *c.borrow_mut() = Some(view.clone()));
-    animate(document, canvas, figure, camera, view, restarts);
-}
-
-/// The render loop: one frame per animation frame while the simulator is
-/// shown; a lost device restarts the view.
-fn animate(
-    document: Document,
-    canvas: HtmlCanvasElement,
-    figure: Element,
-    camera: Rc<RefCell<OrbitCamera>>,
-    view: Rc<RefCell<View>>,
-    restarts: u32,
-) {
-    let slot: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
-    let slot2 = slot.clone();
-    *slot.borrow_mut() = Some(Closure::new(move |time_ms: f64| {
-        // A read-back (`view3d_read_back`) may hold the view across an
-        // await: skip the frame rather than fight over it.
-        let Ok(mut current) = view.try_borrow_mut() else {
-            if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
-                let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
-            }
-            return;
-        };
-        let lost = current.gpu.device_lost();
-        if let Some(why) = lost {
-            slot2.borrow_mut().take();
-            let _ = figure.class_list().remove_1("running");
-            if restarts < MAX_DEVICE_RESTARTS {
-                dom::warn(&format!("QuadLab: {why}; recreating the 3D view"));
-                dom::set_text(
-                    &document,
-                    "view3d-message",
-                    "The graphics device was lost; restarting the 3D view…",
-                );
-                let (d, c, f, cam) = (
-                    document.clone(),
-                    canvas.clone(),
-                    figure.clone(),
-                    camera.clone(),
-                );
-                // A lost context cannot be reused, and a canvas that had a
-                // WebGPU context cannot give a WebGL2 one: restart on a
-                // fresh canvas element in the same place.
-                let c = fresh_canvas(&c).unwrap_or(c);
-                install_input(&c, &cam);
-                wasm_bindgen_futures::spawn_local(async move {
-                    run(d, c, f, cam, restarts + 1).await;
-                });
-            } else {
-                show_failure(
-                    &document,
-                    &figure,
-                    "The graphics device was lost several times, so the 3D view has stopped. Reload the page to try again.",
-                );
-            }
-            return;
-        }
-        if router::current() == Route::Sim {
-            frame(&document, &canvas, &camera, &mut current, time_ms);
-        } else {
-            current.last_time_ms = None;
-        }
-        if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
-            let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
-        }
-    }));
-    if let (Some(window), Some(cb)) = (dom::window(), slot.borrow().as_ref()) {
-        let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
-    }
-}
-
-fn frame(
-    document: &Document,
-    canvas: &HtmlCanvasElement,
-    camera: &RefCell<OrbitCamera>,
-    view: &mut View,
-    time_ms: f64,
-) {
-    let dt_secs = view
-        .last_time_ms
-        .map(|last| ((time_ms - last) / 1000.0).clamp(0.0, 0.1))
-        .unwrap_or(0.0);
-    view.last_time_ms = Some(time_ms);
-    let (width, height) = canvas_size(canvas, view.gpu.max_texture_dimension());
-    if (width, height) != view.gpu.size() {
-        view.gpu.resize(width, height);
-        view.renderer.resize(&view.gpu.device, width, height);
-    }
-    if let Some(scene) = LIVE_SCENE.with(|c| c.borrow_mut().take()) {
-        view.scene = scene;
-    }
-    if TRAIL_CLEAR.with(|c| c.replace(false)) {
-        view.renderer.clear_trail();
-    }
-    // The renderer skips points nearer than its spacing, so a paused
-    // vehicle adds nothing.
-    view.renderer.push_trail(&view.scene.state.position);
-    let cam = *camera.borrow();
-    if view.saved_camera != Some(cam) {
-        store_camera(&cam);
-        view.saved_camera = Some(cam);
-    }
-    let p = view.scene.state.position;
-    let shown = shown_camera(&cam, glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32));
-    view.renderer
-        .update(&view.gpu.queue, &view.scene, &shown, dt_secs as f32);
-    match view.gpu.present(&view.renderer) {
-        FrameOutcome::Presented => {}
-        // Outdated or timed-out surface: try again next frame. Queued: a
-        // read-back frame is on its way, nothing new on the canvas yet.
-        FrameOutcome::Skipped | FrameOutcome::Queued => return,
-    }
-    view.frames += 1;
-    if view.frames == 1 {
-        if let Some(perf) = dom::window().and_then(|w| w.performance()) {
-            let _ = perf.mark("quadlab-first-frame");
-        }
-        if let Some(body) = document.body() {
-            let _ = body.set_attribute("data-first-frame", &format!("{time_ms:.0}"));
-        }
+        Phase::Idle | Phase::Starting => SharedGpu::Starting,
+        Phase::Failed => SharedGpu::Unavailable,
     }
 }
 
@@ -429,17 +517,11 @@ fn explain(error: &str) -> String {
     )
 }
 
-fn show_failure(document: &Document, figure: &Element, message: &str) {
-    dom::warn(&format!("QuadLab: {message}"));
-    dom::set_text(document, "view3d-message", message);
-    dom::set_text(document, "status-backend", "Graphics: unavailable");
-    let _ = figure.class_list().remove_1("running");
-    let _ = figure.class_list().add_1("failed");
-}
-
 /// Mouse, touch (one finger orbits, two pinch-zoom and pan) and keyboard
 /// camera control on the canvas.
-fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) {
+impl View3d {
+    fn install_input(&self, canvas: &HtmlCanvasElement) {
+    let camera = &self.inner.camera;
     #[derive(Default)]
     struct Pointers {
         /// Active pointers: id → last position [CSS px].
@@ -512,6 +594,7 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
     }
     {
         let cam = camera.clone();
+        let weak = Rc::downgrade(&self.inner);
         dom::listen(canvas, "keydown", move |e: KeyboardEvent| {
             let step = match (e.key().as_str(), e.shift_key()) {
                 ("ArrowLeft", false) => CameraStep::OrbitLeft,
@@ -525,13 +608,14 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
                 ("+", _) | ("=", _) => CameraStep::ZoomIn,
                 ("-", _) | ("_", _) => CameraStep::ZoomOut,
                 ("f", _) | ("F", _) => {
-                    let follow = !FOLLOW.with(std::cell::Cell::get);
-                    set_follow(follow);
-                    if let Some(doc) = dom::document()
-                        && let Some(b) =
-                            dom::by_id::<web_sys::HtmlInputElement>(&doc, "view3d-follow")
-                    {
-                        b.set_checked(follow);
+                    if let Some(inner) = weak.upgrade() {
+                        let follow = !inner.follow.get();
+                        if let Some(b) = inner.config.follow_id.and_then(|id| {
+                            dom::by_id::<web_sys::HtmlInputElement>(&inner.doc, id)
+                        }) {
+                            b.set_checked(follow);
+                        }
+                        View3d { inner }.set_follow(follow);
                     }
                     e.prevent_default();
                     return;
@@ -547,4 +631,5 @@ fn install_input(canvas: &HtmlCanvasElement, camera: &Rc<RefCell<OrbitCamera>>) 
             cam.borrow_mut().step(step);
         });
     }
+}
 }

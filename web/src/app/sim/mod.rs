@@ -1,20 +1,23 @@
-//! The Simulator page (`#/sim`): the live loop that steps a
-//! `quadlab_lab::session::Session` at its fixed dt (through
-//! [`crate::live::LiveClock`]), feeds the 3D view and the live plots, and
+//! The Simulator page (`#/sim`): the page's one frame loop
+//! (`frame_loop`) steps a `quadlab_lab::session::Session` at its fixed dt
+//! (through [`crate::live::LiveClock`]), records into the live plots,
+//! hands the frame's scene to its 3D view and renders; and the page
 //! wires the toolbar, the set-up panels, the permalink in the hash, the
 //! keyboard and the exports. Nothing is computed here: the set-up, the run
 //! and its CSV come from `quadlab-lab`, the physics from `quadlab-core`.
 
 mod diagram;
 mod panels;
-mod plots;
 
-use super::{dom, router, view3d};
-use crate::live::LiveClock;
+use super::frame_loop::{self, Tick};
+use super::plots::{self, PlotHost};
+use super::view3d::{self, View3d, ViewConfig};
+use super::{dom, router};
+use crate::live::{LiveClock, SlowMeter};
 use crate::plotview::TimeWindow;
 use crate::render::{RotorLayout, SceneInput, thrust_arrow_scale_m_per_n};
 use crate::route::Route;
-use crate::simview::{self, KeyAction};
+use crate::simview::{self, KeyAction, PlotKind};
 use quadlab_lab::session::Session;
 use quadlab_lab::setup::Setup;
 use std::cell::RefCell;
@@ -53,8 +56,15 @@ pub(super) struct Page {
     last_text_ms: f64,
     /// The plots need a redraw.
     dirty: bool,
-    /// Simulated time the catch-up cap dropped in the last second [s].
-    dropped_s: f64,
+    /// Whether the run fell behind real time recently (the "slowed" notice).
+    slow: SlowMeter,
+    /// The page was hidden (another tab): the next frame's gap is not
+    /// counted as falling behind.
+    was_hidden: bool,
+    /// The 3D view, if the page has its canvas.
+    view: Option<View3d>,
+    /// The scene the view draws at the next frame.
+    scene: SceneInput,
     /// Frames drawn (for the tests and the benchmark).
     frames: u64,
     /// Wall time of the last frames' work (physics, plots, text) [ms], a
@@ -89,12 +99,15 @@ pub fn start(document: &Document) {
         start_error: None,
         clock: LiveClock::default(),
         window: TimeWindow::default(),
-        plots: plots::build(document, &plots_box),
+        plots: plots::build(document, &plots_box, "sim", &PlotKind::ALL),
         fields: panels::build(document, &panels_box),
         last_frame_ms: None,
         last_text_ms: f64::NEG_INFINITY,
         dirty: true,
-        dropped_s: 0.0,
+        slow: SlowMeter::default(),
+        was_hidden: false,
+        view: View3d::new(document, ViewConfig::SIM),
+        scene: view3d::hover_scene(),
         frames: 0,
         work_ms: Vec::with_capacity(WORK_SAMPLES),
         work_split_ms: [0.0; 4],
@@ -102,6 +115,11 @@ pub fn start(document: &Document) {
     PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
     {
         let mut p = page.borrow_mut();
+        // At once, not at the first frame: the lesson widgets share its
+        // device, also when the page opens on another route.
+        if let Some(view) = &p.view {
+            view.start();
+        }
         p.restart();
         p.refresh_fields();
         p.show_link_messages(&messages);
@@ -111,6 +129,7 @@ pub fn start(document: &Document) {
     install_toolbar(&page);
     install_keys(&page);
     install_hash(&page);
+    install_visibility(&page);
     run_loop(page);
 }
 
@@ -147,7 +166,10 @@ impl Page {
             plot.clear();
         }
         self.record();
-        view3d::clear_trail();
+        self.slow.clear();
+        if let Some(view) = &self.view {
+            view.clear_trail();
+        }
         if let Some(s) = &self.session {
             diagram::draw(&self.doc, s.layout());
             panels::show_tuning(&self.doc, s);
@@ -253,10 +275,10 @@ impl Page {
         ran
     }
 
-    /// Hand the live state to the 3D view: the vehicle, its rotors' thrust
-    /// arrows (scaled so hover thrust is one arm long) and, in closed loop,
-    /// the ghost of the reference attitude.
-    fn show_scene(&self) {
+    /// The 3D view's scene of the live state: the vehicle, its rotors'
+    /// thrust arrows (scaled so hover thrust is one arm long) and, in closed
+    /// loop, the ghost of the reference attitude; drawn at the frame's end.
+    fn show_scene(&mut self) {
         if let Some(s) = &self.session {
             let sample = s.sample();
             let mut scene = SceneInput::new(sample.state);
@@ -275,7 +297,7 @@ impl Page {
             if s.is_closed_loop() && off_rad > GHOST_MIN_OFFSET_RAD {
                 scene.reference_euler_rad = Some(sample.euler_ref_rad);
             }
-            view3d::show(scene);
+            self.scene = scene;
         }
     }
 
@@ -293,9 +315,11 @@ impl Page {
             let wanted = self.clock.advance(frame_dt_s, dt_s);
             let ran = self.step(wanted.steps, STEP_BUDGET_MS);
             let behind = f64::from(wanted.steps - ran) * dt_s + wanted.dropped_s;
-            // A leaky sum: "slowed" shows while the page drops time.
-            self.dropped_s = self.dropped_s * (1.0 - frame_dt_s.clamp(0.0, 1.0)) + behind;
+            let counts = !self.clock.paused() && !self.was_hidden;
+            self.slow
+                .frame(frame_dt_s, self.clock.speed(), behind, counts);
         }
+        self.was_hidden = false;
         let t1 = now();
         self.show_scene();
         let t2 = now();
@@ -361,8 +385,8 @@ impl Page {
             clock.push_str(" (done)");
         } else if self.clock.paused() {
             clock.push_str(" (paused)");
-        } else if self.dropped_s > 0.01 {
-            clock.push_str(" (slowed: this computer cannot keep up at this speed)");
+        } else if let Some(rate) = self.slow.slowed() {
+            clock.push_str(&crate::live::slowed_notice(rate));
         }
         dom::set_text(doc, "sim-clock", &clock);
         let sample = session.sample();
@@ -489,6 +513,30 @@ impl Page {
     }
 }
 
+impl PlotHost for Page {
+    fn plots_mut(&mut self) -> &mut [plots::Plot] {
+        &mut self.plots
+    }
+    fn plots(&self) -> &[plots::Plot] {
+        &self.plots
+    }
+    fn window_mut(&mut self) -> &mut TimeWindow {
+        &mut self.window
+    }
+    fn mark_dirty(&mut self) {
+        self.dirty = true;
+    }
+    fn span_changed(&self) {
+        show_span(self);
+    }
+    fn document(&self) -> &Document {
+        &self.doc
+    }
+    fn notice(&self, text: &str) {
+        notice(&self.doc, text);
+    }
+}
+
 /// Show (`Some`) or hide the notice line (link messages, load errors, …).
 fn notice(doc: &Document, text: &str) {
     if let Some(el) = dom::by_id::<HtmlElement>(doc, "sim-notice") {
@@ -511,15 +559,16 @@ fn banner(doc: &Document, text: Option<&str>) {
     }
 }
 
-/// The frame loop: one [`Page::frame`] per animation frame while the
-/// simulator is shown.
+/// The page's one frame loop: per animation frame while the simulator is
+/// shown, [`Page::frame`] (step, record, plots, text), then the 3D view
+/// draws the frame's scene.
 fn run_loop(page: Rc<RefCell<Page>>) {
-    type FrameCallback = Closure<dyn FnMut(f64)>;
-    let slot: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
-    let slot2 = slot.clone();
-    *slot.borrow_mut() = Some(Closure::new(move |time_ms: f64| {
-        if let Ok(mut p) = page.try_borrow_mut() {
-            if router::current() == Route::Sim {
+    frame_loop::run(Route::Sim, move |tick| {
+        let Ok(mut p) = page.try_borrow_mut() else {
+            return;
+        };
+        match tick {
+            Tick::Frame(time_ms) => {
                 let perf = dom::window().and_then(|w| w.performance());
                 let t0 = perf.as_ref().map(|p| p.now()).unwrap_or(0.0);
                 p.frame(time_ms);
@@ -532,17 +581,30 @@ fn run_loop(page: Rc<RefCell<Page>>) {
                         p.work_ms[n % WORK_SAMPLES] = work;
                     }
                 }
-            } else {
+                if let Some(view) = &p.view {
+                    view.frame(&p.scene, time_ms);
+                }
+            }
+            Tick::Away => {
                 p.last_frame_ms = None;
+                if let Some(view) = &p.view {
+                    view.away();
+                }
             }
         }
-        if let (Some(window), Some(cb)) = (dom::window(), slot2.borrow().as_ref()) {
-            let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
+    });
+}
+
+/// A hidden tab gets no animation frames; the first frame after it comes
+/// back spans the whole absence, which is not the page falling behind.
+fn install_visibility(page: &Rc<RefCell<Page>>) {
+    let doc = page.borrow().doc.clone();
+    let page = page.clone();
+    dom::listen(&doc, "visibilitychange", move |_: web_sys::Event| {
+        if let Ok(mut p) = page.try_borrow_mut() {
+            p.was_hidden = true;
         }
-    }));
-    if let (Some(window), Some(cb)) = (dom::window(), slot.borrow().as_ref()) {
-        let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
-    }
+    });
 }
 
 /// Call `f` on the page when the element `id` is clicked.

@@ -1,9 +1,12 @@
-//! The live plots: one canvas per `simview::PlotKind`, fed from a
+//! The live plots, one component for the Simulator and the Device page:
+//! one canvas per `simview::PlotKind`, fed from a
 //! `quadlab_lab::plot::Ring` and drawn with min/max decimation per pixel
 //! column, axes with units, a hover readout, time-axis zoom (wheel) and PNG
-//! export (`canvas.toBlob`).
+//! export (`canvas.toBlob`). A page builds its plots with its own element
+//! id prefix and kinds ([`build`]) and lends them to the input handlers
+//! through [`PlotHost`].
 
-use super::{Page, dom};
+use super::dom;
 use crate::plotview::{self, Axis, TimeWindow};
 use crate::simview::{PlotKind, fmt_unit};
 use quadlab_lab::plot::Ring;
@@ -51,19 +54,40 @@ pub struct Plot {
     hover_t: Option<f64>,
 }
 
-/// Build every plot into `container`.
-pub fn build(doc: &Document, container: &Element) -> Vec<Plot> {
-    PlotKind::ALL
+/// A page that owns plots, as the plots' input handlers (hover, wheel
+/// zoom, PNG export) need it.
+pub trait PlotHost {
+    /// The page's plots, in the order [`build`] returned them.
+    fn plots_mut(&mut self) -> &mut [Plot];
+    /// The page's plots, read-only.
+    fn plots(&self) -> &[Plot];
+    /// The time window every plot shows.
+    fn window_mut(&mut self) -> &mut TimeWindow;
+    /// The plots need drawing at the next frame.
+    fn mark_dirty(&mut self);
+    /// The window's span changed (e.g. show it).
+    fn span_changed(&self) {}
+    /// The page's document.
+    fn document(&self) -> &Document;
+    /// Tell the user something went wrong (a PNG that could not be saved).
+    fn notice(&self, text: &str);
+}
+
+/// Build a plot of each of `kinds` into `container`; element ids start with
+/// `prefix` (`{prefix}-plot-angles`, `{prefix}-canvas-angles`,
+/// `{prefix}-readout-angles`).
+pub fn build(doc: &Document, container: &Element, prefix: &str, kinds: &[PlotKind]) -> Vec<Plot> {
+    kinds
         .iter()
-        .filter_map(|kind| build_one(doc, container, *kind))
+        .filter_map(|kind| build_one(doc, container, prefix, *kind))
         .collect()
 }
 
-fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot> {
+fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) -> Option<Plot> {
     let figure = dom::el(doc, "figure", "", "")?
         .dyn_into::<HtmlElement>()
         .ok()?;
-    figure.set_id(&format!("sim-plot-{}", kind.id()));
+    figure.set_id(&format!("{prefix}-plot-{}", kind.id()));
     let _ = figure.set_attribute("class", "sim-plot");
     let caption = dom::el(doc, "figcaption", "", "")?;
     let title = dom::el(doc, "strong", "", "")?;
@@ -94,14 +118,14 @@ fn build_one(doc: &Document, container: &Element, kind: PlotKind) -> Option<Plot
     let canvas = dom::el(doc, "canvas", "", "")?
         .dyn_into::<HtmlCanvasElement>()
         .ok()?;
-    canvas.set_id(&format!("sim-canvas-{}", kind.id()));
+    canvas.set_id(&format!("{prefix}-canvas-{}", kind.id()));
     let _ = canvas.set_attribute(
         "aria-label",
         &format!("{} plot; its values are read out below it", kind.title()),
     );
     let _ = canvas.set_attribute("role", "img");
     let readout = dom::el(doc, "output", "", "")?;
-    readout.set_id(&format!("sim-readout-{}", kind.id()));
+    readout.set_id(&format!("{prefix}-readout-{}", kind.id()));
     let _ = figure.append_child(&caption);
     let _ = figure.append_child(&canvas);
     let _ = figure.append_child(&readout);
@@ -153,6 +177,30 @@ impl Plot {
         if let Some(values) = self.kind.values(sample) {
             self.ring.push(sample.t_s, &values);
         }
+    }
+
+    /// Record `values` at `t_s` [s], in [`PlotKind::series`] order and the
+    /// plot's unit (non-finite values become gaps; an earlier time than
+    /// the newest clears the plot first).
+    pub fn push_values(&mut self, t_s: f64, values: &[f64]) {
+        if self.available {
+            self.ring.push(t_s, values);
+        }
+    }
+
+    /// The plot's kind.
+    pub fn kind(&self) -> PlotKind {
+        self.kind
+    }
+
+    /// Samples held.
+    pub fn len(&self) -> usize {
+        self.ring.len()
+    }
+
+    /// Whether the plot holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.ring.is_empty()
     }
 
     /// Show or hide a plot that needs a compared model.
@@ -351,16 +399,19 @@ impl Plot {
     }
 
     /// Save the plot as a PNG file.
-    fn save_png(&self, doc: &Document) {
+    fn save_png<P: PlotHost + 'static>(&self, page: &Rc<RefCell<P>>) {
         let name = format!("quadlab-{}.png", self.kind.id());
-        let doc = doc.clone();
+        let page = page.clone();
         let callback = Closure::once_into_js(move |blob: JsValue| {
+            let Ok(p) = page.try_borrow() else {
+                return;
+            };
             let result = blob
                 .dyn_into::<web_sys::Blob>()
                 .map_err(|_| "the browser produced no image".to_owned())
-                .and_then(|b| dom::download_blob(&doc, &name, &b));
+                .and_then(|b| dom::download_blob(p.document(), &name, &b));
             if let Err(e) = result {
-                super::notice(&doc, &format!("The plot could not be saved: {e}"));
+                p.notice(&format!("The plot could not be saved: {e}"));
             }
         });
         if let Ok(f) = callback.dyn_into::<js_sys::Function>()
@@ -372,10 +423,10 @@ impl Plot {
 }
 
 /// Hover, zoom and PNG export on every plot.
-pub fn install_input(page: &Rc<RefCell<Page>>) {
+pub fn install_input<P: PlotHost + 'static>(page: &Rc<RefCell<P>>) {
     let targets: Vec<(usize, HtmlCanvasElement, HtmlElement)> = page
         .borrow()
-        .plots
+        .plots()
         .iter()
         .enumerate()
         .map(|(i, p)| (i, p.canvas.clone(), p.figure.clone()))
@@ -385,8 +436,10 @@ pub fn install_input(page: &Rc<RefCell<Page>>) {
             let page = page.clone();
             dom::listen(&canvas, "mousemove", move |e: MouseEvent| {
                 if let Ok(mut p) = page.try_borrow_mut() {
-                    p.plots[i].hover_x_css = Some(e.offset_x());
-                    p.dirty = true;
+                    if let Some(plot) = p.plots_mut().get_mut(i) {
+                        plot.hover_x_css = Some(e.offset_x());
+                    }
+                    p.mark_dirty();
                 }
             });
         }
@@ -394,8 +447,10 @@ pub fn install_input(page: &Rc<RefCell<Page>>) {
             let page = page.clone();
             dom::listen(&canvas, "mouseleave", move |_: MouseEvent| {
                 if let Ok(mut p) = page.try_borrow_mut() {
-                    p.plots[i].hover_x_css = None;
-                    p.dirty = true;
+                    if let Some(plot) = p.plots_mut().get_mut(i) {
+                        plot.hover_x_css = None;
+                    }
+                    p.mark_dirty();
                 }
             });
         }
@@ -405,17 +460,19 @@ pub fn install_input(page: &Rc<RefCell<Page>>) {
                 e.prevent_default();
                 if let Ok(mut p) = page.try_borrow_mut() {
                     // One notch (~100 px) zooms the time axis by about 20 %.
-                    p.window.zoom((e.delta_y() * 0.002).exp());
-                    p.dirty = true;
-                    super::show_span(&p);
+                    p.window_mut().zoom((e.delta_y() * 0.002).exp());
+                    p.mark_dirty();
+                    p.span_changed();
                 }
             });
         }
         if let Ok(Some(button)) = figure.query_selector(".sim-png") {
             let page = page.clone();
             dom::listen(&button, "click", move |_: web_sys::Event| {
-                if let Ok(p) = page.try_borrow() {
-                    p.plots[i].save_png(&p.doc);
+                if let Ok(p) = page.try_borrow()
+                    && let Some(plot) = p.plots().get(i)
+                {
+                    plot.save_png(&page);
                 }
             });
         }
