@@ -1,8 +1,9 @@
 //! The Device page's pure parts, natively testable: the status line, the
 //! version advice, why a control is disabled, the reading of the page's
-//! number fields, the persisted settings and the telemetry recorder (CSV in
-//! `quadlab identify`'s input format). The browser glue lives in
-//! `app::device`.
+//! number fields, the persisted settings, the telemetry recorder (CSV in
+//! `quadlab identify`'s input format) and what the live display draws of a
+//! telemetry frame ([`plot_kinds`], [`plot_values`], [`live_scene`]). The
+//! browser glue lives in `app::device`.
 
 use quadlab_core::flight::ground::{LinkState, LinkStats};
 use quadlab_core::flight::protocol::messages::MAX_REFERENCE_RAD;
@@ -10,6 +11,11 @@ use quadlab_core::flight::protocol::{
     ControlMode, FailsafeCode, NackReason, PROTOCOL_VERSION, ParamId, Telemetry, VehicleMode,
 };
 use std::fmt::Write as _;
+
+use crate::render::SceneInput;
+use crate::simview::PlotKind;
+use nalgebra::Vector3;
+use quadlab_core::State;
 
 /// The baud rates offered (115200 is the default; USB CDC ignores it).
 pub const BAUDS: [u32; 6] = [9_600, 19_200, 38_400, 57_600, 115_200, 230_400];
@@ -436,6 +442,77 @@ impl Recorder {
     }
 }
 
+/// The Simulator plots the Device page shows, in page order: attitude and
+/// reference, body rates, motor commands, height.
+pub fn plot_kinds() -> [PlotKind; 4] {
+    [
+        PlotKind::Angles,
+        PlotKind::Rates,
+        PlotKind::Commands,
+        PlotKind::Altitude,
+    ]
+}
+
+/// The vehicle time of a telemetry frame [s].
+pub fn telemetry_time_s(t: &Telemetry) -> f64 {
+    f64::from(t.time_ms) / 1000.0
+}
+
+/// A telemetry frame's values for a Simulator plot of `kind`, in
+/// [`PlotKind::series`] order and the plot's unit; what telemetry does not
+/// carry is NaN (a gap: the true attitude and the pitch and height
+/// references). The measured (filtered) angles are the plot's φ, θ, ψ.
+/// `None` for a plot the Device page does not show.
+pub fn plot_values(kind: PlotKind, t: &Telemetry) -> Option<Vec<f64>> {
+    let deg = |x: f32| f64::from(x).to_degrees();
+    let [roll, pitch, yaw] = t.euler_rad;
+    let [p, q, r] = t.body_rates_rad_s;
+    Some(match kind {
+        // φ, θ, ψ, φ ref, θ ref, φ est.
+        PlotKind::Angles => vec![
+            deg(roll),
+            deg(pitch),
+            deg(yaw),
+            deg(t.reference_roll_rad),
+            f64::NAN,
+            f64::NAN,
+        ],
+        PlotKind::Rates => vec![deg(p), deg(q), deg(r)],
+        PlotKind::Commands => t.motors_pct.iter().map(|m| f64::from(*m)).collect(),
+        // z, z ref.
+        PlotKind::Altitude => vec![f64::from(t.height_m), f64::NAN],
+        PlotKind::RotorSpeeds | PlotKind::Residual => return None,
+    })
+}
+
+/// Where the 3D view draws the vehicle [m]: at the Simulator view's hover
+/// point, which its camera looks at (telemetry has no position; the height
+/// is plotted).
+pub const LIVE_POSITION_M: [f64; 3] = [0.0, 0.0, 1.0];
+
+/// The reference ghost shows once the attitude is this far off it [rad]
+/// (0.5°, as on the Simulator page).
+const GHOST_MIN_OFFSET_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The 3D view's scene of a telemetry frame: the vehicle with the measured
+/// (filtered) attitude at [`LIVE_POSITION_M`], rotors still, and, while a
+/// roll reference is held (single axis, square wave) and the attitude is
+/// off it, the ghost of the reference attitude. A non-finite angle keeps
+/// the renderer's last pose (the renderer rejects it).
+pub fn live_scene(t: &Telemetry) -> SceneInput {
+    let [x, y, z] = LIVE_POSITION_M;
+    let mut state = State::at_rest(Vector3::new(x, y, z), 0.0);
+    let [roll, pitch, yaw] = t.euler_rad.map(f64::from);
+    state.euler = Vector3::new(roll, pitch, yaw);
+    let mut scene = SceneInput::new(state);
+    let reference = [f64::from(t.reference_roll_rad), 0.0, 0.0];
+    let off_rad = (roll - reference[0]).abs().max(pitch.abs());
+    if t.control_mode != ControlMode::Manual && off_rad > GHOST_MIN_OFFSET_RAD {
+        scene.reference_euler_rad = Some(reference);
+    }
+    scene
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -569,5 +646,46 @@ mod tests {
         let hz = m.rate_hz(1.995);
         assert!((99.0..=102.0).contains(&hz), "{hz}");
         assert_eq!(m.rate_hz(10.0), 0.0);
+    }
+
+    #[test]
+    fn live_plots_take_every_series_of_their_kind_from_telemetry() {
+        let mut t = telemetry(1, true, VehicleMode::Manual);
+        t.body_rates_rad_s = [1.0, -0.5, 0.25];
+        for kind in plot_kinds() {
+            let values = plot_values(kind, &t).expect("a shown plot has values");
+            assert_eq!(values.len(), kind.series().len(), "{kind:?}");
+        }
+        let angles = plot_values(PlotKind::Angles, &t).expect("angles");
+        // f32 → f64 → degrees: the f32 rounding of 0.1 rad only.
+        assert!((angles[0] - 0.1f64.to_degrees()).abs() < 1e-5, "{angles:?}");
+        assert!((angles[3] - 0.2f64.to_degrees()).abs() < 1e-5, "{angles:?}");
+        assert!(angles[4].is_nan() && angles[5].is_nan(), "{angles:?}");
+        let rates = plot_values(PlotKind::Rates, &t).expect("rates");
+        assert!((rates[1] + 0.5f64.to_degrees()).abs() < 1e-4, "{rates:?}");
+        assert_eq!(
+            plot_values(PlotKind::Commands, &t),
+            Some(vec![10.0, 20.0, 30.0, 40.0])
+        );
+        let height = plot_values(PlotKind::Altitude, &t).expect("height");
+        assert_eq!(height[0], 0.5);
+        assert_eq!(plot_values(PlotKind::Residual, &t), None);
+        assert_eq!(telemetry_time_s(&t), 1.01);
+    }
+
+    #[test]
+    fn live_scene_shows_the_measured_attitude_and_a_held_reference() {
+        let mut t = telemetry(1, true, VehicleMode::Manual);
+        let scene = live_scene(&t);
+        assert!((scene.state.euler.x - 0.1).abs() < 1e-7);
+        assert_eq!(scene.state.position, Vector3::new(0.0, 0.0, 1.0));
+        // Manual mode holds no reference: no ghost.
+        assert_eq!(scene.reference_euler_rad, None);
+        t.control_mode = ControlMode::SingleAxis;
+        let ghost = live_scene(&t).reference_euler_rad.expect("ghost");
+        assert!((ghost[0] - 0.2).abs() < 1e-7);
+        // On the reference: no ghost.
+        t.euler_rad = [0.2, 0.0, 0.0];
+        assert_eq!(live_scene(&t).reference_euler_rad, None);
     }
 }

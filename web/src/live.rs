@@ -185,7 +185,11 @@ impl SlowMeter {
         } else {
             0.0
         };
-        let speed = if speed.is_finite() { speed.max(0.0) } else { 0.0 };
+        let speed = if speed.is_finite() {
+            speed.max(0.0)
+        } else {
+            0.0
+        };
         let dropped_s = if dropped_s.is_finite() {
             dropped_s.max(0.0)
         } else {
@@ -257,7 +261,9 @@ impl SlowMeter {
 /// The clock's notice while `rate` (from [`SlowMeter::slowed`]) is below
 /// the chosen speed: how fast the run goes against real time.
 pub fn slowed_notice(rate: f64) -> String {
-    format!(" (slowed: this computer cannot keep up at this speed; the run goes at ×{rate:.2} of real time)")
+    format!(
+        " (slowed: this computer cannot keep up at this speed; the run goes at ×{rate:.2} of real time)"
+    )
 }
 
 #[cfg(test)]
@@ -352,7 +358,11 @@ mod tests {
         let rate = meter.slowed().expect("the hitch shows the notice");
         // The window holds 1.5 s of wall time, 0.4 s of it not run: ×0.73.
         assert!((rate - 1.1 / 1.5).abs() < 1e-9, "rate {rate}");
-        assert!(slowed_notice(rate).contains("×0.73 of real time"), "{}", slowed_notice(rate));
+        assert!(
+            slowed_notice(rate).contains("×0.73 of real time"),
+            "{}",
+            slowed_notice(rate)
+        );
         run_frames(&mut clock, &mut meter, 1.0);
         assert!(meter.slowed().is_some(), "still within the window");
         run_frames(&mut clock, &mut meter, 2.0);

@@ -198,11 +198,6 @@ impl Plot {
         self.ring.len()
     }
 
-    /// Whether the plot holds no sample.
-    pub fn is_empty(&self) -> bool {
-        self.ring.is_empty()
-    }
-
     /// Show or hide a plot that needs a compared model.
     pub fn set_available(&mut self, compare: bool) {
         self.available = self.kind != PlotKind::Residual || compare;

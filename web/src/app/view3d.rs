@@ -116,7 +116,11 @@ impl View3d {
     pub fn new(document: &Document, config: ViewConfig) -> Option<View3d> {
         let canvas = dom::by_id::<HtmlCanvasElement>(document, config.canvas_id)?;
         let figure = document.get_element_by_id(config.figure_id)?;
-        let stored = if config.persist { stored_camera() } else { None };
+        let stored = if config.persist {
+            stored_camera()
+        } else {
+            None
+        };
         let camera = Rc::new(RefCell::new(stored.unwrap_or_else(default_camera)));
         let inner = Rc::new(Inner {
             doc: document.clone(),
@@ -384,7 +388,10 @@ pub fn hover_scene() -> SceneInput {
     let speed = VehicleParams::new(VehicleSpec::with_default_values(LayoutPreset::X))
         .map(|p| p.hover_rotor_speed_rad_s())
         .unwrap_or(0.0);
-    SceneInput::new(State::at_rest(Vector3::new(0.0, 0.0, HOVER_HEIGHT_M), speed))
+    SceneInput::new(State::at_rest(
+        Vector3::new(0.0, 0.0, HOVER_HEIGHT_M),
+        speed,
+    ))
 }
 
 /// The camera actually used for a frame: the user's camera, its target
@@ -521,115 +528,115 @@ fn explain(error: &str) -> String {
 /// camera control on the canvas.
 impl View3d {
     fn install_input(&self, canvas: &HtmlCanvasElement) {
-    let camera = &self.inner.camera;
-    #[derive(Default)]
-    struct Pointers {
-        /// Active pointers: id → last position [CSS px].
-        active: Vec<(i32, f32, f32)>,
-        /// Distance between two touches at the last move [CSS px].
-        pinch: Option<f32>,
-    }
-    let pointers = Rc::new(RefCell::new(Pointers::default()));
+        let camera = &self.inner.camera;
+        #[derive(Default)]
+        struct Pointers {
+            /// Active pointers: id → last position [CSS px].
+            active: Vec<(i32, f32, f32)>,
+            /// Distance between two touches at the last move [CSS px].
+            pinch: Option<f32>,
+        }
+        let pointers = Rc::new(RefCell::new(Pointers::default()));
 
-    {
-        let (p, c) = (pointers.clone(), canvas.clone());
-        dom::listen(canvas, "pointerdown", move |e: PointerEvent| {
-            let _ = c.set_pointer_capture(e.pointer_id());
-            let _ = c.focus();
-            let mut p = p.borrow_mut();
-            p.active.retain(|(id, _, _)| *id != e.pointer_id());
-            p.active
-                .push((e.pointer_id(), e.client_x() as f32, e.client_y() as f32));
-            p.pinch = None;
-        });
-    }
-    {
-        let (p, cam) = (pointers.clone(), camera.clone());
-        dom::listen(canvas, "pointermove", move |e: PointerEvent| {
-            let mut p = p.borrow_mut();
-            let (x, y) = (e.client_x() as f32, e.client_y() as f32);
-            let Some(idx) = p.active.iter().position(|(id, _, _)| *id == e.pointer_id()) else {
-                return;
-            };
-            let (_, lx, ly) = p.active[idx];
-            p.active[idx] = (e.pointer_id(), x, y);
-            let (dx, dy) = (x - lx, y - ly);
-            let mut cam = cam.borrow_mut();
-            if p.active.len() >= 2 {
-                let (_, ax, ay) = p.active[0];
-                let (_, bx, by) = p.active[1];
-                let dist = ((ax - bx).powi(2) + (ay - by).powi(2)).sqrt();
-                if let Some(last) = p.pinch.filter(|l| *l > 1.0 && dist > 1.0) {
-                    cam.zoom(last / dist);
-                }
-                p.pinch = Some(dist);
-                cam.pan(dx * 0.5, dy * 0.5);
-            } else if e.shift_key() || e.buttons() & 2 != 0 || e.buttons() & 4 != 0 {
-                cam.pan(dx, dy);
-            } else {
-                cam.orbit(dx, dy);
-            }
-            e.prevent_default();
-        });
-    }
-    for ev in ["pointerup", "pointercancel"] {
-        let p = pointers.clone();
-        dom::listen(canvas, ev, move |e: PointerEvent| {
-            let mut p = p.borrow_mut();
-            p.active.retain(|(id, _, _)| *id != e.pointer_id());
-            p.pinch = None;
-        });
-    }
-    dom::listen(canvas, "contextmenu", move |e: web_sys::Event| {
-        e.prevent_default()
-    });
-    {
-        let cam = camera.clone();
-        dom::listen(canvas, "wheel", move |e: WheelEvent| {
-            e.prevent_default();
-            // One wheel notch (~100 px) zooms by about 10 %.
-            let factor = (e.delta_y() as f32 * 0.001).exp();
-            cam.borrow_mut().zoom(factor);
-        });
-    }
-    {
-        let cam = camera.clone();
-        let weak = Rc::downgrade(&self.inner);
-        dom::listen(canvas, "keydown", move |e: KeyboardEvent| {
-            let step = match (e.key().as_str(), e.shift_key()) {
-                ("ArrowLeft", false) => CameraStep::OrbitLeft,
-                ("ArrowRight", false) => CameraStep::OrbitRight,
-                ("ArrowUp", false) => CameraStep::OrbitUp,
-                ("ArrowDown", false) => CameraStep::OrbitDown,
-                ("ArrowLeft", true) => CameraStep::PanLeft,
-                ("ArrowRight", true) => CameraStep::PanRight,
-                ("ArrowUp", true) => CameraStep::PanUp,
-                ("ArrowDown", true) => CameraStep::PanDown,
-                ("+", _) | ("=", _) => CameraStep::ZoomIn,
-                ("-", _) | ("_", _) => CameraStep::ZoomOut,
-                ("f", _) | ("F", _) => {
-                    if let Some(inner) = weak.upgrade() {
-                        let follow = !inner.follow.get();
-                        if let Some(b) = inner.config.follow_id.and_then(|id| {
-                            dom::by_id::<web_sys::HtmlInputElement>(&inner.doc, id)
-                        }) {
-                            b.set_checked(follow);
-                        }
-                        View3d { inner }.set_follow(follow);
+        {
+            let (p, c) = (pointers.clone(), canvas.clone());
+            dom::listen(canvas, "pointerdown", move |e: PointerEvent| {
+                let _ = c.set_pointer_capture(e.pointer_id());
+                let _ = c.focus();
+                let mut p = p.borrow_mut();
+                p.active.retain(|(id, _, _)| *id != e.pointer_id());
+                p.active
+                    .push((e.pointer_id(), e.client_x() as f32, e.client_y() as f32));
+                p.pinch = None;
+            });
+        }
+        {
+            let (p, cam) = (pointers.clone(), camera.clone());
+            dom::listen(canvas, "pointermove", move |e: PointerEvent| {
+                let mut p = p.borrow_mut();
+                let (x, y) = (e.client_x() as f32, e.client_y() as f32);
+                let Some(idx) = p.active.iter().position(|(id, _, _)| *id == e.pointer_id()) else {
+                    return;
+                };
+                let (_, lx, ly) = p.active[idx];
+                p.active[idx] = (e.pointer_id(), x, y);
+                let (dx, dy) = (x - lx, y - ly);
+                let mut cam = cam.borrow_mut();
+                if p.active.len() >= 2 {
+                    let (_, ax, ay) = p.active[0];
+                    let (_, bx, by) = p.active[1];
+                    let dist = ((ax - bx).powi(2) + (ay - by).powi(2)).sqrt();
+                    if let Some(last) = p.pinch.filter(|l| *l > 1.0 && dist > 1.0) {
+                        cam.zoom(last / dist);
                     }
-                    e.prevent_default();
-                    return;
+                    p.pinch = Some(dist);
+                    cam.pan(dx * 0.5, dy * 0.5);
+                } else if e.shift_key() || e.buttons() & 2 != 0 || e.buttons() & 4 != 0 {
+                    cam.pan(dx, dy);
+                } else {
+                    cam.orbit(dx, dy);
                 }
-                ("Home", _) => {
-                    *cam.borrow_mut() = default_camera();
-                    e.prevent_default();
-                    return;
-                }
-                _ => return,
-            };
-            e.prevent_default();
-            cam.borrow_mut().step(step);
+                e.prevent_default();
+            });
+        }
+        for ev in ["pointerup", "pointercancel"] {
+            let p = pointers.clone();
+            dom::listen(canvas, ev, move |e: PointerEvent| {
+                let mut p = p.borrow_mut();
+                p.active.retain(|(id, _, _)| *id != e.pointer_id());
+                p.pinch = None;
+            });
+        }
+        dom::listen(canvas, "contextmenu", move |e: web_sys::Event| {
+            e.prevent_default()
         });
+        {
+            let cam = camera.clone();
+            dom::listen(canvas, "wheel", move |e: WheelEvent| {
+                e.prevent_default();
+                // One wheel notch (~100 px) zooms by about 10 %.
+                let factor = (e.delta_y() as f32 * 0.001).exp();
+                cam.borrow_mut().zoom(factor);
+            });
+        }
+        {
+            let cam = camera.clone();
+            let weak = Rc::downgrade(&self.inner);
+            dom::listen(canvas, "keydown", move |e: KeyboardEvent| {
+                let step = match (e.key().as_str(), e.shift_key()) {
+                    ("ArrowLeft", false) => CameraStep::OrbitLeft,
+                    ("ArrowRight", false) => CameraStep::OrbitRight,
+                    ("ArrowUp", false) => CameraStep::OrbitUp,
+                    ("ArrowDown", false) => CameraStep::OrbitDown,
+                    ("ArrowLeft", true) => CameraStep::PanLeft,
+                    ("ArrowRight", true) => CameraStep::PanRight,
+                    ("ArrowUp", true) => CameraStep::PanUp,
+                    ("ArrowDown", true) => CameraStep::PanDown,
+                    ("+", _) | ("=", _) => CameraStep::ZoomIn,
+                    ("-", _) | ("_", _) => CameraStep::ZoomOut,
+                    ("f", _) | ("F", _) => {
+                        if let Some(inner) = weak.upgrade() {
+                            let follow = !inner.follow.get();
+                            if let Some(b) = inner.config.follow_id.and_then(|id| {
+                                dom::by_id::<web_sys::HtmlInputElement>(&inner.doc, id)
+                            }) {
+                                b.set_checked(follow);
+                            }
+                            View3d { inner }.set_follow(follow);
+                        }
+                        e.prevent_default();
+                        return;
+                    }
+                    ("Home", _) => {
+                        *cam.borrow_mut() = default_camera();
+                        e.prevent_default();
+                        return;
+                    }
+                    _ => return,
+                };
+                e.prevent_default();
+                cam.borrow_mut().step(step);
+            });
+        }
     }
-}
 }

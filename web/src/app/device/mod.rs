@@ -1,8 +1,10 @@
 //! The Device page (`#/device`): a thin shell over core's `Ground` and a
 //! [`transport::Transport`]. It builds its controls with DOM calls into
 //! `#device-app`, polls the transport on a 20 ms timer, and shows what
-//! `devview` formats. Text from the device is only ever set as text.
+//! `devview` formats. Text from the device is only ever set as text. The
+//! live telemetry display (plots and 3D view, one frame loop) is `live`.
 
+mod live;
 mod transport;
 
 use super::dom;
@@ -88,6 +90,7 @@ struct Page {
     manual_sent: [u8; 4],
     last_text_ms: f64,
     read_back: Option<ParamValues>,
+    live: live::Live,
 }
 
 thread_local! {
@@ -429,6 +432,7 @@ pub fn start(document: &Document) {
         manual_sent: [0; 4],
         last_text_ms: f64::NEG_INFINITY,
         read_back: None,
+        live: live::Live::build(document, &root),
     }));
     PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
     if transport::serial().is_none() {
@@ -438,6 +442,7 @@ pub fn start(document: &Document) {
         );
     }
     install(&page);
+    live::start(&page);
     page.borrow_mut().render(true);
     let Some(window) = dom::window() else {
         return;
@@ -924,6 +929,7 @@ impl Page {
                 if self.recording {
                     self.recorder.push(&t);
                 }
+                self.live.push(&t);
                 self.last = Some(t);
             }
             GroundEvent::Acked { seq } => {
