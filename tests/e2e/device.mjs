@@ -1,8 +1,8 @@
 // End-to-end test of the Device page (#/device) on the release build, on
 // WebGL2 and on WebGPU, against the in-browser virtual quadcopter (lab's
 // VirtualQuad on the rig): connect and handshake, parameter read-back and a
-// refused value, arm, every mode, a recorded square-wave CSV that
-// `quadlab identify` accepts, emergency stop by button and by Esc,
+// refused value, arm, every mode, the live plots and 3D view following the
+// telemetry, a recorded square-wave CSV that `quadlab identify` accepts, emergency stop by button and by Esc,
 // disconnect and reconnect, settings kept over a reload, and the test
 // transport.
 // Usage: node device.mjs BASE_URL (cargo xtask test --only e2e).
@@ -11,7 +11,7 @@ import { fileURLToPath } from 'node:url';
 import { mkdtempSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { BACKENDS, launch, newPage, check, assert, summary } from './lib.mjs';
+import { BACKENDS, launch, newPage, readBackStats, signatureDistance, check, assert, summary } from './lib.mjs';
 
 const base = process.argv[2];
 if (!base) {
@@ -47,6 +47,20 @@ async function connectVirtual(page) {
     return s.state === 'connected' && s.telemetry > 10;
   }, 'no handshake and telemetry');
 }
+
+const liveStatus = (page) => page.evaluate(() => window.wasmBindings.device_live_status());
+
+/** Pixels of the φ series' colour (Okabe–Ito orange, #e69f00) in a plot canvas, and a hash of the canvas. */
+const plotPixels = (page, id) => page.evaluate((id) => {
+  const c = document.getElementById(id);
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let orange = 0, hash = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (Math.abs(d[i] - 0xe6) < 40 && Math.abs(d[i + 1] - 0x9f) < 40 && d[i + 2] < 60) orange++;
+    hash = (hash * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
+  }
+  return { orange, hash, width: c.width };
+}, id);
 
 async function setMotors(page, pct) {
   for (let k = 1; k <= 4; k++) await page.locator(`#device-m${k}-value`).fill(String(pct));
@@ -104,6 +118,35 @@ for (const backend of BACKENDS) {
     await page.locator('#device-sq-period').fill('1');
     await page.locator('#device-square').click();
     await waitStatus(page, () => window.wasmBindings.device_status().mode === 'square wave', 'not in square wave');
+  });
+
+  await check(`${backend.name}: the live plots and the 3D view follow the telemetry`, async () => {
+    const s0 = await liveStatus(page);
+    for (const k of ['angles', 'rates', 'commands', 'altitude']) {
+      assert(s0.samples[k] > 50, `plot ${k} holds ${s0.samples[k]} samples`);
+    }
+    assert(s0.samples.rotors === undefined && s0.samples.residual === undefined, `plots ${Object.keys(s0.samples)}`);
+    const p0 = await plotPixels(page, 'device-canvas-angles');
+    assert(p0.width > 50 && p0.orange > 30, `the attitude plot shows no roll trace (${p0.orange} orange pixels)`);
+    const readout = await page.locator('#device-readout-angles').textContent();
+    assert(/now t = [\d.]+ s · φ -?[\d.]+°/.test(readout), `readout '${readout}'`);
+    const v0 = await readBackStats(page, 'device-view3d');
+    assert(v0.backend === backend.expect, `device view on ${v0.backend}`);
+    // The square wave (±5°, 1 s) moves the roll: the view and the plot change.
+    let moved = 0;
+    for (let k = 0; k < 8 && moved <= 0.05; k++) {
+      await page.waitForTimeout(250);
+      moved = Math.max(moved, signatureDistance(v0.signature, (await readBackStats(page, 'device-view3d')).signature));
+    }
+    assert(moved > 0.05, `the device's 3D view changed by only ${moved.toFixed(3)}`);
+    const v1 = await readBackStats(page, 'device-view3d');
+    assert(v1.frames > v0.frames, `device view frames ${v0.frames} → ${v1.frames}`);
+    const s1 = await liveStatus(page);
+    assert(s1.samples.angles > s0.samples.angles, `no new samples (${s0.samples.angles} → ${s1.samples.angles})`);
+    const p1 = await plotPixels(page, 'device-canvas-angles');
+    assert(p1.hash !== p0.hash, 'the attitude plot did not change');
+    // The Simulator's view is another one, untouched by telemetry.
+    assert((await page.locator('#sim-canvas-angles').count()) === 1, 'the Simulator plot ids changed');
   });
 
   await check(`${backend.name}: a recorded square-wave CSV goes into quadlab identify`, async () => {

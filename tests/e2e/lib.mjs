@@ -115,15 +115,16 @@ export function summary(label) {
 }
 
 /**
- * Render the live 3D view once more offscreen on its own device and read it
+ * Render a live 3D view (`figureId`: the Simulator's by default, or e.g.
+ * `device-view3d`) once more offscreen on its own device and read it
  * back in the page (`view3d_read_back`, exported by the app), returning
  * pixel statistics plus a 16×16 luminance signature to compare views.
  * Headless Chromium does not composite WebGPU canvases into screenshots,
  * so this is how WebGPU frames are checked.
  */
-export async function readBackStats(page) {
-  return page.evaluate(async () => {
-    const r = await window.wasmBindings.view3d_read_back();
+export async function readBackStats(page, figureId) {
+  return page.evaluate(async (id) => {
+    const r = await window.wasmBindings.view3d_read_back(id);
     const { width, height, rgba } = r;
     const bg = [rgba[0], rgba[1], rgba[2]];
     let background = 0, body = 0, other = 0;
@@ -147,7 +148,7 @@ export async function readBackStats(page) {
       background: background / n, body: body / n, other: other / n,
       signature: sig.map((v, k) => v / Math.max(1, cnt[k])),
     };
-  });
+  }, figureId);
 }
 
 /** Mean absolute difference of two 16×16 luminance signatures [0–255]. */

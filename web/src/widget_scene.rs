@@ -15,7 +15,7 @@ use core::fmt;
 use nalgebra::{Matrix3, Vector3};
 use quadlab_core::State;
 
-use crate::render::{MAX_FRAMES, OrbitCamera, SceneInput, glam::Vec3};
+use crate::render::{MAX_FRAMES, OrbitCamera, SceneInput, glam::Vec3, world_point};
 
 /// Numbers per frame in a request: 9 for `world_from_frame` (row-major),
 /// 3 for the origin \[m\].
@@ -179,7 +179,7 @@ impl WidgetScene {
         for (world_from_frame, origin) in &self.frames {
             let tip = |j: usize| origin + world_from_frame.column(j) * length;
             for p in [*origin, tip(0), tip(1), tip(2)] {
-                points.push(Vec3::new(p.x as f32, p.y as f32, p.z as f32));
+                points.push(world_point(&p));
             }
         }
         points

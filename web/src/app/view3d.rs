@@ -354,10 +354,15 @@ impl View3d {
     }
 }
 
+/// The hover point in graphics coordinates.
+fn hover_point() -> glam::Vec3 {
+    render::world_point(&Vector3::new(0.0, 0.0, HOVER_HEIGHT_M))
+}
+
 /// The camera looks at the hovering vehicle.
 fn default_camera() -> OrbitCamera {
     let mut camera = OrbitCamera::default();
-    camera.set_target(glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32));
+    camera.set_target(hover_point());
     camera
 }
 
@@ -400,8 +405,7 @@ pub fn hover_scene() -> SceneInput {
 fn shown_camera(camera: &OrbitCamera, vehicle_position_m: glam::Vec3, follow: bool) -> OrbitCamera {
     let mut shown = *camera;
     if follow {
-        let hover = glam::Vec3::new(0.0, 0.0, HOVER_HEIGHT_M as f32);
-        shown.set_target(camera.target() + (vehicle_position_m - hover));
+        shown.set_target(camera.target() + (vehicle_position_m - hover_point()));
     }
     shown
 }
