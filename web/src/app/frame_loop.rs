@@ -1,5 +1,5 @@
 //! One frame loop per page: a page hands [`run`] its frame, which does the
-//! whole frame in order (step or poll, record, update the 3D view, render),
+//! whole frame in order (step, record, update the 3D view, render),
 //! and the loop calls it once per animation frame while the page's route is
 //! shown. There is no second loop: the 3D view ([`super::view3d::View3d`])
 //! and the plots are components the page's frame drives.
