@@ -2,7 +2,8 @@
 // WebGL2 and on WebGPU: the browser's CSV equals `quadlab simulate`, the 3D
 // view tilts with the roll step, the plots draw and read out, permalinks
 // round-trip, bad input is refused inline, a diverging run stops with a
-// banner, and unknown link versions fall back to the defaults.
+// banner, unknown link versions fall back to the defaults, and a hitch
+// shows the "slowed" notice only for a while.
 // Usage: node sim.mjs BASE_URL (cargo xtask test --only e2e).
 import { execFileSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
@@ -318,6 +319,27 @@ for (const backend of BACKENDS) {
     assert(/mass/.test(t2) && /unknown field/.test(t2), `notice '${t2}'`);
     assert((await other.locator('#sim-notice img').count()) === 0, 'link text injected as HTML');
     await other.close();
+  });
+
+  await check(`${backend.name}: a 0.5 s hitch shows "slowed" with the rate, which clears once the run keeps up`, async () => {
+    const clock = () => page.locator('#sim-clock').textContent();
+    // ×0.25: the 5 s run lasts 20 s of wall time, so it is not done meanwhile.
+    await page.locator('#sim-speed').selectOption('0.25');
+    await page.evaluate(() => window.wasmBindings.sim_reset(false));
+    await page.waitForTimeout(500);
+    // The main thread blocked for 0.6 s: the next frame is late.
+    await page.evaluate(() => { const t = performance.now(); while (performance.now() - t < 600); });
+    await page.waitForFunction(() => /slowed: .* the run goes at ×\d\.\d\d of real time/.test(document.getElementById('sim-clock').textContent),
+      null, { timeout: 2_000 }).catch(async () => { throw new Error(`no notice: '${await clock()}'`); });
+    await page.waitForFunction(() => !/slowed/.test(document.getElementById('sim-clock').textContent),
+      null, { timeout: 10_000 }).catch(async () => { throw new Error(`the notice stuck: '${await clock()}'`); });
+    // A pause longer than the window does not count once the run resumes.
+    await page.locator('#sim-pause').click();
+    await page.waitForTimeout(2500);
+    await page.locator('#sim-pause').click();
+    await page.waitForTimeout(300);
+    assert(!/slowed/.test(await clock()), `resumed: '${await clock()}'`);
+    await page.locator('#sim-speed').selectOption('1');
   });
 
   await check(`${backend.name}: no console errors`, async () => {
