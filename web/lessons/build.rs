@@ -1,6 +1,9 @@
 //! Renders `lessons/*.md` at build time into `$OUT_DIR/lessons.rs`, which the
 //! Lessons page includes (`quadlab_lessons::lessons_data`). A lesson with problems fails
 //! the build with the checker's `file:line:col: message` list.
+//!
+//! `QUADLAB_LESSONS_DIR` (absolute, or relative to the workspace root) builds
+//! another folder's lessons in instead: `cargo xtask dist --lessons DIR` sets it.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,7 +19,16 @@ fn main() {
 
 fn run() -> Result<(), String> {
     let manifest = std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?;
-    let dir = Path::new(&manifest).join("../../lessons");
+    let root = Path::new(&manifest).join("../..");
+    println!("cargo:rerun-if-env-changed=QUADLAB_LESSONS_DIR");
+    // `label` is how diagnostics name the folder.
+    let (dir, label) = match std::env::var_os("QUADLAB_LESSONS_DIR") {
+        Some(custom) if !custom.is_empty() => {
+            let custom = PathBuf::from(custom);
+            (root.join(&custom), custom)
+        }
+        _ => (root.join("lessons"), PathBuf::from("lessons")),
+    };
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut files: Vec<(String, String)> = Vec::new();
     let entries = std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -40,8 +52,8 @@ fn run() -> Result<(), String> {
         .iter()
         .map(|d| {
             format!(
-                "lessons/{}:{}:{}: {}",
-                file_name(&d.file),
+                "{}:{}:{}: {}",
+                label.join(file_name(&d.file)).display(),
                 d.line,
                 d.col,
                 d.message

@@ -22,7 +22,9 @@ use std::path::Path;
 /// - `blob:` and `data:` images: the PNG export and canvas read-back;
 ///   `https:` images: a lesson may show a picture from the web;
 /// - `connect-src 'self'`: the wasm and lesson fetches, and trunk serve's
-///   reload WebSocket (same origin).
+///   reload WebSocket (same origin);
+/// - `worker-src 'self'`: the preview worker and a published site's service
+///   worker (`cargo xtask dist`, `web/sw/`).
 const POLICY: &str = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'{scripts}; \
     style-src 'self' 'unsafe-inline'; img-src 'self' data: blob: https:; font-src 'self'; \
     connect-src 'self'; worker-src 'self' blob:; object-src 'none'; base-uri 'self'; \
@@ -115,6 +117,23 @@ mod tests {
         assert!(!script_src.contains("unsafe-inline"), "{script_src}");
         assert!(out.contains("script-src 'self' 'wasm-unsafe-eval' 'sha256-"));
         assert!(out.contains("object-src 'none'"));
+    }
+
+    #[test]
+    fn the_policy_lets_a_published_site_run_its_service_worker() {
+        // `cargo xtask dist` adds `<script src="sw-register.js">` (the site's
+        // own file) and registers `sw.js` from the same origin.
+        let out = with_policy(PAGE).unwrap();
+        let directive = |name: &str| {
+            out.split(';')
+                .map(str::trim)
+                .find(|d| d.starts_with(name))
+                .map(str::to_owned)
+                .unwrap_or_default()
+        };
+        assert!(directive("worker-src").contains("'self'"), "{out}");
+        assert!(directive("script-src").contains("'self'"), "{out}");
+        assert!(directive("connect-src").contains("'self'"), "{out}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 mod bench;
 mod csp;
+mod dist;
 mod firmware;
 mod serve;
 mod setup;
@@ -18,6 +19,9 @@ cargo xtask <COMMAND>
 Commands:
   setup [--browser]        install the tools the lab needs (idempotent)
   serve [--release]        set up, then serve the lab at http://127.0.0.1:8080
+  dist [--lessons DIR] [--out DIR] [--base-path /course/]
+                           build the lab as a static site for any host, with
+                           DIR's lessons, offline after the first visit
   test [--only STAGE]      set up, then run every test stage (see --list)
   test --list              list the test stages
   bench                    print one JSON line per measured figure
@@ -40,6 +44,7 @@ fn main() -> ExitCode {
             })
         }
         Some("serve") => serve::serve(args.iter().any(|a| a == "--release")),
+        Some("dist") => dist::main(&args[1..]),
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),
         Some("csp") => csp::main(&args[1..]),

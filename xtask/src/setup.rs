@@ -28,23 +28,13 @@ pub enum Needs {
 pub fn ensure(needs: Needs) -> Result<()> {
     let started = Instant::now();
     add_cargo_bin_to_path();
+    let tools = cargo_tools()?;
+    print_estimates(&tools);
     ensure_rust_targets()?;
     ensure_debian_packages(needs)?;
-    ensure_cargo_tool(
-        "trunk",
-        TRUNK_VERSION,
-        &["install", "trunk", "--version", TRUNK_VERSION, "--locked"],
-        "about 7 minutes",
-    )?;
-    let wb = wasm_bindgen_version()?;
-    // Without --locked: with it, wasm-bindgen-cli wants a webpki-roots
-    // release that the registry mirror lacks (shared/TOOLCHAIN.md).
-    ensure_cargo_tool(
-        "wasm-bindgen",
-        &wb,
-        &["install", "wasm-bindgen-cli", "--version", &wb],
-        "about 4 minutes",
-    )?;
+    for tool in &tools {
+        ensure_cargo_tool(tool)?;
+    }
     ensure_npm_packages(
         "tools",
         "the release-build optimiser (wasm-opt from npm binaryen)",
@@ -186,17 +176,113 @@ fn is_root() -> bool {
         .unwrap_or(false)
 }
 
-/// Install a cargo tool unless `<bin> --version` already reports `version`.
-fn ensure_cargo_tool(bin: &str, version: &str, args: &[&str], duration: &str) -> Result<()> {
+/// A tool that `cargo install` builds.
+struct CargoTool {
+    /// The binary, asked for `--version`.
+    bin: &'static str,
+    /// The version it must report.
+    version: String,
+    /// `cargo install …` arguments.
+    args: Vec<String>,
+    /// Arguments to try if `args` fails (trunk with its default features).
+    fallback: Option<Vec<String>>,
+    /// What the install costs, from the README's measurement.
+    estimate: &'static str,
+}
+
+/// trunk and wasm-bindgen-cli, as the set-up installs them.
+fn cargo_tools() -> Result<Vec<CargoTool>> {
+    let strings = |a: &[&str]| a.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+    let trunk = ["install", "trunk", "--version", TRUNK_VERSION, "--locked"];
+    let wb = wasm_bindgen_version()?;
+    Ok(vec![
+        CargoTool {
+            bin: "trunk",
+            version: TRUNK_VERSION.to_owned(),
+            // Without its default features (the update check and rustls:
+            // the lab serves plain http on loopback and never updates trunk).
+            args: strings(&[&trunk[..], &["--no-default-features"]].concat()),
+            fallback: Some(strings(&trunk)),
+            estimate: TRUNK_ESTIMATE,
+        },
+        // Without --locked: with it, wasm-bindgen-cli wants a webpki-roots
+        // release that the registry mirror lacks (shared/TOOLCHAIN.md).
+        CargoTool {
+            bin: "wasm-bindgen",
+            version: wb.clone(),
+            args: strings(&["install", "wasm-bindgen-cli", "--version", &wb]),
+            fallback: None,
+            estimate: WASM_BINDGEN_ESTIMATE,
+        },
+    ])
+}
+
+/// Measured install times (README, "What the set-up installs").
+const TRUNK_ESTIMATE: &str = "about 7 minutes";
+/// See [`TRUNK_ESTIMATE`].
+const WASM_BINDGEN_ESTIMATE: &str = "about 4 minutes";
+
+/// The cheaper profile the tools are built with: they need no full release
+/// optimisation, and this roughly halves their build (README).
+const INSTALL_PROFILE: [(&str, &str); 4] = [
+    ("CARGO_PROFILE_RELEASE_LTO", "false"),
+    ("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "16"),
+    ("CARGO_PROFILE_RELEASE_OPT_LEVEL", "1"),
+    ("CARGO_PROFILE_RELEASE_DEBUG", "0"),
+];
+
+/// One target directory for every tool install, so that their common
+/// dependencies (tokio, hyper, serde, …) build once.
+fn install_target_dir() -> PathBuf {
+    std::env::temp_dir().join("quadlab-tool-build")
+}
+
+/// Print, before anything is built, one line per tool still to install
+/// with what it costs, so that a newcomer knows the wait.
+fn print_estimates(tools: &[CargoTool]) {
+    for tool in tools {
+        if tool_version(tool.bin).as_deref() != Some(tool.version.as_str()) {
+            println!(
+                "xtask: set-up will build {} {} once: {} on 2 cores",
+                tool.bin, tool.version, tool.estimate
+            );
+        }
+    }
+}
+
+/// The environment of a tool's `cargo install`: [`INSTALL_PROFILE`] and
+/// the shared target directory, each unless the caller set it already.
+fn install_env() -> Vec<(String, String)> {
+    let mut env: Vec<(String, String)> = INSTALL_PROFILE
+        .iter()
+        .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))
+        .collect();
+    env.push((
+        "CARGO_TARGET_DIR".to_owned(),
+        install_target_dir().to_string_lossy().into_owned(),
+    ));
+    env.retain(|(k, _)| std::env::var_os(k).is_none());
+    env
+}
+
+/// Install a cargo tool unless `<bin> --version` already reports its version.
+fn ensure_cargo_tool(tool: &CargoTool) -> Result<()> {
+    let (bin, version) = (tool.bin, tool.version.as_str());
     if tool_version(bin).as_deref() == Some(version) {
         return Ok(());
     }
-    step(
-        &format!("installing {bin} {version} (cargo install)"),
-        "cargo",
-        args,
-        duration,
-    )?;
+    let env = install_env();
+    let what = format!("installing {bin} {version} (cargo install)");
+    let args: Vec<&str> = tool.args.iter().map(String::as_str).collect();
+    let first = step_with_env(&what, "cargo", &args, &env, tool.estimate);
+    if let Err(err) = first {
+        let Some(fallback) = &tool.fallback else {
+            return Err(err);
+        };
+        println!("xtask: {err:#}\nxtask: trying again with {bin}'s default features");
+        let args: Vec<&str> = fallback.iter().map(String::as_str).collect();
+        step_with_env(&what, "cargo", &args, &env, tool.estimate)?;
+    }
     match tool_version(bin) {
         Some(v) if v == version => Ok(()),
         other => bail!(
@@ -263,10 +349,26 @@ fn ensure_npm_packages(dir: &str, what: &str) -> Result<()> {
 
 /// Run one install step, printing what it does and how long it took.
 fn step(what: &str, program: &str, args: &[&str], duration: &str) -> Result<()> {
+    step_with_env(what, program, args, &[], duration)
+}
+
+/// [`step`] with extra environment variables, which the by-hand command
+/// of a failure repeats.
+fn step_with_env(
+    what: &str,
+    program: &str,
+    args: &[&str],
+    env: &[(String, String)],
+    duration: &str,
+) -> Result<()> {
     println!("xtask: {what}: {duration}…");
     let started = Instant::now();
-    let status = Command::new(program).args(args).status();
-    let by_hand = format!("{program} {}", args.join(" "));
+    let status = Command::new(program)
+        .args(args)
+        .envs(env.iter().map(|(k, v)| (k, v)))
+        .status();
+    let prefix: String = env.iter().map(|(k, v)| format!("{k}={v} ")).collect();
+    let by_hand = format!("{prefix}{program} {}", args.join(" "));
     match status {
         Ok(s) if s.success() => {
             println!(
@@ -328,6 +430,52 @@ mod tests {
             "{err}"
         );
         assert!(err.contains("quadlab-no-such-program a"), "{err}");
+    }
+
+    #[test]
+    fn a_failed_install_repeats_its_environment_in_the_command_by_hand() {
+        let env = [("CARGO_PROFILE_RELEASE_LTO".to_owned(), "false".to_owned())];
+        let err = step_with_env("installing x", "false", &["install", "x"], &env, "a moment")
+            .err()
+            .map(|e| format!("{e:#}"))
+            .unwrap_or_default();
+        assert!(
+            err.contains("CARGO_PROFILE_RELEASE_LTO=false false install x"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn tools_build_with_the_cheap_profile_in_one_target_dir() {
+        let env = install_env();
+        for (key, value) in INSTALL_PROFILE.iter().chain(&[("CARGO_TARGET_DIR", "")]) {
+            if std::env::var_os(key).is_some() {
+                continue; // the caller's own setting wins
+            }
+            let found = env.iter().find(|(k, _)| k == key);
+            assert!(found.is_some(), "{key} missing from {env:?}");
+            if !value.is_empty() {
+                assert_eq!(found.map(|(_, v)| v.as_str()), Some(*value));
+            }
+        }
+        let tools = cargo_tools().unwrap_or_default();
+        let trunk = tools
+            .iter()
+            .find(|t| t.bin == "trunk")
+            .map(|t| t.args.join(" "));
+        let trunk = trunk.unwrap_or_default();
+        assert!(
+            trunk.contains("--locked") && trunk.contains("--no-default-features"),
+            "{trunk}"
+        );
+        let fallback = tools
+            .iter()
+            .find_map(|t| t.fallback.clone())
+            .unwrap_or_default();
+        assert!(
+            !fallback.iter().any(|a| a == "--no-default-features"),
+            "{fallback:?}"
+        );
     }
 
     #[test]

@@ -70,6 +70,12 @@ const STAGES: &[Stage] = &[
         run: e2e,
     },
     Stage {
+        name: "dist",
+        group: "dist",
+        what: "cargo xtask dist: a fixture course under /course/ on a static server, offline, updates",
+        run: dist,
+    },
+    Stage {
         name: "serve-watch",
         group: "serve-watch",
         what: "cargo xtask serve rebuilds the app when a lesson changes",
@@ -286,14 +292,18 @@ fn firmware() -> Result<()> {
     crate::firmware::test()
 }
 
+/// The scripts of `tests/e2e/` that other stages run (or that are shared).
+const NOT_E2E: [&str; 3] = ["lib.mjs", "dist.mjs", "realtime.mjs"];
+
 /// The end-to-end scripts: every `tests/e2e/*.mjs` except the shared
-/// `lib.mjs` and the benchmarks (`bench*.mjs`), in name order.
+/// `lib.mjs`, the benchmarks (`bench*.mjs`) and the scripts of the `dist`
+/// and `serve-watch` stages ([`NOT_E2E`]), in name order.
 fn e2e_scripts(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
     let mut scripts = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
         let path = entry?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if name.ends_with(".mjs") && name != "lib.mjs" && !name.starts_with("bench") {
+        if name.ends_with(".mjs") && !NOT_E2E.contains(&name) && !name.starts_with("bench") {
             scripts.push(path);
         }
     }
@@ -320,4 +330,90 @@ fn e2e() -> Result<()> {
         bail!("end-to-end scripts failed:\n{}", failed.join("\n"));
     }
     Ok(())
+}
+
+/// `node tests/e2e/SCRIPT ARGS…` with the test driver's modules.
+pub fn node_e2e(script: &str, args: &[&std::ffi::OsStr]) -> Result<()> {
+    let root = crate::root();
+    run(Command::new("node")
+        .arg(root.join("tests/e2e").join(script))
+        .args(args)
+        .env("NODE_PATH", root.join("tests/e2e/node_modules")))
+}
+
+/// `cargo xtask dist` as an instructor runs it: a broken course stops with
+/// `file:line:col` and writes nothing; the two-lesson fixture course, and a
+/// second build of it with a changed lesson, both for `/course/`; then
+/// `tests/e2e/dist.mjs` serves them with a plain static server (online,
+/// offline, the update).
+fn dist() -> Result<()> {
+    use crate::dist::{Options, build};
+    let root = crate::root();
+    let work = std::env::temp_dir().join(format!("quadlab-dist-stage-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    let options = |lessons: std::path::PathBuf, out: &str| Options {
+        lessons,
+        out: work.join(out),
+        base_path: "/course/".to_owned(),
+    };
+    let result = (|| {
+        let t = Instant::now();
+        let broken = build(&options(
+            root.join("tests/fixtures/course-broken"),
+            "broken",
+        ));
+        let err = match broken {
+            Ok(_) => bail!("cargo xtask dist accepted tests/fixtures/course-broken"),
+            Err(e) => format!("{e:#}"),
+        };
+        let located = err.lines().any(|l| {
+            l.contains("02-broken.md:")
+                && l.split(':').filter(|p| p.parse::<u32>().is_ok()).count() >= 2
+        });
+        if !located {
+            bail!("the broken course's error has no file:line:col:\n{err}");
+        }
+        if work.join("broken").exists() {
+            bail!(
+                "cargo xtask dist wrote {} for a broken course",
+                work.join("broken").display()
+            );
+        }
+        println!(
+            "xtask: the broken course stopped the build ({:.0} s):\n{err}",
+            t.elapsed().as_secs_f64()
+        );
+
+        let t = Instant::now();
+        let a = build(&options(root.join("tests/fixtures/course"), "site-a"))?;
+        println!(
+            "xtask: first site built in {}",
+            human(t.elapsed().as_secs_f64())
+        );
+        // The second build: the same course, one lesson changed.
+        let course_b = work.join("course-b");
+        std::fs::create_dir_all(&course_b)?;
+        for entry in std::fs::read_dir(root.join("tests/fixtures/course"))? {
+            let entry = entry?;
+            std::fs::copy(entry.path(), course_b.join(entry.file_name()))?;
+        }
+        let changed = course_b.join("01-hover-by-hand.md");
+        let text = std::fs::read_to_string(&changed)?;
+        std::fs::write(
+            &changed,
+            format!(
+                "{}\n\nSecond build of the fixture course: this paragraph is new.\n",
+                text.trim_end()
+            ),
+        )?;
+        let t = Instant::now();
+        let b = build(&options(course_b, "site-b"))?;
+        println!(
+            "xtask: second site built in {}",
+            human(t.elapsed().as_secs_f64())
+        );
+        node_e2e("dist.mjs", &[a.as_os_str(), b.as_os_str()])
+    })();
+    let _ = std::fs::remove_dir_all(&work);
+    result
 }

@@ -1,0 +1,154 @@
+// The published site (`cargo xtask dist`) on a plain static file server
+// under /course/, on both backends: it loads, a deep lesson link opens, the
+// fixture course's lessons are listed (not the repository's), the
+// Simulator runs; with the server stopped a reload still works from the
+// service worker and the footer says offline; a second build with a changed
+// lesson is offered as "A new version is available — reload", the open page
+// keeps showing its own build until then, and shows the new text after.
+// The `dist` test stage builds both sites (xtask/src/test.rs); not part of
+// the e2e stage. Usage: node dist.mjs SITE_A SITE_B
+import http from 'node:http';
+import { readFile } from 'node:fs/promises';
+import { readFileSync } from 'node:fs';
+import path from 'node:path';
+import { BACKENDS, launch, newPage, check, assert, summary } from './lib.mjs';
+
+const [siteA, siteB] = process.argv.slice(2);
+if (!siteA || !siteB) {
+  console.error('usage: node dist.mjs SITE_A SITE_B');
+  process.exit(2);
+}
+
+const TYPES = {
+  '.html': 'text/html; charset=utf-8', '.js': 'text/javascript; charset=utf-8',
+  '.css': 'text/css; charset=utf-8', '.wasm': 'application/wasm', '.json': 'application/json',
+  '.otf': 'font/otf', '.woff2': 'font/woff2', '.txt': 'text/plain; charset=utf-8',
+};
+
+/** A plain static file server: `/course/<file>` is `<site>/<file>`, a
+ * folder is its index.html, anything else is 404. */
+function serve(site, port) {
+  const sockets = new Set();
+  const server = http.createServer(async (req, res) => {
+    const url = new URL(req.url, 'http://x');
+    let rel = decodeURIComponent(url.pathname);
+    if (!rel.startsWith('/course/') || rel.includes('..')) {
+      res.writeHead(404).end('not found');
+      return;
+    }
+    rel = rel.slice('/course/'.length);
+    if (rel === '' || rel.endsWith('/')) rel += 'index.html';
+    try {
+      const body = await readFile(path.join(site, rel));
+      res.writeHead(200, { 'Content-Type': TYPES[path.extname(rel)] ?? 'application/octet-stream' }).end(body);
+    } catch {
+      res.writeHead(404).end('not found');
+    }
+  });
+  server.on('connection', (s) => {
+    sockets.add(s);
+    s.on('close', () => sockets.delete(s));
+  });
+  return new Promise((resolve) => server.listen(port, '127.0.0.1', () => resolve({
+    port: server.address().port,
+    stop: () => new Promise((done) => {
+      for (const s of sockets) s.destroy();
+      server.close(done);
+    }),
+  })));
+}
+
+const versionOf = (site) => /<meta name="quadlab-version" content="([0-9a-f]+)">/.exec(
+  readFileSync(path.join(site, 'index.html'), 'utf8'))?.[1];
+const versionA = versionOf(siteA), versionB = versionOf(siteB);
+assert(versionA && versionB && versionA !== versionB, `site versions ${versionA}, ${versionB}`);
+
+const FIRST_TEXT = 'Fixture course text: four rotors';
+const CHANGED_TEXT = 'Second build of the fixture course';
+
+const lessonText = (page) => page.locator('#lesson-view').textContent();
+async function openLesson(page, slug) {
+  await page.evaluate((s) => { window.location.hash = `#/lessons/${s}`; }, slug);
+  await page.waitForFunction((s) => !document.getElementById('lesson-view').hidden
+    && window.location.hash === `#/lessons/${s}`
+    && document.getElementById('lesson-view').textContent.length > 50, slug, { timeout: 60_000 });
+}
+async function simRuns(page) {
+  await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+  const t0 = await page.evaluate(() => window.wasmBindings.sim_status().t_s);
+  await page.waitForTimeout(1000);
+  const t1 = await page.evaluate(() => window.wasmBindings.sim_status().t_s);
+  assert(t1 > t0 + 0.3, `the simulated clock went from ${t0} s to ${t1} s in 1 s`);
+}
+
+let port = 0;
+for (const backend of BACKENDS) {
+  let server = await serve(siteA, port);
+  port = server.port;
+  const base = `http://127.0.0.1:${port}/course/`;
+  const browser = await launch(backend.args);
+  const { page, problems, context } = await newPage(browser);
+
+  await check(`${backend.name}: the site under /course/ loads, a deep lesson link opens, the fixture's lessons are listed`, async () => {
+    await page.goto(`${base}#/lessons/hover-by-hand`);
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 60_000 });
+    assert((await lessonText(page)).includes(FIRST_TEXT), `lesson text: ${(await lessonText(page)).slice(0, 200)}`);
+    const titles = await page.locator('#lesson-list-items li.lesson-item').allTextContents();
+    assert(titles.length === 2, `listed ${titles.length} lessons: ${titles.join(' | ')}`);
+    assert(titles[0].includes('Hover by hand') && titles[1].includes('Tilt and thrust'), titles.join(' | '));
+    const all = await page.locator('#lesson-list-items').textContent();
+    assert(!all.includes('Frames and the rotation matrix'), 'the repository\'s lessons are listed');
+    const status = await page.locator('#status-backend').textContent();
+    assert(status.includes(`Graphics: ${backend.expect}`), `status line says '${status}'`);
+  });
+  await check(`${backend.name}: a deep Simulator link runs, and the printable pages are there`, async () => {
+    await page.goto(`${base}#/sim?v=1&scenario=hover`);
+    await simRuns(page);
+    const printable = await context.request.get(`${base}lessons/index.html`);
+    assert(printable.ok() && (await printable.text()).includes('Tilt and thrust'), 'printable index');
+    assert(problems.length === 0, problems.join('; '));
+  });
+  await check(`${backend.name}: with the server stopped, a reload works offline and the footer says so`, async () => {
+    await page.evaluate(() => navigator.serviceWorker.ready);
+    await server.stop();
+    await page.reload();
+    await page.waitForFunction(() => /offline/.test(document.getElementById('status-offline')?.textContent ?? ''), null, { timeout: 30_000 });
+    assert(await page.evaluate(() => navigator.serviceWorker.controller !== null), 'the page is not served by the service worker');
+    await simRuns(page);
+    await openLesson(page, 'tilt-and-thrust');
+    assert((await lessonText(page)).includes('vertical share of the thrust'), 'offline lesson text');
+  });
+  await check(`${backend.name}: a second build is offered as a reload, the open page keeps its build until then`, async () => {
+    server = await serve(siteB, port);
+    // The network is back: the page checks for a new build (it also does
+    // every minute and when the tab becomes visible).
+    await page.evaluate(() => window.dispatchEvent(new Event('online')));
+    await page.waitForFunction(() => /A new version is available/.test(document.getElementById('app-update')?.textContent ?? ''), null, { timeout: 60_000 });
+    assert(!/offline/.test(await page.evaluate(() => document.getElementById('status-offline')?.textContent ?? '')), 'still says offline');
+    // The old build's page, its worker and its lessons: all the first build.
+    await openLesson(page, 'hover-by-hand');
+    const before = await lessonText(page);
+    assert(before.includes(FIRST_TEXT) && !before.includes(CHANGED_TEXT), 'the open page showed the new build before the reload');
+    const meta = () => page.evaluate(() => document.querySelector('meta[name="quadlab-version"]').content);
+    assert(await meta() === versionA, `page version ${await meta()}`);
+    const workerVersion = () => page.evaluate(() => new Promise((resolve) => {
+      navigator.serviceWorker.addEventListener('message', (e) => resolve(e.data.version), { once: true });
+      navigator.serviceWorker.controller.postMessage({ type: 'quadlab-version' });
+    }));
+    assert(await workerVersion() === versionA, 'the controlling worker is not the first build\'s');
+    await Promise.all([
+      page.waitForEvent('load', { timeout: 60_000 }),
+      page.locator('#app-update-reload').click(),
+    ]);
+    assert(await meta() === versionB, `after the reload the page is version ${await meta()}`);
+    assert(await workerVersion() === versionB, 'after the reload the worker is not the second build\'s');
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 60_000 });
+    const after = await lessonText(page);
+    assert(after.includes(CHANGED_TEXT), `after the reload: ${after.slice(0, 300)}`);
+    assert(await page.locator('#app-update').count() === 0, 'the reload offer is still shown');
+  });
+  await context.close();
+  await browser.close();
+  await server.stop();
+}
+summary('dist');
