@@ -19,6 +19,8 @@ cargo xtask <COMMAND>
 Commands:
   setup [--browser]        install the tools the lab needs (idempotent)
   serve [--release]        set up, then serve the lab at http://127.0.0.1:8080
+                           (quick-rebuild optimised build; --release: the
+                           published build)
   dist [--lessons DIR] [--out DIR] [--base-path /course/]
                            build the lab as a static site for any host, with
                            DIR's lessons, offline after the first visit
@@ -43,7 +45,11 @@ fn main() -> ExitCode {
                 setup::Needs::Serve
             })
         }
-        Some("serve") => serve::serve(args.iter().any(|a| a == "--release")),
+        Some("serve") => serve::serve(if args.iter().any(|a| a == "--release") {
+            serve::Build::Release
+        } else {
+            serve::Build::Serve
+        }),
         Some("dist") => dist::main(&args[1..]),
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),

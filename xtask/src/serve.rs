@@ -12,15 +12,36 @@ pub const ADDRESS: &str = "127.0.0.1";
 /// The port `cargo xtask serve` uses.
 pub const PORT: u16 = 8080;
 
+/// Which build `cargo xtask serve` serves.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Build {
+    /// The default: cargo profile `serve` (Cargo.toml: dependencies at
+    /// opt-level 3, the workspace at 1, no debug info, no wasm-opt), which
+    /// runs the Simulator in real time and rebuilds quickly (README,
+    /// "Measured").
+    Serve,
+    /// `--release`: the published build (LTO, wasm-opt), the slowest to
+    /// rebuild.
+    Release,
+}
+
+impl Build {
+    /// The `trunk serve` arguments that select this build.
+    pub fn trunk_args(self) -> &'static [&'static str] {
+        match self {
+            Build::Serve => &["--cargo-profile", "serve"],
+            Build::Release => &["--release"],
+        }
+    }
+}
+
 /// Set up, then run `trunk serve` (rebuilding on change) until interrupted.
-pub fn serve(release: bool) -> Result<()> {
+pub fn serve(build: Build) -> Result<()> {
     crate::setup::ensure(crate::setup::Needs::Serve)?;
     println!("xtask: serving QuadLab at http://{ADDRESS}:{PORT}/ (Ctrl-C stops)");
     let mut cmd = trunk();
     cmd.args(["serve", "--address", ADDRESS, "--port", &PORT.to_string()]);
-    if release {
-        cmd.arg("--release");
-    }
+    cmd.args(build.trunk_args());
     let status = cmd.status().context("could not start trunk")?;
     if !status.success() {
         bail!("trunk serve failed ({status})");
@@ -57,10 +78,10 @@ const WATCHED_LESSON: &str = "lessons/01-frames-and-rotation.md";
 const WATCHED_PAGE: &str = "/lessons/frames-and-rotation.html";
 /// The Lessons page's wasm module, which compiles the lessons in.
 const LESSONS_MODULE: &str = "/quadlab-lessons_bg.wasm";
-/// How long trunk may take for its first build \[s\] (a cold release
-/// build on these 2-core machines takes about 6 min), and for the rebuild
-/// after the edit (about 1½ min measured).
-const WATCH_BUILD_TIMEOUT_S: u64 = 900;
+/// How long trunk may take for its first build \[s\] (a cold build on
+/// these shared 2-core machines takes 6–15 min), and for the rebuild after
+/// the edit.
+const WATCH_BUILD_TIMEOUT_S: u64 = 1500;
 const WATCH_REBUILD_TIMEOUT_S: u64 = 600;
 
 /// Restores the edited lesson, stops trunk and removes its `dist` on drop,
@@ -89,12 +110,14 @@ impl Drop for WatchGuard {
     }
 }
 
-/// "`cargo xtask serve` rebuilds on a lesson change", checked for real:
-/// run `trunk serve --release` (as `cargo xtask serve --release`, into a
-/// temporary `dist`), wait for the first build, add a paragraph with a
-/// unique marker to a lesson, and wait until the served Lessons module
-/// and the lesson's static page contain it. The lesson is restored even
-/// when the check fails.
+/// "`cargo xtask serve` serves a lab that keeps up, and rebuilds on a
+/// lesson change", checked for real: run `trunk serve` with the arguments
+/// of `cargo xtask serve` ([`Build::Serve`], into a temporary `dist`),
+/// wait for the first build, check that its Simulator runs at ×1 without
+/// "slowed" (`tests/e2e/realtime.mjs`), add a paragraph with a unique
+/// marker to a lesson, and wait until the served Lessons module and the
+/// lesson's static page contain it. The lesson is restored even when the
+/// check fails.
 pub fn check_rebuild_on_lesson_change() -> Result<()> {
     let root = crate::root();
     let lesson = root.join(WATCHED_LESSON);
@@ -106,13 +129,8 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
         .port();
     let dist = std::env::temp_dir().join(format!("quadlab-serve-watch-{}", std::process::id()));
     let child = trunk()
-        .args([
-            "serve",
-            "--release",
-            "--no-autoreload",
-            "--address",
-            ADDRESS,
-        ])
+        .args(["serve", "--no-autoreload", "--address", ADDRESS])
+        .args(Build::Serve.trunk_args())
         .args(["--port", &port.to_string()])
         .arg("--dist")
         .arg(&dist)
@@ -131,6 +149,12 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
         fetch(&base, LESSONS_MODULE).is_some_and(|b| !b.is_empty())
     })
     .context("trunk serve never served the Lessons module")?;
+    println!("xtask: first build served; checking that its Simulator keeps up");
+    crate::test::node_e2e(
+        "realtime.mjs",
+        &[std::ffi::OsStr::new(&format!("http://{base}"))],
+    )
+    .context("the Simulator of the served build does not keep up")?;
 
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

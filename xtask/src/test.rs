@@ -78,7 +78,7 @@ const STAGES: &[Stage] = &[
     Stage {
         name: "serve-watch",
         group: "serve-watch",
-        what: "cargo xtask serve rebuilds the app when a lesson changes",
+        what: "cargo xtask serve's build: Simulator at ×1, rebuild on a lesson change",
         run: crate::serve::check_rebuild_on_lesson_change,
     },
 ];
