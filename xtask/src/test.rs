@@ -367,7 +367,7 @@ fn dist() -> Result<()> {
             Err(e) => format!("{e:#}"),
         };
         let located = err.lines().any(|l| {
-            l.contains("02-broken.md:")
+            l.contains("02-tilt-and-thrust.md:")
                 && l.split(':').filter(|p| p.parse::<u32>().is_ok()).count() >= 2
         });
         if !located {
