@@ -93,6 +93,8 @@ for (const backend of BACKENDS) {
     await page.goto(`${base}#/lessons/hover-by-hand`);
     await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 60_000 });
     assert((await lessonText(page)).includes(FIRST_TEXT), `lesson text: ${(await lessonText(page)).slice(0, 200)}`);
+    await page.evaluate(() => { window.location.hash = '#/lessons'; });
+    await page.waitForFunction(() => document.querySelectorAll('#lesson-list-items li.lesson-item').length > 0, null, { timeout: 30_000 });
     const titles = await page.locator('#lesson-list-items li.lesson-item').allTextContents();
     assert(titles.length === 2, `listed ${titles.length} lessons: ${titles.join(' | ')}`);
     assert(titles[0].includes('Hover by hand') && titles[1].includes('Tilt and thrust'), titles.join(' | '));
@@ -109,7 +111,7 @@ for (const backend of BACKENDS) {
     assert(problems.length === 0, problems.join('; '));
   });
   await check(`${backend.name}: with the server stopped, a reload works offline and the footer says so`, async () => {
-    await page.evaluate(() => navigator.serviceWorker.ready);
+    await page.evaluate(() => navigator.serviceWorker.ready.then(() => true));
     await server.stop();
     await page.reload();
     await page.waitForFunction(() => /offline/.test(document.getElementById('status-offline')?.textContent ?? ''), null, { timeout: 30_000 });
