@@ -18,9 +18,9 @@ cargo xtask <COMMAND>
 
 Commands:
   setup [--browser]        install the tools the lab needs (idempotent)
-  serve [--release]        set up, then serve the lab at http://127.0.0.1:8080
-                           (quick-rebuild optimised build; --release: the
-                           published build)
+  serve [--release|--dev]  set up, then serve the lab at http://127.0.0.1:8080
+                           (--release: the published build; --dev: the
+                           quickest rebuilds; the default: see README)
   dist [--lessons DIR] [--out DIR] [--base-path /course/]
                            build the lab as a static site for any host, with
                            DIR's lessons, offline after the first visit
@@ -45,11 +45,7 @@ fn main() -> ExitCode {
                 setup::Needs::Serve
             })
         }
-        Some("serve") => serve::serve(if args.iter().any(|a| a == "--release") {
-            serve::Build::Release
-        } else {
-            serve::Build::Serve
-        }),
+        Some("serve") => serve::serve(serve::Build::from_args(&args[1..])),
         Some("dist") => dist::main(&args[1..]),
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),

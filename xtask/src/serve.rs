@@ -15,10 +15,9 @@ pub const PORT: u16 = 8080;
 /// Which build `cargo xtask serve` serves.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Build {
-    /// The default: cargo profile `serve` (Cargo.toml: dependencies at
-    /// opt-level 3, the workspace at 1, no debug info, no wasm-opt), which
-    /// runs the Simulator in real time and rebuilds quickly (README,
-    /// "Measured").
+    /// `--dev`: cargo profile `serve` (Cargo.toml: dependencies at
+    /// opt-level 3, the workspace at 1, no debug info, no wasm-opt), the
+    /// quickest to rebuild after an edit.
     Serve,
     /// `--release`: the published build (LTO, wasm-opt), the slowest to
     /// rebuild.
@@ -26,6 +25,21 @@ pub enum Build {
 }
 
 impl Build {
+    /// What `cargo xtask serve` serves without `--release` or `--dev`
+    /// (picked by the measurements in the README, "Measured").
+    pub const DEFAULT: Build = Build::Serve;
+
+    /// The build `cargo xtask serve [--release | --dev]` asks for.
+    pub fn from_args(args: &[String]) -> Build {
+        if args.iter().any(|a| a == "--release") {
+            Build::Release
+        } else if args.iter().any(|a| a == "--dev") {
+            Build::Serve
+        } else {
+            Build::DEFAULT
+        }
+    }
+
     /// The `trunk serve` arguments that select this build.
     pub fn trunk_args(self) -> &'static [&'static str] {
         match self {
@@ -112,7 +126,7 @@ impl Drop for WatchGuard {
 
 /// "`cargo xtask serve` serves a lab that keeps up, and rebuilds on a
 /// lesson change", checked for real: run `trunk serve` with the arguments
-/// of `cargo xtask serve` ([`Build::Serve`], into a temporary `dist`),
+/// of `cargo xtask serve` ([`Build::DEFAULT`], into a temporary `dist`),
 /// wait for the first build, check that its Simulator runs at ×1 without
 /// "slowed" (`tests/e2e/realtime.mjs`), add a paragraph with a unique
 /// marker to a lesson, and wait until the served Lessons module and the
@@ -130,7 +144,7 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
     let dist = std::env::temp_dir().join(format!("quadlab-serve-watch-{}", std::process::id()));
     let child = trunk()
         .args(["serve", "--no-autoreload", "--address", ADDRESS])
-        .args(Build::Serve.trunk_args())
+        .args(Build::DEFAULT.trunk_args())
         .args(["--port", &port.to_string()])
         .arg("--dist")
         .arg(&dist)
@@ -311,6 +325,15 @@ mod tests {
         let mut out = String::new();
         s.read_to_string(&mut out).unwrap_or_else(|e| panic!("{e}"));
         out
+    }
+
+    #[test]
+    fn serve_flags_pick_the_build() {
+        let args = |a: &[&str]| a.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+        assert_eq!(Build::from_args(&args(&[])), Build::DEFAULT);
+        assert_eq!(Build::from_args(&args(&["--release"])), Build::Release);
+        assert_eq!(Build::from_args(&args(&["--dev"])), Build::Serve);
+        assert_eq!(Build::Serve.trunk_args(), ["--cargo-profile", "serve"]);
     }
 
     #[test]
