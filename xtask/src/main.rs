@@ -19,8 +19,7 @@ cargo xtask <COMMAND>
 Commands:
   setup [--browser]        install the tools the lab needs (idempotent)
   serve [--release|--dev]  set up, then serve the lab at http://127.0.0.1:8080
-                           (--release: the published build; --dev: the
-                           quickest rebuilds; the default: see README)
+                           (the release build; --dev: quicker rebuilds)
   dist [--lessons DIR] [--out DIR] [--base-path /course/]
                            build the lab as a static site for any host, with
                            DIR's lessons, offline after the first visit

@@ -19,15 +19,16 @@ pub enum Build {
     /// opt-level 3, the workspace at 1, no debug info, no wasm-opt), the
     /// quickest to rebuild after an edit.
     Serve,
-    /// `--release`: the published build (LTO, wasm-opt), the slowest to
-    /// rebuild.
+    /// The published build (LTO, wasm-opt): the default, and `--release`.
     Release,
 }
 
 impl Build {
-    /// What `cargo xtask serve` serves without `--release` or `--dev`
-    /// (picked by the measurements in the README, "Measured").
-    pub const DEFAULT: Build = Build::Serve;
+    /// What `cargo xtask serve` serves without `--release` or `--dev`: the
+    /// release build, whose Simulator keeps real time at the display's
+    /// frame rate, and whose artifacts the e2e and serve-watch stages share
+    /// (README, "Measured", says what `--dev` was measured at).
+    pub const DEFAULT: Build = Build::Release;
 
     /// The build `cargo xtask serve [--release | --dev]` asks for.
     pub fn from_args(args: &[String]) -> Build {
