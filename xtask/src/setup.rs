@@ -217,10 +217,12 @@ fn cargo_tools() -> Result<Vec<CargoTool>> {
     ])
 }
 
-/// Measured install times (README, "What the set-up installs").
-const TRUNK_ESTIMATE: &str = "about 7 minutes";
+/// Measured install times (README, "What the set-up installs"): 7–16 min
+/// on a quiet to busy machine with the full profile; the cheaper profile
+/// is not yet measured on a quiet one.
+const TRUNK_ESTIMATE: &str = "about 7–16 minutes (far longer on a loaded machine)";
 /// See [`TRUNK_ESTIMATE`].
-const WASM_BINDGEN_ESTIMATE: &str = "about 4 minutes";
+const WASM_BINDGEN_ESTIMATE: &str = "about 3–6 minutes";
 
 /// The cheaper profile the tools are built with: they need no full release
 /// optimisation, and this roughly halves their build (README).
