@@ -12,15 +12,51 @@ pub const ADDRESS: &str = "127.0.0.1";
 /// The port `cargo xtask serve` uses.
 pub const PORT: u16 = 8080;
 
+/// Which build `cargo xtask serve` serves.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Build {
+    /// `--dev`: cargo profile `serve` (Cargo.toml: dependencies at
+    /// opt-level 3, the workspace at 1, no debug info, no wasm-opt), the
+    /// quickest to rebuild after an edit.
+    Serve,
+    /// The published build (LTO, wasm-opt): the default, and `--release`.
+    Release,
+}
+
+impl Build {
+    /// What `cargo xtask serve` serves without `--release` or `--dev`: the
+    /// release build, whose Simulator keeps real time at the display's
+    /// frame rate, and whose artifacts the e2e and serve-watch stages share
+    /// (README, "Measured", says what `--dev` was measured at).
+    pub const DEFAULT: Build = Build::Release;
+
+    /// The build `cargo xtask serve [--release | --dev]` asks for.
+    pub fn from_args(args: &[String]) -> Build {
+        if args.iter().any(|a| a == "--release") {
+            Build::Release
+        } else if args.iter().any(|a| a == "--dev") {
+            Build::Serve
+        } else {
+            Build::DEFAULT
+        }
+    }
+
+    /// The `trunk serve` arguments that select this build.
+    pub fn trunk_args(self) -> &'static [&'static str] {
+        match self {
+            Build::Serve => &["--cargo-profile", "serve"],
+            Build::Release => &["--release"],
+        }
+    }
+}
+
 /// Set up, then run `trunk serve` (rebuilding on change) until interrupted.
-pub fn serve(release: bool) -> Result<()> {
+pub fn serve(build: Build) -> Result<()> {
     crate::setup::ensure(crate::setup::Needs::Serve)?;
     println!("xtask: serving QuadLab at http://{ADDRESS}:{PORT}/ (Ctrl-C stops)");
     let mut cmd = trunk();
     cmd.args(["serve", "--address", ADDRESS, "--port", &PORT.to_string()]);
-    if release {
-        cmd.arg("--release");
-    }
+    cmd.args(build.trunk_args());
     let status = cmd.status().context("could not start trunk")?;
     if !status.success() {
         bail!("trunk serve failed ({status})");
@@ -57,10 +93,10 @@ const WATCHED_LESSON: &str = "lessons/01-frames-and-rotation.md";
 const WATCHED_PAGE: &str = "/lessons/frames-and-rotation.html";
 /// The Lessons page's wasm module, which compiles the lessons in.
 const LESSONS_MODULE: &str = "/quadlab-lessons_bg.wasm";
-/// How long trunk may take for its first build \[s\] (a cold release
-/// build on these 2-core machines takes about 6 min), and for the rebuild
-/// after the edit (about 1½ min measured).
-const WATCH_BUILD_TIMEOUT_S: u64 = 900;
+/// How long trunk may take for its first build \[s\] (a cold build on
+/// these shared 2-core machines takes 6–15 min), and for the rebuild after
+/// the edit.
+const WATCH_BUILD_TIMEOUT_S: u64 = 1500;
 const WATCH_REBUILD_TIMEOUT_S: u64 = 600;
 
 /// Restores the edited lesson, stops trunk and removes its `dist` on drop,
@@ -89,12 +125,14 @@ impl Drop for WatchGuard {
     }
 }
 
-/// "`cargo xtask serve` rebuilds on a lesson change", checked for real:
-/// run `trunk serve --release` (as `cargo xtask serve --release`, into a
-/// temporary `dist`), wait for the first build, add a paragraph with a
-/// unique marker to a lesson, and wait until the served Lessons module
-/// and the lesson's static page contain it. The lesson is restored even
-/// when the check fails.
+/// "`cargo xtask serve` serves a lab that keeps up, and rebuilds on a
+/// lesson change", checked for real: run `trunk serve` with the arguments
+/// of `cargo xtask serve` ([`Build::DEFAULT`], into a temporary `dist`),
+/// wait for the first build, check that its Simulator runs at ×1 without
+/// "slowed" (`tests/e2e/realtime.mjs`), add a paragraph with a unique
+/// marker to a lesson, and wait until the served Lessons module and the
+/// lesson's static page contain it. The lesson is restored even when the
+/// check fails.
 pub fn check_rebuild_on_lesson_change() -> Result<()> {
     let root = crate::root();
     let lesson = root.join(WATCHED_LESSON);
@@ -106,13 +144,8 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
         .port();
     let dist = std::env::temp_dir().join(format!("quadlab-serve-watch-{}", std::process::id()));
     let child = trunk()
-        .args([
-            "serve",
-            "--release",
-            "--no-autoreload",
-            "--address",
-            ADDRESS,
-        ])
+        .args(["serve", "--no-autoreload", "--address", ADDRESS])
+        .args(Build::DEFAULT.trunk_args())
         .args(["--port", &port.to_string()])
         .arg("--dist")
         .arg(&dist)
@@ -131,6 +164,12 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
         fetch(&base, LESSONS_MODULE).is_some_and(|b| !b.is_empty())
     })
     .context("trunk serve never served the Lessons module")?;
+    println!("xtask: first build served; checking that its Simulator keeps up");
+    crate::test::node_e2e(
+        "realtime.mjs",
+        &[std::ffi::OsStr::new(&format!("http://{base}"))],
+    )
+    .context("the Simulator of the served build does not keep up")?;
 
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -287,6 +326,15 @@ mod tests {
         let mut out = String::new();
         s.read_to_string(&mut out).unwrap_or_else(|e| panic!("{e}"));
         out
+    }
+
+    #[test]
+    fn serve_flags_pick_the_build() {
+        let args = |a: &[&str]| a.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+        assert_eq!(Build::from_args(&args(&[])), Build::DEFAULT);
+        assert_eq!(Build::from_args(&args(&["--release"])), Build::Release);
+        assert_eq!(Build::from_args(&args(&["--dev"])), Build::Serve);
+        assert_eq!(Build::Serve.trunk_args(), ["--cargo-profile", "serve"]);
     }
 
     #[test]
