@@ -6,6 +6,8 @@
 //! renderer and the pure parts of the shell compile everywhere so that they
 //! are tested natively too.
 
+pub mod devmanual;
+pub mod devtwin;
 pub mod devview;
 pub mod live;
 pub mod persist;

@@ -304,6 +304,13 @@ fn e2e_scripts(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
 fn e2e() -> Result<()> {
     crate::serve::build_release()?;
     let root = crate::root();
+    // The device tests run `quadlab identify`, and `device_serial.mjs`
+    // bridges the page's fake WebSerial port to `quadlab sitl --stdio`:
+    // the release CLI (built here if it is not yet, or out of date).
+    run(&mut cargo(&["build", "--release", "-q", "-p", "quadlab-cli"]))?;
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map_or_else(|| root.join("target"), std::path::PathBuf::from);
+    let quadlab = target.join("release").join("quadlab");
     let base = crate::serve::spawn_static(root.join("dist"))?;
     let mut failed = Vec::new();
     for script in e2e_scripts(&root.join("tests/e2e"))? {
@@ -311,7 +318,8 @@ fn e2e() -> Result<()> {
         if let Err(e) = run(Command::new("node")
             .arg(&script)
             .arg(&base)
-            .env("NODE_PATH", root.join("tests/e2e/node_modules")))
+            .env("NODE_PATH", root.join("tests/e2e/node_modules"))
+            .env("QUADLAB_BIN", &quadlab))
         {
             failed.push(format!("{}: {e}", script.display()));
         }

@@ -3,7 +3,10 @@
 //! `#device-app`, polls the transport on a 20 ms timer, and shows what
 //! `devview` formats. Text from the device is only ever set as text.
 
+mod manual;
+mod serial;
 mod transport;
+mod twin;
 
 use super::dom;
 use crate::devview::{
@@ -77,7 +80,9 @@ struct Page {
     ground: Ground,
     transport: Option<Transport>,
     kind_connected: Option<ConnectionKind>,
-    serial_port: Option<JsValue>,
+    serial: serial::KeptPort,
+    twin: twin::Mirror,
+    live: manual::Live,
     connecting: bool,
     rx: Vec<u8>,
     meter: RateMeter,
@@ -418,7 +423,9 @@ pub fn start(document: &Document) {
         ground: Ground::new(GroundConfig::default()),
         transport: None,
         kind_connected: None,
-        serial_port: None,
+        serial: serial::KeptPort::default(),
+        twin: twin::Mirror::build(document),
+        live: manual::Live::build(document),
         connecting: false,
         rx: Vec::new(),
         meter: RateMeter::default(),
@@ -431,11 +438,8 @@ pub fn start(document: &Document) {
         read_back: None,
     }));
     PAGE.with(|p| *p.borrow_mut() = Some(page.clone()));
-    if transport::serial().is_none() {
-        page.borrow().say(
-            "This browser has no WebSerial (Firefox and Safari lack it, and it needs a secure origin: https or localhost). \
-             Use Chrome, Edge or Opera 89+ on the desktop for the board; the virtual quadcopter works here too.",
-        );
+    if serial::serial().is_none() {
+        page.borrow().say(serial::NO_WEBSERIAL);
     }
     install(&page);
     page.borrow_mut().render(true);
@@ -611,31 +615,13 @@ fn install(page: &Rc<RefCell<Page>>) {
             }
         });
     }
-    // navigator.serial connect/disconnect events.
-    if let Some(serial) = transport::serial()
-        && let Ok(target) = serial.dyn_into::<web_sys::EventTarget>()
-    {
-        let p = page.clone();
-        dom::listen(&target, "disconnect", move |_: web_sys::Event| {
-            if let Ok(mut p) = p.try_borrow_mut()
-                && p.kind_connected == Some(ConnectionKind::Serial)
-            {
-                p.close("Device disconnected (unplugged). Plug it in and press Connect.");
-            }
-        });
-        let p = page.clone();
-        dom::listen(&target, "connect", move |_: web_sys::Event| {
-            if let Ok(p) = p.try_borrow()
-                && p.transport.is_none()
-            {
-                p.say("A serial device was plugged in: press Connect.");
-            }
-        });
-    }
+    serial::listen(page);
+    twin::install(page);
+    manual::install(page);
 }
 
 fn connect_clicked(page: &Rc<RefCell<Page>>) {
-    let (kind, baud, show_all, port) = {
+    let (baud, show_all) = {
         let Ok(mut p) = page.try_borrow_mut() else {
             return;
         };
@@ -652,46 +638,10 @@ fn connect_clicked(page: &Rc<RefCell<Page>>) {
             }
             return;
         }
-        if transport::serial().is_none() {
-            p.say("No WebSerial in this browser: use Chrome, Edge or Opera on the desktop (https or localhost), or the virtual quadcopter.");
-            return;
-        }
-        p.connecting = true;
-        p.say("Choose the port…");
         let baud = devview::baud_from_str(&p.els.baud.value()).unwrap_or(DEFAULT_BAUD);
-        (kind, baud, p.els.show_all.checked(), p.serial_port.clone())
+        (baud, p.els.show_all.checked())
     };
-    let page = page.clone();
-    wasm_bindgen_futures::spawn_local(async move {
-        let port = match port {
-            Some(port) => Ok(port),
-            None => transport::request_port(show_all).await,
-        };
-        let result = match port {
-            Ok(port) => transport::open(port.clone(), baud)
-                .await
-                .map_err(|e| (Some(port), e)),
-            Err(e) => Err((None, e)),
-        };
-        let Ok(mut p) = page.try_borrow_mut() else {
-            return;
-        };
-        p.connecting = false;
-        match result {
-            Ok(link) => {
-                p.serial_port = Some(link.port());
-                p.attach(Transport::Serial(link), kind);
-            }
-            Err((port, e)) => {
-                // A kept port that fails is forgotten: the next Connect asks again.
-                if port.is_some() {
-                    p.serial_port = None;
-                }
-                p.say(&transport::open_error_text(&e));
-                p.render(true);
-            }
-        }
-    });
+    serial::connect(page, baud, show_all);
 }
 
 impl Page {
@@ -708,6 +658,8 @@ impl Page {
         self.pending.clear();
         self.ground = Ground::new(GroundConfig::default());
         self.ground.connect(now);
+        twin::attach(self, now, kind);
+        self.live.clear();
         self.say("");
         self.els.version.set_text_content(Some("Handshaking…"));
         self.flush(now);
@@ -719,6 +671,7 @@ impl Page {
             t.close();
         }
         self.kind_connected = None;
+        self.twin.stop();
         self.ground.disconnect();
         self.last = None;
         self.meter.clear();
@@ -739,6 +692,7 @@ impl Page {
         if let Some(t) = &mut self.transport {
             t.write(now_s, &bytes);
         }
+        self.twin.mirror(now_s, &bytes);
     }
 
     fn send(&mut self, target: Target, make: impl FnOnce(u16) -> Command) {
@@ -882,7 +836,9 @@ impl Page {
         for e in events {
             self.handle(now, e);
         }
+        manual::poll(self, now);
         self.flush(now);
+        self.twin.poll(now);
         if now_ms - self.last_text_ms >= TEXT_EVERY_MS {
             self.last_text_ms = now_ms;
             self.render(false);
@@ -1047,6 +1003,8 @@ impl Page {
             )
         };
         self.els.record_info.set_text_content(Some(&info));
+        manual::render(self);
+        self.twin.render();
     }
 }
 

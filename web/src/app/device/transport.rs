@@ -1,13 +1,12 @@
 //! The Device page's byte pipes: bytes in, bytes out, and a closed/error
-//! event. Three implementations behind one enum: WebSerial, the in-browser
+//! event. Three implementations behind one enum: WebSerial (`serial`), the in-browser
 //! virtual quadcopter, and the test transport (the core `Vehicle` on a
 //! level, motionless rig: no plant, for tests of the link alone).
 //!
 //! The protocol and the link logic are not here: they are core's `Ground`
 //! and `Vehicle`; a transport only moves bytes.
 
-use crate::devview::USB_FILTERS;
-use js_sys::{Array, Object, Reflect, Uint8Array};
+use super::serial::SerialLink;
 use quadlab_core::flight::commander::Reference;
 use quadlab_core::flight::estimator::Estimator;
 use quadlab_core::flight::estimator::complementary::ComplementaryFilter;
@@ -20,11 +19,6 @@ use quadlab_core::flight::vehicle::{Vehicle, VehicleConfig};
 use quadlab_core::model::actuator::ThrustCurve;
 use quadlab_core::{VehicleParams, nalgebra::Vector3};
 use quadlab_lab::virtual_quad::{VirtualQuad, VirtualQuadConfig};
-use std::cell::RefCell;
-use std::rc::Rc;
-use wasm_bindgen::JsCast;
-use wasm_bindgen::prelude::*;
-use wasm_bindgen_futures::JsFuture;
 
 /// Something that happened to the pipe.
 #[derive(Clone, Debug, PartialEq)]
@@ -91,11 +85,7 @@ impl Transport {
     /// pipe closed or erred since the last poll.
     pub fn poll(&mut self, now_s: f64, out: &mut Vec<u8>) -> Option<TransportEvent> {
         match self {
-            Transport::Serial(s) => {
-                let mut shared = s.shared.borrow_mut();
-                out.append(&mut shared.rx);
-                shared.events.pop()
-            }
+            Transport::Serial(s) => s.poll(out),
             Transport::Virtual(v) => {
                 v.step_to(now_s, out);
                 None
@@ -186,218 +176,5 @@ impl Loopback {
         out.extend_from_slice(outbox.pending());
         let n = outbox.pending().len();
         outbox.consume(n);
-    }
-}
-
-#[derive(Default)]
-struct SerialShared {
-    rx: Vec<u8>,
-    events: Vec<TransportEvent>,
-    closed: bool,
-}
-
-/// An open WebSerial port: one reader loop, one writer.
-pub struct SerialLink {
-    port: JsValue,
-    writer: JsValue,
-    reader: Rc<RefCell<Option<JsValue>>>,
-    shared: Rc<RefCell<SerialShared>>,
-}
-
-/// Why a port could not be opened, in words for the page.
-pub fn open_error_text(error: &JsValue) -> String {
-    let name = Reflect::get(error, &"name".into())
-        .ok()
-        .and_then(|n| n.as_string())
-        .unwrap_or_default();
-    let message = Reflect::get(error, &"message".into())
-        .ok()
-        .and_then(|n| n.as_string())
-        .unwrap_or_default();
-    match name.as_str() {
-        "NotFoundError" => "No port was chosen (or permission was denied).".to_owned(),
-        "SecurityError" | "NotAllowedError" => {
-            "Permission denied: the browser refused access to serial ports.".to_owned()
-        }
-        "InvalidStateError" => "The port is already open in this page.".to_owned(),
-        "NetworkError" => "The port is busy: another program (a terminal, ModemManager, another tab) holds it. Close it and try again.".to_owned(),
-        _ => format!("The port could not be opened ({name}: {message})."),
-    }
-}
-
-/// `navigator.serial`, if this browser has WebSerial.
-pub fn serial() -> Option<JsValue> {
-    let navigator: JsValue = web_sys::window()?.navigator().into();
-    let serial = Reflect::get(&navigator, &"serial".into()).ok()?;
-    (!serial.is_undefined() && !serial.is_null()).then_some(serial)
-}
-
-fn call0(target: &JsValue, name: &str) -> Result<JsValue, JsValue> {
-    let f: js_sys::Function = Reflect::get(target, &name.into())?.dyn_into()?;
-    f.call0(target)
-}
-
-fn call1(target: &JsValue, name: &str, arg: &JsValue) -> Result<JsValue, JsValue> {
-    let f: js_sys::Function = Reflect::get(target, &name.into())?.dyn_into()?;
-    f.call1(target, arg)
-}
-
-async fn await_value(v: JsValue) -> Result<JsValue, JsValue> {
-    JsFuture::from(js_sys::Promise::resolve(&v)).await
-}
-
-/// Ask the user for a port (needs a user gesture): the known adapters, or
-/// every serial device with `show_all`.
-pub async fn request_port(show_all: bool) -> Result<JsValue, JsValue> {
-    let serial = serial().ok_or_else(|| JsValue::from_str("no WebSerial"))?;
-    let options = Object::new();
-    if !show_all {
-        let filters = Array::new();
-        for (vid, pid) in USB_FILTERS {
-            let f = Object::new();
-            Reflect::set(&f, &"usbVendorId".into(), &vid.into())?;
-            Reflect::set(&f, &"usbProductId".into(), &pid.into())?;
-            filters.push(&f);
-        }
-        Reflect::set(&options, &"filters".into(), &filters)?;
-    }
-    await_value(call1(&serial, "requestPort", &options)?).await
-}
-
-/// Open `port` at `baud` and start reading.
-pub async fn open(port: JsValue, baud: u32) -> Result<SerialLink, JsValue> {
-    let options = Object::new();
-    Reflect::set(&options, &"baudRate".into(), &baud.into())?;
-    await_value(call1(&port, "open", &options)?).await?;
-    let writable = Reflect::get(&port, &"writable".into())?;
-    let writer = call0(&writable, "getWriter")?;
-    let link = SerialLink {
-        port,
-        writer,
-        reader: Rc::new(RefCell::new(None)),
-        shared: Rc::new(RefCell::new(SerialShared::default())),
-    };
-    let port = link.port.clone();
-    let reader_slot = link.reader.clone();
-    let shared = link.shared.clone();
-    wasm_bindgen_futures::spawn_local(async move {
-        read_loop(port, reader_slot, shared).await;
-    });
-    Ok(link)
-}
-
-/// Read until the port's readable closes: a recoverable error (parity,
-/// framing, overrun) makes a new readable; a closed one is a lost device.
-async fn read_loop(
-    port: JsValue,
-    reader_slot: Rc<RefCell<Option<JsValue>>>,
-    shared: Rc<RefCell<SerialShared>>,
-) {
-    loop {
-        if shared.borrow().closed {
-            return;
-        }
-        let readable = Reflect::get(&port, &"readable".into()).unwrap_or(JsValue::NULL);
-        if readable.is_null() || readable.is_undefined() {
-            lost(&shared, "the port's stream closed");
-            return;
-        }
-        let Ok(reader) = call0(&readable, "getReader") else {
-            lost(&shared, "the port could not be read");
-            return;
-        };
-        *reader_slot.borrow_mut() = Some(reader.clone());
-        loop {
-            let Ok(promise) = call0(&reader, "read") else {
-                break;
-            };
-            match await_value(promise).await {
-                Ok(chunk) => {
-                    let done = Reflect::get(&chunk, &"done".into())
-                        .ok()
-                        .is_some_and(|d| d.is_truthy());
-                    if done {
-                        let _ = call0(&reader, "releaseLock");
-                        lost(&shared, "the device closed the stream (unplugged?)");
-                        return;
-                    }
-                    if let Ok(value) = Reflect::get(&chunk, &"value".into())
-                        && let Ok(bytes) = value.dyn_into::<Uint8Array>()
-                    {
-                        shared.borrow_mut().rx.extend(bytes.to_vec());
-                    }
-                }
-                Err(e) => {
-                    let name = Reflect::get(&e, &"name".into())
-                        .ok()
-                        .and_then(|n| n.as_string())
-                        .unwrap_or_default();
-                    let _ = call0(&reader, "releaseLock");
-                    if shared.borrow().closed {
-                        return;
-                    }
-                    if matches!(
-                        name.as_str(),
-                        "ParityError" | "FramingError" | "BufferOverrunError" | "BreakError"
-                    ) {
-                        shared
-                            .borrow_mut()
-                            .events
-                            .push(TransportEvent::Recoverable(format!("serial {name}")));
-                        break; // a fresh readable
-                    }
-                    lost(&shared, "the device is gone (read failed)");
-                    return;
-                }
-            }
-        }
-    }
-}
-
-fn lost(shared: &Rc<RefCell<SerialShared>>, why: &str) {
-    let mut s = shared.borrow_mut();
-    if !s.closed {
-        s.closed = true;
-        s.events.push(TransportEvent::Lost(why.to_owned()));
-    }
-}
-
-impl SerialLink {
-    fn write(&mut self, bytes: &[u8]) {
-        if self.shared.borrow().closed || bytes.is_empty() {
-            return;
-        }
-        let chunk = Uint8Array::from(bytes);
-        if let Ok(promise) = call1(&self.writer, "write", &chunk) {
-            let shared = self.shared.clone();
-            wasm_bindgen_futures::spawn_local(async move {
-                if await_value(promise).await.is_err() {
-                    lost(&shared, "writing to the device failed");
-                }
-            });
-        }
-    }
-
-    /// The port, kept for the next Connect.
-    pub fn port(&self) -> JsValue {
-        self.port.clone()
-    }
-
-    fn close(&mut self) {
-        self.shared.borrow_mut().closed = true;
-        let reader = self.reader.borrow_mut().take();
-        let writer = self.writer.clone();
-        let port = self.port.clone();
-        wasm_bindgen_futures::spawn_local(async move {
-            if let Some(reader) = reader
-                && let Ok(p) = call0(&reader, "cancel")
-            {
-                let _ = await_value(p).await;
-            }
-            let _ = call0(&writer, "releaseLock");
-            if let Ok(p) = call0(&port, "close") {
-                let _ = await_value(p).await;
-            }
-        });
     }
 }
