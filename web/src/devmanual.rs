@@ -79,9 +79,7 @@ impl LiveManual {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quadlab_core::flight::protocol::{
-        ControlMode, ErrorCounters, FailsafeCode, VehicleLink,
-    };
+    use quadlab_core::flight::protocol::{ControlMode, ErrorCounters, FailsafeCode, VehicleLink};
 
     fn telemetry(armed: bool, mode: VehicleMode) -> Telemetry {
         Telemetry {
@@ -109,7 +107,10 @@ mod tests {
         assert!(live_blocked(Some(&telemetry(false, VehicleMode::Disarmed))).is_some());
         assert!(live_blocked(Some(&telemetry(true, VehicleMode::SingleAxis))).is_some());
         assert!(live_blocked(Some(&telemetry(false, VehicleMode::EmergencyStop))).is_some());
-        assert_eq!(live_blocked(Some(&telemetry(true, VehicleMode::Manual))), None);
+        assert_eq!(
+            live_blocked(Some(&telemetry(true, VehicleMode::Manual))),
+            None
+        );
     }
 
     #[test]

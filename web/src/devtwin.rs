@@ -17,7 +17,9 @@ use quadlab_core::flight::protocol::{
     Command, FrameDecoder, MAX_WIRE_LEN, PROTOCOL_VERSION, ParamValues, Report, Telemetry,
     encode_frame,
 };
-use quadlab_lab::virtual_quad::{VirtualQuad, VirtualQuadConfig, VirtualQuadError, VirtualQuadState};
+use quadlab_lab::virtual_quad::{
+    VirtualQuad, VirtualQuadConfig, VirtualQuadError, VirtualQuadState,
+};
 use std::collections::VecDeque;
 
 /// Twin telemetry samples kept [samples] (2 min at the virtual
@@ -85,7 +87,9 @@ impl TwinTrace {
     /// skipped).
     pub fn since(&self, seen: u64) -> impl Iterator<Item = &TwinSample> {
         let first_kept = self.total - self.samples.len() as u64;
-        let skip = seen.saturating_sub(first_kept).min(self.samples.len() as u64);
+        let skip = seen
+            .saturating_sub(first_kept)
+            .min(self.samples.len() as u64);
         self.samples.iter().skip(skip as usize)
     }
 
@@ -342,7 +346,10 @@ mod tests {
         let mut s = Session::new(Twin::new(0.0).unwrap_or_else(|e| panic!("{e}")));
         s.run(1.0);
         assert_eq!(s.ground.state(), LinkState::Connected);
-        assert!(s.twin.answers().versions >= 1, "the twin heard no handshake");
+        assert!(
+            s.twin.answers().versions >= 1,
+            "the twin heard no handshake"
+        );
         s.send(Command::Arm { seq: 0 });
         s.send(Command::ManualMotors {
             seq: 0,

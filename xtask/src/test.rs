@@ -307,7 +307,13 @@ fn e2e() -> Result<()> {
     // The device tests run `quadlab identify`, and `device_serial.mjs`
     // bridges the page's fake WebSerial port to `quadlab sitl --stdio`:
     // the release CLI (built here if it is not yet, or out of date).
-    run(&mut cargo(&["build", "--release", "-q", "-p", "quadlab-cli"]))?;
+    run(&mut cargo(&[
+        "build",
+        "--release",
+        "-q",
+        "-p",
+        "quadlab-cli",
+    ]))?;
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map_or_else(|| root.join("target"), std::path::PathBuf::from);
     let quadlab = target.join("release").join("quadlab");

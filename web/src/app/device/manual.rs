@@ -104,7 +104,12 @@ pub fn poll(p: &mut Page, now_s: f64) {
 pub fn install(page: &Rc<RefCell<Page>>) {
     let inputs: Vec<HtmlInputElement> = {
         let p = page.borrow();
-        p.els.sliders.iter().chain(&p.els.numbers).cloned().collect()
+        p.els
+            .sliders
+            .iter()
+            .chain(&p.els.numbers)
+            .cloned()
+            .collect()
     };
     for input in inputs {
         let p = page.clone();

@@ -184,11 +184,7 @@ async fn open(port: JsValue, baud: u32) -> Result<SerialLink, JsValue> {
         shared: Rc::new(RefCell::new(Shared::default())),
         in_flight: Rc::new(Cell::new(0)),
     };
-    let (port, reader_slot, shared) = (
-        link.port.clone(),
-        link.reader.clone(),
-        link.shared.clone(),
-    );
+    let (port, reader_slot, shared) = (link.port.clone(), link.reader.clone(), link.shared.clone());
     wasm_bindgen_futures::spawn_local(async move {
         read_loop(port, reader_slot, shared).await;
     });
@@ -255,7 +251,10 @@ async fn read_loop(
                             .push(TransportEvent::Recoverable(format!("serial {name}")));
                         break; // a fresh readable
                     }
-                    lost(&shared, &format!("the device is gone (read failed: {name})"));
+                    lost(
+                        &shared,
+                        &format!("the device is gone (read failed: {name})"),
+                    );
                     return;
                 }
             }
