@@ -385,9 +385,10 @@ mod tests {
         let board = s.board_last.unwrap_or_else(|| panic!("no board telemetry"));
         assert_eq!(board.mode, t.mode);
         assert_eq!(s.twin.answers().nacks, 0);
-        // 50 Hz telemetry for about 2.5 s, stamped on the page clock.
+        // 50 Hz telemetry for the 3.1 s run (1 s, then 7 commands × 0.3 s),
+        // stamped on the page clock; ±5 samples for the start and the polls.
         let n = s.twin.trace().total();
-        assert!((100..=140).contains(&n), "{n} samples");
+        assert!((150..=160).contains(&n), "{n} samples");
         let stamps: Vec<f64> = s.twin.trace().iter().map(|x| x.received_s).collect();
         assert!(stamps.windows(2).all(|w| w[0] <= w[1]));
     }
