@@ -19,6 +19,9 @@
 //!   render to HTML with MathML;
 //! - [`virtual_quad`]: the virtual quadcopter, the core vehicle program on a
 //!   simulated rig or free vehicle, bytes in and out (the Device page, `quadlab sitl`);
+//! - `mavlink` (feature `mavlink`, which the CLI turns on): the MAVLink
+//!   bridge, translating between a ground station's MAVLink and the lab
+//!   protocol at the edge (`docs/mavlink.md`);
 //! - [`error`]: the error types ([`error::ScenarioError`] names key and line).
 //!
 //! Everything here is `std` but platform-free: no file system except
@@ -31,6 +34,8 @@ use std::path::Path;
 pub mod csv;
 pub mod error;
 pub mod lessons;
+#[cfg(feature = "mavlink")]
+pub mod mavlink;
 pub mod plot;
 pub mod run;
 pub mod scenario;
