@@ -20,6 +20,8 @@ use serde_json::json;
 use toml::Spanned;
 
 pub use quadlab_lab::{csv, lessons, read, scenario};
+pub mod bridge;
+pub mod mavlink;
 pub mod sitl;
 pub mod tools;
 
@@ -116,11 +118,20 @@ enum Command {
     },
     /// Run the virtual quadcopter in real time, speaking the link protocol
     /// (docs/protocol.md) on a new pseudo-terminal or on stdin/stdout
-    /// (see docs/sitl.md).
+    /// (see docs/sitl.md), and/or MAVLink over UDP (docs/mavlink.md).
     Sitl {
         /// Create a pseudo-terminal and print its path on the first stdout line.
         #[arg(long, conflicts_with = "stdio")]
         pty: bool,
+        /// Also (or only) speak MAVLink 2 over UDP through the bridge:
+        /// udpout:HOST:PORT (e.g. udpout:127.0.0.1:14550, where
+        /// QGroundControl and MAVProxy listen) or udpin:HOST:PORT.
+        #[arg(long, value_name = "ADDR")]
+        mavlink: Option<mavlink::MavlinkAddr>,
+        /// No ground-station HEARTBEAT for this long closes the lab link, and
+        /// the vehicle's failsafe disarms it [s] (1-60).
+        #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
+        gcs_timeout: f64,
         /// Speak the protocol on stdin (commands) and stdout (reports); EOF ends the run.
         #[arg(long)]
         stdio: bool,
@@ -133,6 +144,23 @@ enum Command {
         /// Seed of the simulated IMU and sonar noise.
         #[arg(long, default_value_t = 11)]
         seed: u64,
+    },
+    /// The MAVLink bridge in front of a lab-protocol serial device (a board,
+    /// or a `quadlab sitl --pty` pseudo-terminal); see docs/mavlink.md.
+    Bridge {
+        /// The serial device (e.g. /dev/ttyACM0, or the path `quadlab sitl --pty` printed).
+        #[arg(long, value_name = "PATH")]
+        serial: PathBuf,
+        /// MAVLink address: udpout:HOST:PORT or udpin:HOST:PORT.
+        #[arg(long, value_name = "ADDR")]
+        mavlink: mavlink::MavlinkAddr,
+        /// Serial baud rate (a USB CDC port ignores it).
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// No ground-station HEARTBEAT for this long closes the lab link, and
+        /// the vehicle's failsafe disarms it [s] (1-60).
+        #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
+        gcs_timeout: f64,
     },
     /// Lessons: check the lesson files, or build their static HTML pages (see lessons/README.md).
     Lessons {
@@ -202,22 +230,45 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
         Some(Command::Sitl {
             pty,
             stdio,
+            mavlink,
+            gcs_timeout,
             free_flight,
             seed,
             ..
         }) => {
-            let link = match (pty, stdio) {
-                (true, _) => sitl::Link::Pty,
-                (_, true) => sitl::Link::Stdio,
-                _ => bail!("sitl: choose a link: --pty (a new pseudo-terminal) or --stdio"),
+            let link = match (pty, stdio, mavlink) {
+                (true, _, _) => Some(sitl::Link::Pty),
+                (_, true, _) => Some(sitl::Link::Stdio),
+                (_, _, Some(_)) => None,
+                _ => bail!(
+                    "sitl: choose a link: --pty (a new pseudo-terminal), --stdio, or --mavlink ADDR"
+                ),
             };
             let plant = if free_flight {
                 quadlab_lab::virtual_quad::VirtualPlant::FreeFlight
             } else {
                 quadlab_lab::virtual_quad::VirtualPlant::Rig
             };
-            sitl::run(link, plant, seed, out)
+            let options = sitl::SitlOptions {
+                link,
+                mavlink,
+                gcs_timeout_s: mavlink::check_gcs_timeout(gcs_timeout)?,
+                plant,
+                seed,
+            };
+            sitl::run(options, out)
         }
+        Some(Command::Bridge {
+            serial,
+            mavlink,
+            baud,
+            gcs_timeout,
+        }) => bridge::run(
+            &serial,
+            baud,
+            mavlink,
+            mavlink::check_gcs_timeout(gcs_timeout)?,
+        ),
         Some(Command::Lagrange {
             vehicle,
             eta,

@@ -1,6 +1,8 @@
 //! `quadlab sitl`: the virtual quadcopter ([`VirtualQuad`]) in real time on
 //! a pseudo-terminal (`--pty`) or on stdin/stdout (`--stdio`), exchanging
-//! exactly the bytes the board would. Logs go to stderr.
+//! exactly the bytes the board would, and/or seen by MAVLink ground
+//! stations through the bridge (`--mavlink`, [`crate::mavlink`]), which
+//! speaks to it in the same lab-protocol bytes. Logs go to stderr.
 //!
 //! Pacing: each loop iteration steps the simulation to the wall-clock time
 //! and sleeps about 1 ms; after a stall of more than [`MAX_CATCH_UP_S`] the
@@ -14,6 +16,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use quadlab_lab::virtual_quad::{VirtualPlant, VirtualQuad, VirtualQuadConfig};
+
+use crate::mavlink::{Endpoint, MavlinkAddr, WholeFrames};
 
 /// The longest stretch of wall time the simulation catches up in one go \[s\].
 pub const MAX_CATCH_UP_S: f64 = 0.1;
@@ -72,25 +76,113 @@ impl Pacer {
     }
 }
 
-/// Runs the SITL on `link` until interrupted (or, on stdio, until stdin
-/// ends). `out` is stdout.
-pub fn run(link: Link, plant: VirtualPlant, seed: u64, out: &mut dyn Write) -> Result<()> {
-    let mut quad = VirtualQuad::new(VirtualQuadConfig { plant, seed })?;
+/// The vehicle, its clock, and the MAVLink bridge in front of it if any:
+/// the serial client's bytes and the bridge's reach the vehicle a whole
+/// frame at a time, and the vehicle's output goes to both.
+struct Hub {
+    quad: VirtualQuad,
+    pacer: Pacer,
+    mavlink: Option<Endpoint>,
+    client: WholeFrames,
+    fresh: Vec<u8>,
+    to_vehicle: Vec<u8>,
+}
+
+impl Hub {
+    fn push_bytes(&mut self, bytes: &[u8]) {
+        let whole = self.client.push(bytes);
+        self.quad.push_bytes(&whole);
+    }
+
+    /// Steps to now; appends the vehicle's output for the serial client to `out`.
+    fn step(&mut self, out: &mut Vec<u8>) {
+        self.pacer.advance(&mut self.quad);
+        self.fresh.clear();
+        self.quad.drain_output(&mut self.fresh);
+        if let Some(mav) = &mut self.mavlink {
+            self.to_vehicle.clear();
+            mav.exchange(self.quad.time_s(), &self.fresh, &mut self.to_vehicle);
+            self.quad.push_bytes(&self.to_vehicle);
+        }
+        out.extend_from_slice(&self.fresh);
+    }
+
+    fn stopping(&self) {
+        if let Some(mav) = &self.mavlink {
+            eprintln!("quadlab sitl: mavlink: {}", mav.summary());
+        }
+    }
+}
+
+/// How `quadlab sitl` runs: the serial link (if any), the MAVLink address
+/// (if any) and its ground-station timeout \[s\], the plant and the seed.
+#[derive(Clone, Copy, Debug)]
+pub struct SitlOptions {
+    /// `--pty` or `--stdio`.
+    pub link: Option<Link>,
+    /// `--mavlink ADDR`.
+    pub mavlink: Option<MavlinkAddr>,
+    /// `--gcs-timeout` \[s\].
+    pub gcs_timeout_s: f64,
+    /// Rig or free flight.
+    pub plant: VirtualPlant,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+/// Runs the SITL until interrupted (or, on stdio, until stdin ends). `out`
+/// is stdout.
+pub fn run(options: SitlOptions, out: &mut dyn Write) -> Result<()> {
+    let SitlOptions { plant, seed, .. } = options;
+    let quad = VirtualQuad::new(VirtualQuadConfig { plant, seed })?;
     let stop = stop_flag()?;
     let what = match plant {
         VirtualPlant::Rig => "single-axis rig",
         VirtualPlant::FreeFlight => "free flight",
     };
-    match link {
-        Link::Stdio => {
-            eprintln!("quadlab sitl: virtual quadcopter ({what}, seed {seed}) on stdin/stdout");
-            run_stdio(&mut quad, &stop, out)
+    let mavlink = match options.mavlink {
+        Some(addr) => {
+            let mav = Endpoint::open(addr, options.gcs_timeout_s)?;
+            eprintln!(
+                "quadlab sitl: MAVLink on {addr} (local {}), system 1, GCS timeout {} s",
+                mav.local_addr().map_or("?".into(), |a| a.to_string()),
+                options.gcs_timeout_s
+            );
+            Some(mav)
         }
-        Link::Pty => run_pty(&mut quad, &stop, out, what, seed),
-    }
+        None => None,
+    };
+    let mut hub = Hub {
+        quad,
+        pacer: Pacer::new(),
+        mavlink,
+        client: WholeFrames::default(),
+        fresh: Vec::new(),
+        to_vehicle: Vec::new(),
+    };
+    let result = match options.link {
+        Some(Link::Stdio) => {
+            eprintln!("quadlab sitl: virtual quadcopter ({what}, seed {seed}) on stdin/stdout");
+            run_stdio(&mut hub, &stop, out)
+        }
+        Some(Link::Pty) => run_pty(&mut hub, &stop, out, what, seed),
+        None => {
+            eprintln!("quadlab sitl: virtual quadcopter ({what}, seed {seed}), MAVLink only");
+            let mut sink = Vec::new();
+            while !stop.load(Ordering::Relaxed) {
+                sink.clear();
+                hub.step(&mut sink);
+                std::thread::sleep(LOOP_SLEEP);
+            }
+            eprintln!("quadlab sitl: interrupted; stopping");
+            Ok(())
+        }
+    };
+    hub.stopping();
+    result
 }
 
-fn run_stdio(quad: &mut VirtualQuad, stop: &AtomicBool, out: &mut dyn Write) -> Result<()> {
+fn run_stdio(hub: &mut Hub, stop: &AtomicBool, out: &mut dyn Write) -> Result<()> {
     let (tx, rx) = mpsc::channel::<Vec<u8>>();
     // A blocking reader on its own thread; its end (EOF or error) closes the
     // channel, which ends the run.
@@ -110,12 +202,11 @@ fn run_stdio(quad: &mut VirtualQuad, stop: &AtomicBool, out: &mut dyn Write) -> 
             }
         }
     });
-    let mut pacer = Pacer::new();
     let mut output = Vec::new();
     while !stop.load(Ordering::Relaxed) {
         loop {
             match rx.try_recv() {
-                Ok(bytes) => quad.push_bytes(&bytes),
+                Ok(bytes) => hub.push_bytes(&bytes),
                 Err(mpsc::TryRecvError::Empty) => break,
                 Err(mpsc::TryRecvError::Disconnected) => {
                     eprintln!("quadlab sitl: stdin closed; stopping");
@@ -123,9 +214,8 @@ fn run_stdio(quad: &mut VirtualQuad, stop: &AtomicBool, out: &mut dyn Write) -> 
                 }
             }
         }
-        pacer.advance(quad);
         output.clear();
-        quad.drain_output(&mut output);
+        hub.step(&mut output);
         if !output.is_empty() {
             out.write_all(&output).context("sitl: writing stdout")?;
             out.flush().context("sitl: writing stdout")?;
@@ -138,7 +228,7 @@ fn run_stdio(quad: &mut VirtualQuad, stop: &AtomicBool, out: &mut dyn Write) -> 
 
 #[cfg(not(unix))]
 fn run_pty(
-    _quad: &mut VirtualQuad,
+    _hub: &mut Hub,
     _stop: &AtomicBool,
     _out: &mut dyn Write,
     _what: &str,
@@ -149,7 +239,7 @@ fn run_pty(
 
 #[cfg(unix)]
 fn run_pty(
-    quad: &mut VirtualQuad,
+    hub: &mut Hub,
     stop: &AtomicBool,
     out: &mut dyn Write,
     what: &str,
@@ -185,21 +275,19 @@ fn run_pty(
     out.flush().context("sitl: writing stdout")?;
     eprintln!("quadlab sitl: virtual quadcopter ({what}, seed {seed}) on {path}");
 
-    let mut pacer = Pacer::new();
     let mut pending = Vec::new();
     let mut buf = [0u8; 1024];
     while !stop.load(Ordering::Relaxed) {
         loop {
             match master.read(&mut buf) {
                 Ok(0) => break,
-                Ok(n) => quad.push_bytes(&buf[..n]),
+                Ok(n) => hub.push_bytes(&buf[..n]),
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
                 Err(e) => return Err(e).context("sitl: reading the pty"),
             }
         }
-        pacer.advance(quad);
-        quad.drain_output(&mut pending);
+        hub.step(&mut pending);
         while !pending.is_empty() {
             match master.write(&pending) {
                 Ok(0) => break,
