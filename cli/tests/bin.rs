@@ -2,6 +2,8 @@
 
 use std::process::{Command, Output};
 
+#[path = "bin/pymavlink.rs"]
+mod pymavlink;
 #[path = "bin/sitl.rs"]
 mod sitl;
 
