@@ -54,6 +54,7 @@ pub fn ensure(needs: Needs) -> Result<()> {
             "tests/e2e",
             "the end-to-end test driver (Playwright, driving Debian's Chromium)",
         )?;
+        ensure_pymavlink()?;
     }
     let secs = started.elapsed().as_secs_f64();
     if secs > 5.0 {
@@ -258,6 +259,53 @@ fn ensure_npm_packages(dir: &str, what: &str) -> Result<()> {
         "npm",
         &["ci", "--no-audit", "--no-fund", "--prefix", &dir_s],
         "about 10 seconds",
+    )
+}
+
+/// The pymavlink the MAVLink bridge's acceptance tests drive it with.
+pub const PYMAVLINK_VERSION: &str = "2.4.50";
+
+/// The tests' own Python venv, `target/pyvenv`, with pymavlink at
+/// [`PYMAVLINK_VERSION`] (the MAVLink stage's ground station); skipped
+/// when that version is already there.
+fn ensure_pymavlink() -> Result<()> {
+    let venv = crate::root().join("target/pyvenv");
+    let python = venv.join("bin/python");
+    let installed = Command::new(&python)
+        .args([
+            "-c",
+            "import importlib.metadata as m; print(m.version('pymavlink'))",
+        ])
+        .stderr(Stdio::null())
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
+    if installed.as_deref() == Some(PYMAVLINK_VERSION) {
+        return Ok(());
+    }
+    let venv_s = venv.to_string_lossy().into_owned();
+    if !python.exists() {
+        step(
+            "creating the MAVLink tests' Python venv",
+            "python3",
+            &["-m", "venv", &venv_s],
+            "under a minute",
+        )?;
+    }
+    let python_s = python.to_string_lossy().into_owned();
+    step(
+        &format!("installing pymavlink {PYMAVLINK_VERSION} into {venv_s}"),
+        &python_s,
+        &[
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            &format!("pymavlink=={PYMAVLINK_VERSION}"),
+        ],
+        "about a minute",
     )
 }
 

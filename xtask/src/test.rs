@@ -34,6 +34,12 @@ const STAGES: &[Stage] = &[
         run: native,
     },
     Stage {
+        name: "mavlink",
+        group: "mavlink",
+        what: "MAVLink bridge: pymavlink drives quadlab sitl --mavlink and quadlab bridge",
+        run: mavlink,
+    },
+    Stage {
         name: "lessons",
         group: "lessons",
         what: "quadlab lessons check lessons",
@@ -216,7 +222,22 @@ fn native() -> Result<()> {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700))?;
     }
-    run(cargo(&["test", "--workspace"]).env("XDG_RUNTIME_DIR", &xdg))
+    // The pymavlink tests are the `mavlink` stage's.
+    run(cargo(&["test", "--workspace", "--", "--skip", "pymavlink::"]).env("XDG_RUNTIME_DIR", &xdg))
+}
+
+/// The MAVLink bridge's acceptance tests: pymavlink (in the set-up's
+/// `target/pyvenv`) as the ground station of `quadlab sitl --mavlink` and
+/// of `quadlab bridge` in front of `quadlab sitl --pty`.
+fn mavlink() -> Result<()> {
+    run(&mut cargo(&[
+        "test",
+        "-p",
+        "quadlab-cli",
+        "--test",
+        "bin",
+        "pymavlink::",
+    ]))
 }
 
 fn lessons() -> Result<()> {
