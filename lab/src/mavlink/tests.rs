@@ -269,13 +269,28 @@ fn the_acceptance_script_in_simulated_time() {
     assert_eq!(
         rig.acks_since(t0),
         [
-            (MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED, 0),
-            (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, MavResult::MAV_RESULT_DENIED, 8),
-            (MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED, 0),
+            (
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                MavResult::MAV_RESULT_ACCEPTED,
+                0
+            ),
+            (
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                MavResult::MAV_RESULT_DENIED,
+                8
+            ),
+            (
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                MavResult::MAV_RESULT_ACCEPTED,
+                0
+            ),
         ]
     );
     let texts = rig.texts_since(t0);
-    assert!(texts.iter().any(|t| t.contains("all four commands at 0")), "{texts:?}");
+    assert!(
+        texts.iter().any(|t| t.contains("all four commands at 0")),
+        "{texts:?}"
+    );
     assert!(!rig.quad.state().armed);
 
     // Arm, single axis, a 10° roll target.
