@@ -21,6 +21,7 @@ use toml::Spanned;
 
 pub use quadlab_lab::{csv, lessons, read, scenario};
 pub mod sitl;
+pub mod sweep;
 pub mod tools;
 
 use quadlab_lab::run::Run;
@@ -104,6 +105,34 @@ enum Command {
         /// Write the identified model into this scenario file's [identified] table.
         #[arg(long)]
         write: Option<PathBuf>,
+    },
+    /// Run a scenario many times over a grid (--set) or Monte-Carlo draws
+    /// (--random) of its keys, on every core; one CSV summary row per run.
+    #[command(allow_negative_numbers = true)]
+    Sweep {
+        /// The scenario file (TOML), closed loop with a reference step.
+        scenario: PathBuf,
+        /// Grid key: KEY=LO:HI:STEP, KEY=A,B,C or KEY=V (repeatable; every combination).
+        #[arg(long = "set", value_name = "KEY=SPEC")]
+        sets: Vec<String>,
+        /// Monte-Carlo key: KEY=normal(MEAN,SD) or KEY=uniform(LO,HI) (repeatable).
+        #[arg(long = "random", value_name = "KEY=DIST")]
+        randoms: Vec<String>,
+        /// Runs per grid point (fresh draws each).
+        #[arg(long, default_value_t = 1)]
+        runs: u64,
+        /// Seed of the draws: run i's draws depend only on it and i.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only slice I of N (1-based), e.g. for GNU parallel or a Slurm array.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Write the CSV here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Measure steps per second of each model and integrator (JSON lines).
     Bench {
@@ -245,6 +274,36 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             },
             out,
         ),
+        Some(Command::Sweep {
+            scenario,
+            sets,
+            randoms,
+            runs,
+            seed,
+            jobs,
+            shard,
+            out: out_path,
+        }) => {
+            let args = sweep::SweepArgs {
+                scenario: &scenario,
+                sets: &sets,
+                randoms: &randoms,
+                runs,
+                seed,
+                jobs,
+                shard: shard.as_deref(),
+            };
+            match out_path {
+                Some(p) => {
+                    let mut f = std::io::BufWriter::new(
+                        std::fs::File::create(&p)
+                            .with_context(|| format!("creating {}", p.display()))?,
+                    );
+                    sweep::sweep(&args, &mut f)
+                }
+                None => sweep::sweep(&args, out),
+            }
+        }
         Some(Command::Bench { seconds, only }) => {
             let only = only.as_deref().unwrap_or("");
             bench(seconds, only, out)?;
@@ -541,7 +600,72 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
             sps.round() as u64
         )?;
     }
+    if "newton-euler-rk4-flat".starts_with(only) {
+        bench_flat(budget, out)?;
+    }
     Ok(())
+}
+
+/// The core's Newton–Euler RK4 against the flat reference RK4 of the same
+/// model (`quadlab_core::bench::flat`), batch for batch in turn within one
+/// time budget, so both see the same machine load: prints the flat one's
+/// steps/s and the core's ratio to it, the median over the pairs of
+/// batches of flat time / core time. Times are the thread's CPU time where
+/// the system has it (Unix): on a shared machine a batch preempted for
+/// another process's work does not count that work.
+fn bench_flat(budget: Duration, out: &mut dyn Write) -> Result<()> {
+    use quadlab_core::bench::flat::FlatWorkload;
+    let name = "newton-euler-rk4";
+    let core = Workload::named(name)
+        .ok_or_else(|| anyhow!("{name}: unknown workload"))?
+        .map_err(|e| anyhow!("{name}: {e}"))?;
+    let flat = FlatWorkload::new();
+    let mut flat_s = 0.0;
+    let mut ratios = Vec::new();
+    let (mut core_min, mut flat_min) = (f64::INFINITY, f64::INFINITY);
+    let start = Instant::now();
+    while ratios.is_empty() || start.elapsed() < budget {
+        let t = thread_cpu_s();
+        std::hint::black_box(core.run_batch().map_err(|e| anyhow!("{name}: {e}"))?);
+        let core_batch = thread_cpu_s() - t;
+        let t = thread_cpu_s();
+        let roll = flat.run_batch();
+        std::hint::black_box(roll.ok_or_else(|| anyhow!("{name}-flat: singular"))?);
+        let flat_batch = thread_cpu_s() - t;
+        flat_s += flat_batch;
+        core_min = core_min.min(core_batch);
+        flat_min = flat_min.min(flat_batch);
+        ratios.push(flat_batch / core_batch.max(1e-12));
+    }
+    let steps = (ratios.len() as u64 * u64::from(quadlab_core::bench::BATCH_STEPS)) as f64;
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    writeln!(
+        out,
+        "{{\"name\":\"newton-euler-rk4-flat\",\"steps_per_second\":{}}}",
+        (steps / flat_s).round() as u64
+    )?;
+    writeln!(
+        out,
+        "{}",
+        json!({"name": "newton-euler-rk4-to-flat", "value": (median * 1000.0).round() / 1000.0, "unit": "ratio", "pairs": ratios.len(), "best_of_each": (flat_min / core_min * 1000.0).round() / 1000.0})
+    )?;
+    Ok(())
+}
+
+/// The calling thread's CPU time \[s\] (Unix), else the wall clock since
+/// the first call.
+fn thread_cpu_s() -> f64 {
+    #[cfg(unix)]
+    {
+        let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+    #[cfg(not(unix))]
+    {
+        static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+        START.get_or_init(Instant::now).elapsed().as_secs_f64()
+    }
 }
 
 #[cfg(test)]
@@ -954,6 +1078,7 @@ mod tests {
                 "lagrange-rk4",
                 "lagrange-euler",
                 "lagrange-printed-rk4",
+                "newton-euler-rk4-flat",
                 "closed-loop-rk4"
             ]
         );
@@ -971,6 +1096,7 @@ mod tests {
         assert_eq!(
             values,
             [
+                ("newton-euler-rk4-to-flat".to_string(), "ratio".to_string()),
                 ("autotune-4-axes".to_string(), "ms".to_string()),
                 (
                     "closed-loop-10000-roll-steps-5s".to_string(),

@@ -17,6 +17,8 @@
 //! - [`plot`]: the live plots' ring buffer and min/max decimation;
 //! - [`lessons`]: the lesson format (`lessons/README.md`): parse, check,
 //!   render to HTML with MathML;
+//! - [`sweep`]: batch runs of a scenario over a grid or Monte-Carlo draws
+//!   of its keys, one summary row per run (`quadlab sweep`);
 //! - [`virtual_quad`]: the virtual quadcopter, the core vehicle program on a
 //!   simulated rig or free vehicle, bytes in and out (the Device page, `quadlab sitl`);
 //! - [`error`]: the error types ([`error::ScenarioError`] names key and line).
@@ -36,6 +38,7 @@ pub mod run;
 pub mod scenario;
 pub mod session;
 pub mod setup;
+pub mod sweep;
 pub mod virtual_quad;
 
 /// The largest scenario, vehicle, DH-table or lesson file read \[bytes\]

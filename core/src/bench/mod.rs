@@ -7,6 +7,7 @@
 //! The flight-stack workloads (auto-tune, closed-loop roll steps) are in
 //! [`flight`].
 
+pub mod flat;
 pub mod flight;
 
 use crate::model::params::VehicleParams;

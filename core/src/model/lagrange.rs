@@ -69,14 +69,29 @@ pub fn coriolis_matrix_eq23_printed(
 /// The rotational kinetic energy ½ ωᵀ I ω (eq. (20) sums it over point masses)
 /// written as the quadratic form ½ η̇ᵀ M η̇ of eq. (21), with ω = W η̇ (eq. 14).
 pub fn mass_matrix(inertia_kg_m2: &Vector3<f64>, eta: &Vector3<f64>) -> Matrix3<f64> {
-    let w = body_rates_from_euler_rates_matrix(&EulerTrig::new(eta));
+    mass_matrix_with_trig(inertia_kg_m2, &EulerTrig::new(eta))
+}
+
+/// [`mass_matrix`] from the angles' sines and cosines `t`, computed once
+/// per evaluation by [`Lagrange`]'s derivative.
+#[inline]
+fn mass_matrix_with_trig(inertia_kg_m2: &Vector3<f64>, t: &EulerTrig) -> Matrix3<f64> {
+    let w = body_rates_from_euler_rates_matrix(t);
     w.transpose() * Matrix3::from_diagonal(inertia_kg_m2) * w
 }
 
 /// ∂M/∂φ, ∂M/∂θ, ∂M/∂ψ of the corrected mass matrix (∂M/∂ψ = 0).
 pub fn mass_matrix_partials(inertia_kg_m2: &Vector3<f64>, eta: &Vector3<f64>) -> [Matrix3<f64>; 3] {
-    let t = EulerTrig::new(eta);
-    let w = body_rates_from_euler_rates_matrix(&t);
+    mass_matrix_partials_with_trig(inertia_kg_m2, &EulerTrig::new(eta))
+}
+
+/// [`mass_matrix_partials`] from the sines and cosines `t`.
+#[inline]
+fn mass_matrix_partials_with_trig(
+    inertia_kg_m2: &Vector3<f64>,
+    t: &EulerTrig,
+) -> [Matrix3<f64>; 3] {
+    let w = body_rates_from_euler_rates_matrix(t);
     let i = Matrix3::from_diagonal(inertia_kg_m2);
     #[rustfmt::skip]
     let dw_dphi = Matrix3::new(
@@ -108,7 +123,17 @@ pub fn coriolis_matrix(
     eta: &Vector3<f64>,
     eta_dot: &Vector3<f64>,
 ) -> Matrix3<f64> {
-    let dm = mass_matrix_partials(inertia_kg_m2, eta);
+    coriolis_matrix_with_trig(inertia_kg_m2, &EulerTrig::new(eta), eta_dot)
+}
+
+/// [`coriolis_matrix`] from the sines and cosines `t`.
+#[inline]
+fn coriolis_matrix_with_trig(
+    inertia_kg_m2: &Vector3<f64>,
+    t: &EulerTrig,
+    eta_dot: &Vector3<f64>,
+) -> Matrix3<f64> {
+    let dm = mass_matrix_partials_with_trig(inertia_kg_m2, t);
     let mut c = Matrix3::zeros();
     for k in 0..3 {
         for j in 0..3 {
@@ -125,7 +150,13 @@ pub fn coriolis_matrix(
 /// Generalized torque on η, the τ of eqs. (18) and (19): Wᵀ τ_body [N m]
 /// (virtual work ωᵀτ = η̇ᵀ Wᵀ τ).
 pub fn generalized_torque(eta: &Vector3<f64>, torque_in_body: &Vector3<f64>) -> Vector3<f64> {
-    body_rates_from_euler_rates_matrix(&EulerTrig::new(eta)).transpose() * torque_in_body
+    generalized_torque_with_trig(&EulerTrig::new(eta), torque_in_body)
+}
+
+/// [`generalized_torque`] from the sines and cosines `t`.
+#[inline]
+fn generalized_torque_with_trig(t: &EulerTrig, torque_in_body: &Vector3<f64>) -> Vector3<f64> {
+    body_rates_from_euler_rates_matrix(t).transpose() * torque_in_body
 }
 
 /// Rotational kinetic energy, eq. (21): K = ½ η̇ᵀ M η̇ \[J\] for any mass matrix
@@ -210,10 +241,12 @@ impl Dynamics for Lagrange {
         if math::abs(t.c_theta) < COS_THETA_MIN {
             return Err(ModelError::EulerSingularity { theta_rad: eta.y });
         }
+        // One set of sines and cosines for M, C, Wᵀτ and R (each used to
+        // compute its own: twelve sincos calls per evaluation instead of three).
         let inertia = self.params.inertia_kg_m2();
-        let m = mass_matrix(&inertia, &eta);
-        let c = coriolis_matrix(&inertia, &eta, &eta_dot);
-        let rhs = generalized_torque(&eta, &wrench.torque_in_body) - c * eta_dot;
+        let m = mass_matrix_with_trig(&inertia, &t);
+        let c = coriolis_matrix_with_trig(&inertia, &t, &eta_dot);
+        let rhs = generalized_torque_with_trig(&t, &wrench.torque_in_body) - c * eta_dot;
         let eta_ddot = solve(&m, &rhs, &eta)?;
         let acceleration = translational(&self.params, &t, &velocity, wrench);
         Ok(join(&velocity, &acceleration, &eta_dot, &eta_ddot))

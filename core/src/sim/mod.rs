@@ -340,10 +340,16 @@ impl Simulator {
     #[inline]
     pub fn step(&mut self) -> Result<(), SimError> {
         let t_s = (self.n_steps + 1) as f64 * self.dt_s;
-        let next = match self
-            .integrator
-            .step(&self.model, &self.x, &self.wrench, self.dt_s)
-        {
+        // Dispatch on the model once per step, not once per stage: each
+        // integrator is then compiled for the concrete model, with its
+        // derivative inlined (the same arithmetic, bit for bit).
+        let (x, w, dt) = (&self.x, &self.wrench, self.dt_s);
+        let stepped = match &self.model {
+            Model::NewtonEuler(m) => self.integrator.step(m, x, w, dt),
+            Model::Lagrange(m) => self.integrator.step(m, x, w, dt),
+            Model::LagrangePrinted(m) => self.integrator.step(m, x, w, dt),
+        };
+        let next = match stepped {
             Ok(next) => next,
             Err(ModelError::EulerSingularity { theta_rad }) => {
                 return Err(SimError::EulerSingularity {
@@ -360,7 +366,12 @@ impl Simulator {
                 });
             }
         };
-        for (i, v) in next.iter().enumerate() {
+        // One branch-free pass in the common case: |v| <= limit is false
+        // for NaN and ±inf too; only a failed step looks for the variable.
+        let in_range = next
+            .iter()
+            .fold(true, |ok, v| ok & (v.abs() <= DIVERGENCE_LIMIT));
+        for (i, v) in next.iter().enumerate().filter(|_| !in_range) {
             if !v.is_finite() || v.abs() > DIVERGENCE_LIMIT {
                 let variable = self.model.variable_names()[i];
                 return Err(SimError::Diverged {

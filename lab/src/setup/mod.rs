@@ -442,7 +442,7 @@ fn canonical(field: &Field, text: &str) -> Result<String, SetupError> {
 
 /// Sets (`Some`) or removes (`None`) `key` in the table at `path` below
 /// `t`, creating tables on the way (and replacing a non-table in the way).
-fn set_in(t: &mut Table, path: &[&str], key: &str, value: Option<Value>) {
+pub(crate) fn set_in(t: &mut Table, path: &[&str], key: &str, value: Option<Value>) {
     match path.split_first() {
         None => match value {
             Some(v) => {

@@ -1,0 +1,221 @@
+//! `quadlab sweep`: a grid or Monte-Carlo set of runs of one scenario, on
+//! every core (rayon), one summary CSV row per run (see
+//! `quadlab_lab::sweep`). Rows come out in run order whatever the number of
+//! threads, and each run depends only on the plan and its index, so
+//! `--jobs 1`, all cores and the union of `--shard I/N` slices give the same
+//! bytes.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use quadlab_lab::sweep::{Plan, parse_shard, row, shard_range};
+use rayon::prelude::*;
+
+/// What `quadlab sweep` was asked to do.
+pub struct SweepArgs<'a> {
+    /// The scenario file.
+    pub scenario: &'a Path,
+    /// `--set KEY=SPEC` (grid) arguments.
+    pub sets: &'a [String],
+    /// `--random KEY=DIST` arguments.
+    pub randoms: &'a [String],
+    /// Runs per grid point (`--runs`).
+    pub runs: u64,
+    /// Seed of the draws (`--seed`).
+    pub seed: u64,
+    /// Worker threads (`--jobs`); `None`: one per core.
+    pub jobs: Option<usize>,
+    /// `--shard I/N`.
+    pub shard: Option<&'a str>,
+}
+
+/// Runs per thread submitted to the pool at a time: rows are written in
+/// order after each chunk, so memory stays bounded for any sweep size.
+const CHUNK_PER_THREAD: u64 = 256;
+
+/// Runs the sweep, writing the header and one row per run to `out`, and a
+/// progress line to stderr for a sweep longer than a few seconds.
+pub fn sweep(args: &SweepArgs, out: &mut dyn Write) -> Result<()> {
+    let text = quadlab_lab::read(args.scenario)?;
+    let name = args.scenario.display().to_string();
+    let plan = Plan::new(&name, &text, args.sets, args.randoms, args.runs, args.seed)?;
+    let (lo, hi) = match args.shard {
+        Some(s) => {
+            let (i, n) = parse_shard(s)?;
+            shard_range(plan.len(), i, n)?
+        }
+        None => (0, plan.len()),
+    };
+    let jobs = match args.jobs {
+        Some(0) => return Err(anyhow!("--jobs: must be at least 1")),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("starting the worker threads")?;
+    writeln!(out, "{}", plan.header())?;
+    let done = AtomicU64::new(0);
+    let mut progress = Progress::new(hi - lo);
+    let mut start = lo;
+    while start < hi {
+        let end = hi.min(start + CHUNK_PER_THREAD * jobs as u64);
+        let rows: Vec<String> = pool.install(|| {
+            (start..end)
+                .into_par_iter()
+                .map(|i| {
+                    let r = row(&plan.run(i));
+                    done.fetch_add(1, Ordering::Relaxed);
+                    r
+                })
+                .collect()
+        });
+        for r in rows {
+            writeln!(out, "{r}")?;
+        }
+        progress.report(done.load(Ordering::Relaxed));
+        start = end;
+    }
+    out.flush().context("writing output")?;
+    Ok(())
+}
+
+/// A progress line on stderr: after [`Progress::QUIET`], every
+/// [`Progress::EVERY`], runs done, total and the time left.
+struct Progress {
+    total: u64,
+    started: Instant,
+    last: Instant,
+}
+
+impl Progress {
+    const QUIET: Duration = Duration::from_secs(2);
+    const EVERY: Duration = Duration::from_secs(2);
+
+    fn new(total: u64) -> Progress {
+        let now = Instant::now();
+        Progress {
+            total,
+            started: now,
+            last: now,
+        }
+    }
+
+    fn report(&mut self, done: u64) {
+        let now = Instant::now();
+        let elapsed = now.duration_since(self.started);
+        if elapsed < Self::QUIET || now.duration_since(self.last) < Self::EVERY {
+            return;
+        }
+        self.last = now;
+        let frac = done as f64 / self.total.max(1) as f64;
+        let left_s = elapsed.as_secs_f64() * (1.0 - frac) / frac.max(1e-9);
+        eprintln!(
+            "quadlab: sweep run {done} of {} ({:.0} %), about {left_s:.0} s left",
+            self.total,
+            100.0 * frac
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::OsString;
+    use std::path::PathBuf;
+
+    fn scenario() -> PathBuf {
+        // fig8 at 1 s, so the tests run quickly.
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+        let text = std::fs::read_to_string(root.join("examples/scenarios/fig8-roll-step.toml"))
+            .unwrap()
+            .replace("duration = 5.0", "duration = 1.0");
+        let dir = std::env::temp_dir().join(format!("quadlab-sweep-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fig8-short.toml");
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    fn sweep(extra: &[&str]) -> String {
+        let path = scenario();
+        let mut args: Vec<OsString> = vec!["sweep".into(), path.into()];
+        args.extend(extra.iter().map(OsString::from));
+        let mut out = Vec::new();
+        crate::run(args, &mut out).unwrap();
+        String::from_utf8(out).unwrap()
+    }
+
+    const MC: [&str; 6] = [
+        "--random",
+        "vehicle.mass=normal(0.468,0.02)",
+        "--runs",
+        "12",
+        "--seed",
+        "7",
+    ];
+
+    #[test]
+    fn one_thread_and_many_give_the_same_bytes_and_shards_union_is_the_whole() {
+        let one = sweep(&[&MC[..], &["--jobs", "1"]].concat());
+        let many = sweep(&[&MC[..], &["--jobs", "4"]].concat());
+        assert_eq!(one, many);
+        let lines: Vec<&str> = one.lines().collect();
+        assert_eq!(lines.len(), 1 + 12, "{one}");
+        assert_eq!(
+            lines[0],
+            "run,vehicle.mass,status,overshoot_pct,settling_time_s,rise_time_s,final_error_pct,end_s,message"
+        );
+        // Every run flew, and the draws differ from run to run.
+        assert!(lines[1..].iter().all(|l| l.contains(",ok,")), "{one}");
+        let masses: std::collections::BTreeSet<&str> = lines[1..]
+            .iter()
+            .map(|l| l.split(',').nth(1).unwrap())
+            .collect();
+        assert_eq!(masses.len(), 12);
+        let mut union = vec![lines[0].to_string()];
+        for i in 1..=5 {
+            let shard = format!("{i}/5");
+            let part = sweep(&[&MC[..], &["--shard", &shard]].concat());
+            let mut rows = part.lines();
+            assert_eq!(rows.next(), Some(lines[0]));
+            union.extend(rows.map(String::from));
+        }
+        assert_eq!(union.join("\n") + "\n", one);
+        // Another seed, other draws.
+        let other = sweep(&[&MC[..4], &["--seed", "8"]].concat());
+        assert_ne!(other, one);
+    }
+
+    #[test]
+    fn a_grid_writes_one_row_per_point() {
+        let out = sweep(&["--set", "controller.roll_crossover=4:8:0.5"]);
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines.len(), 1 + 9);
+        assert!(lines[1].starts_with("0,4,ok,"), "{}", lines[1]);
+        assert!(lines[9].starts_with("8,8,ok,"), "{}", lines[9]);
+        // A faster loop overshoots less here: the metrics really vary.
+        let over: Vec<f64> = lines[1..]
+            .iter()
+            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .collect();
+        assert!(over.iter().any(|o| *o != over[0]), "{over:?}");
+    }
+
+    #[test]
+    fn bad_arguments_are_one_line_errors() {
+        let path = scenario();
+        let err = |extra: &[&str]| {
+            let mut args: Vec<OsString> = vec!["sweep".into(), path.clone().into()];
+            args.extend(extra.iter().map(OsString::from));
+            crate::run(args, &mut Vec::new()).unwrap_err().to_string()
+        };
+        assert!(err(&["--set", "vehicle.mass=1", "--jobs", "0"]).contains("--jobs"));
+        assert!(err(&["--set", "vehicle.mass=1", "--shard", "3/2"]).contains("--shard"));
+        assert!(err(&["--random", "vehicle.mass=normal(1,0)"]).contains("sd: must be > 0"));
+        assert!(err(&[]).contains("nothing to vary"));
+    }
+}
