@@ -127,12 +127,37 @@ mod tests {
     use std::ffi::OsString;
     use std::path::PathBuf;
 
+    /// `quadlab tune --write` of fig8: with every gain given, no run tunes.
+    const GAINS: &str = "
+[controller.roll]
+kp = 0.0667649659278079
+ki = 0.04005897955668474
+kd = 0.027038595124926484
+tf = 0.016666666666666666
+[controller.pitch]
+kp = 0.0667649659278079
+ki = 0.04005897955668474
+kd = 0.027038595124926484
+tf = 0.016666666666666666
+[controller.yaw]
+kp = 0.03133940062334153
+ki = 0.009401820187002459
+kd = 0.024346815740833593
+tf = 0.03333333333333333
+[controller.altitude]
+kp = 2.351241794269118
+ki = 0.7053725382807354
+kd = 1.1947580355516445
+tf = 0.03333333333333333
+";
+
     fn scenario() -> PathBuf {
-        // fig8 at 1 s, so the tests run quickly.
+        // fig8 at 1 s with its tuned gains, so the tests run quickly.
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
         let text = std::fs::read_to_string(root.join("examples/scenarios/fig8-roll-step.toml"))
             .unwrap()
-            .replace("duration = 5.0", "duration = 1.0");
+            .replace("duration = 5.0", "duration = 1.0")
+            + GAINS;
         let dir = std::env::temp_dir().join(format!("quadlab-sweep-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("fig8-short.toml");
@@ -192,17 +217,18 @@ mod tests {
 
     #[test]
     fn a_grid_writes_one_row_per_point() {
-        let out = sweep(&["--set", "controller.roll_crossover=4:8:0.5"]);
+        let out = sweep(&["--set", "controller.roll.kp=0.04:0.08:0.005"]);
         let lines: Vec<&str> = out.lines().collect();
-        assert_eq!(lines.len(), 1 + 9);
-        assert!(lines[1].starts_with("0,4,ok,"), "{}", lines[1]);
-        assert!(lines[9].starts_with("8,8,ok,"), "{}", lines[9]);
-        // A faster loop overshoots less here: the metrics really vary.
-        let over: Vec<f64> = lines[1..]
+        assert_eq!(lines.len(), 1 + 9, "{out}");
+        assert!(lines[0].starts_with("run,controller.roll.kp,status,"));
+        assert!(lines[1].starts_with("0,0.04,ok,"), "{}", lines[1]);
+        assert!(lines[9].starts_with("8,0.08,ok,"), "{}", lines[9]);
+        // The gain changes the response: the final error really varies.
+        let err: Vec<f64> = lines[1..]
             .iter()
-            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .map(|l| l.split(',').nth(6).unwrap().parse().unwrap())
             .collect();
-        assert!(over.iter().any(|o| *o != over[0]), "{over:?}");
+        assert!(err.iter().any(|e| *e != err[0]), "{err:?}");
     }
 
     #[test]

@@ -623,9 +623,9 @@ mod tests {
         Plan::new("fig8.toml", &short(FIG8), &s, &r, runs, 1)
     }
 
-    /// fig8 at 1.5 s, so the tests run quickly.
+    /// fig8 at 3 s (settled), so the tests run quickly.
     fn short(text: &str) -> String {
-        text.replace("duration = 5.0", "duration = 1.5")
+        text.replace("duration = 5.0", "duration = 3.0")
     }
 
     #[test]
@@ -664,22 +664,25 @@ mod tests {
 
     #[test]
     fn a_run_is_measured_and_a_bad_run_is_a_row_not_an_abort() {
-        let p = plan(&["controller.roll_crossover=6,60"], &[], 1).unwrap();
+        let p = plan(&["controller.roll_crossover=6,400"], &[], 1).unwrap();
         let ok = p.run(0);
         assert_eq!(ok.status, Status::Ok, "{}", ok.message);
         let m = ok.metrics.unwrap();
-        // fig8 settles in ≈ 1.2 s with ≈ 5–15 % overshoot (README's Fig. 8).
-        assert!(m.overshoot_pct > 0.0 && m.overshoot_pct < 30.0, "{m:?}");
-        assert!(m.settling_time_s.is_some_and(|t| t < 1.0), "{m:?}");
-        assert_eq!(ok.end_s, 1.5);
+        // fig8 rises in under a second and settles (2 % band) well before
+        // the end, 2.5 s after the step.
+        assert!(m.rise_time_s.is_some_and(|t| t < 1.0), "{m:?}");
+        assert!(m.settling_time_s.is_some_and(|t| t < 2.0), "{m:?}");
+        assert!(m.steady_state_error_pct.abs() < 2.0, "{m:?}");
+        assert!(m.overshoot_pct < 30.0, "{m:?}");
+        assert_eq!(ok.end_s, 3.0);
         let row_text = row(&ok);
         assert!(row_text.starts_with("0,6,ok,"), "{row_text}");
         assert_eq!(row_text.split(',').count(), p.header().split(',').count());
-        // 60 rad/s at a 10 ms control period: refused by the scenario checks
-        // (Nyquist) or unstable; either way a row that says so.
+        // 400 rad/s at a 10 ms control period is above the Nyquist limit
+        // (π / 0.01 s): the scenario refuses it, and the row says so.
         let bad = p.run(1);
-        assert_ne!(bad.status, Status::Ok);
-        assert!(!bad.message.is_empty());
+        assert_eq!(bad.status, Status::Invalid);
+        assert!(bad.message.contains("roll_crossover"), "{}", bad.message);
         assert!(row(&bad).ends_with('"'), "{}", row(&bad));
     }
 

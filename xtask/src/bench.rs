@@ -21,6 +21,7 @@ pub fn main() -> Result<()> {
     transfer_size(&dist)?;
     firmware_size()?;
     let native = core_benches()?;
+    sweep_times(SWEEP_RUNS)?;
     let base = crate::serve::spawn_static(dist)?;
     let out = Command::new("node")
         .arg(root.join("tests/e2e/bench.mjs"))
@@ -135,6 +136,89 @@ impl Sizes {
         self.gzip += gz.len() as u64;
         Ok(())
     }
+}
+
+/// Runs of the sweep figure: the 10,000 closed-loop 5 s roll steps.
+const SWEEP_RUNS: u32 = 10_000;
+
+/// `quadlab sweep` of `runs` fig8 roll steps (5 s at dt = 1 ms, the gains
+/// tuned once and written into the file, the vehicle mass drawn per run),
+/// on one core and on all: the wall time of each, their ratio, and whether
+/// the two CSVs are the same bytes (they must be).
+fn sweep_times(runs: u32) -> Result<()> {
+    let root = crate::root();
+    let dir = std::env::temp_dir().join(format!("quadlab-bench-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let scenario = dir.join("fig8-tuned.toml");
+    std::fs::copy(
+        root.join("examples/scenarios/fig8-roll-step.toml"),
+        &scenario,
+    )
+    .context("copying the fig8 scenario")?;
+    let quadlab = |args: &[&str]| -> Result<(f64, Vec<u8>)> {
+        let start = std::time::Instant::now();
+        let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+            .current_dir(&root)
+            .args(["run", "--quiet", "--release", "-p", "quadlab-cli", "--"])
+            .args(args)
+            .output()
+            .context("could not run `quadlab`")?;
+        if !out.status.success() {
+            bail!(
+                "`quadlab {}` failed: {}",
+                args.join(" "),
+                String::from_utf8_lossy(&out.stderr).trim()
+            );
+        }
+        Ok((start.elapsed().as_secs_f64(), out.stdout))
+    };
+    let path = scenario.to_string_lossy().to_string();
+    quadlab(&["tune", &path, "--write"])?;
+    let runs = runs.to_string();
+    let sweep = |jobs: &str| {
+        quadlab(&[
+            "sweep",
+            &path,
+            "--random",
+            "vehicle.mass=normal(0.468,0.02)",
+            "--runs",
+            &runs,
+            "--seed",
+            "1",
+            "--jobs",
+            jobs,
+        ])
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (one_s, one) = sweep("1")?;
+    let (all_s, all) = sweep(&cores.to_string())?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let rows = one
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        .saturating_sub(1);
+    figure(
+        &format!("sweep-{runs}-roll-steps-5s-1-core"),
+        (one_s * 100.0).round() / 100.0,
+        "s",
+    );
+    figure(
+        &format!("sweep-{runs}-roll-steps-5s-{cores}-cores"),
+        (all_s * 100.0).round() / 100.0,
+        "s",
+    );
+    figure(
+        "sweep-all-cores-speed-up",
+        (one_s / all_s * 100.0).round() / 100.0,
+        "ratio",
+    );
+    figure("sweep-rows", rows as u64, "rows");
+    if one != all {
+        bail!("`quadlab sweep --jobs 1` and `--jobs {cores}` wrote different CSVs");
+    }
+    figure("sweep-1-core-equals-all-cores", true, "bool");
+    Ok(())
 }
 
 /// The core's own benchmarks, from `quadlab bench` (release build):
