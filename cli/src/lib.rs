@@ -167,6 +167,27 @@ fn static_lessons_css() -> String {
     include_str!("../../web/style/lessons.css").replace("url(\"fonts/", "url(\"../fonts/")
 }
 
+/// clap's error as one line: its first line with the lines that follow up
+/// to the usage (the names of missing arguments), joined by spaces, e.g.
+/// "the following required arguments were not provided: --eta <ETA>
+/// --eta-dot <ETA_DOT>".
+fn clap_message(rendered: &str) -> String {
+    let mut lines = rendered
+        .lines()
+        .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+        .map(str::trim);
+    let mut message = lines
+        .next()
+        .unwrap_or("invalid arguments")
+        .trim_start_matches("error: ")
+        .to_string();
+    for l in lines {
+        message.push(' ');
+        message.push_str(l);
+    }
+    message
+}
+
 /// Runs `quadlab` with `args` (without the program name), writing results to
 /// `out`. Help and version go to `out` too. Errors are one line each.
 pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Result<()> {
@@ -179,13 +200,10 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
                 write!(out, "{}", e.render())?;
                 return Ok(());
             }
-            let rendered = e.render().to_string();
-            let first = rendered
-                .lines()
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ");
-            bail!("{first} (try 'quadlab --help')");
+            bail!(
+                "{} (try 'quadlab --help')",
+                clap_message(&e.render().to_string())
+            );
         }
     };
     match cli.command {

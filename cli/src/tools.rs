@@ -12,6 +12,7 @@ use quadlab_core::flight::commander::Axis;
 use quadlab_core::flight::controller::AttitudeMode;
 use serde_json::{Value, json};
 
+use crate::csv;
 use crate::read;
 use crate::scenario::{Scenario, Source};
 
@@ -154,50 +155,6 @@ pub struct IdentifyArgs<'a> {
     pub write: Option<&'a Path>,
 }
 
-/// Reads columns of a CSV with a header; `A-B` gives a difference.
-fn columns(name: &str, text: &str, wanted: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-    let Some(header) = lines.next() else {
-        bail!("{name}: empty file")
-    };
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    let index = |c: &str| {
-        cols.iter()
-            .position(|h| *h == c)
-            .ok_or_else(|| anyhow!("{name}: no column '{c}' (columns: {})", cols.join(",")))
-    };
-    let mut picks = Vec::new();
-    for w in wanted {
-        let pick = match w.split_once('-') {
-            Some((a, b)) if !a.is_empty() && index(w).is_err() => (index(a)?, Some(index(b)?)),
-            _ => (index(w)?, None),
-        };
-        picks.push(pick);
-    }
-    let mut out = vec![Vec::new(); wanted.len()];
-    for (row_idx, line) in lines.enumerate() {
-        let vals: Vec<&str> = line.split(',').map(str::trim).collect();
-        let get = |i: usize| -> Result<f64> {
-            vals.get(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    anyhow!(
-                        "{name}: line {}: column {} is not a number",
-                        row_idx + 2,
-                        i + 1
-                    )
-                })
-        };
-        for (o, (a, b)) in out.iter_mut().zip(&picks) {
-            let v = get(*a)? - b.map(get).transpose()?.unwrap_or(0.0);
-            o.push(v);
-        }
-    }
-    Ok(out)
-}
-
 /// `quadlab identify RUN.csv`.
 pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result<()> {
     let text = quadlab_lab::read_csv(path)?;
@@ -211,8 +168,8 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
     if !(args.sample_time_s.is_finite() && args.sample_time_s > 0.0) {
         bail!("--sample-time: must be > 0, got {}", args.sample_time_s);
     }
-    let cols = columns(&name, &text, &["t", args.input, args.output])?;
-    let (t, u_all, y_all) = (&cols[0], &cols[1], &cols[2]);
+    let cols = csv::columns(&name, &text, &["t", args.input, args.output])?;
+    let (t, u_all, y_all) = (&cols.values[0], &cols.values[1], &cols.values[2]);
     if t.len() < 2 {
         bail!(
             "{name}: {} data rows, need at least {}",
@@ -220,10 +177,7 @@ pub fn identify(path: &Path, args: &IdentifyArgs, out: &mut dyn Write) -> Result
             quadlab_core::analysis::sysid::MIN_SAMPLES
         );
     }
-    let dt_row = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if dt_row.is_nan() || dt_row <= 0.0 {
-        bail!("{name}: the t column must increase");
-    }
+    let dt_row = csv::even_time_step(&name, t, &cols.lines)?;
     let every = (args.sample_time_s / dt_row).round().max(1.0) as usize;
     let dt = every as f64 * dt_row;
     let u: Vec<f64> = u_all.iter().step_by(every).copied().collect();

@@ -251,3 +251,241 @@ fn issue_14_3_values_that_would_hang_are_refused_with_their_range() {
         }
     }
 }
+
+/// Runs `quadlab args` expecting exit 2 and one line on stderr; returns it.
+#[track_caller]
+fn one_line_error(args: &[&str]) -> String {
+    let o = quadlab(args).expect("run quadlab");
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    err.trim_end().to_string()
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadlab-bin-{tag}-{}", std::process::id()));
+    assert!(std::fs::create_dir_all(&dir).is_ok());
+    dir
+}
+
+/// A recorded square-wave run for `identify`, 200 rows at 10 ms, with row
+/// `bad_row`'s time replaced by `bad_t`.
+fn run_csv(bad_row: Option<(usize, &str)>) -> String {
+    let mut rows = String::from("t,u3,u1,phi\n");
+    for i in 0..200 {
+        let t = format!("{}", i as f64 * 0.01);
+        let t = match bad_row {
+            Some((row, bad)) if row == i => bad.to_string(),
+            _ => t,
+        };
+        let u = if (i / 50) % 2 == 0 { 60 } else { 40 };
+        let phi = (i as f64 * 0.05).sin();
+        rows.push_str(&format!("{t},{u},50,{phi}\n"));
+    }
+    rows
+}
+
+/// Issue 14, item 5: `identify` fitted as if nothing happened when the time
+/// column stopped increasing (one `t` of 1e308, NaN or inf mid-file); it now
+/// names the row.
+#[test]
+fn issue_14_5_identify_requires_strictly_increasing_finite_times() {
+    let dir = temp_dir("identify-times");
+    let good = dir.join("good.csv");
+    assert!(std::fs::write(&good, run_csv(None)).is_ok());
+    let o = quadlab(&["identify", &good.to_string_lossy()]).expect("run quadlab");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Row 100 is on file line 102 (the header is line 1).
+    let cases = [
+        (
+            "1e308",
+            "line 103: t = 1.01 does not increase (line 102: t = 1e308)",
+        ),
+        (
+            "nan",
+            "line 102: column 1 (t): must be a finite number, got 'nan'",
+        ),
+        (
+            "inf",
+            "line 102: column 1 (t): must be a finite number, got 'inf'",
+        ),
+        (
+            "0.5",
+            "line 102: t = 0.5 does not increase (line 101: t = 0.99)",
+        ),
+        (
+            "0.99",
+            "line 102: t = 0.99 does not increase (line 101: t = 0.99)",
+        ),
+        (
+            "1.009",
+            "line 102: t = 1.009 is 0.019 s after the row before",
+        ),
+    ];
+    for (i, (bad, expected)) in cases.iter().enumerate() {
+        let path = dir.join(format!("case{i}.csv"));
+        assert!(std::fs::write(&path, run_csv(Some((100, bad)))).is_ok());
+        let err = one_line_error(&["identify", &path.to_string_lossy()]);
+        assert!(err.contains(expected), "t = {bad}: {err}");
+    }
+    // A stray 1e308 at the very end increases, but is no even sample.
+    let path = dir.join("last.csv");
+    assert!(std::fs::write(&path, run_csv(Some((199, "1e308")))).is_ok());
+    let err = one_line_error(&["identify", &path.to_string_lossy()]);
+    assert!(
+        err.contains("line 201: t = 1e308 is 1e308 s after"),
+        "{err}"
+    );
+    assert!(err.contains("identify needs evenly spaced rows"), "{err}");
+}
+
+/// Issue 14, item 5: a flat thrust CSV (no excitation) passed the
+/// Throttle2AV fit and `tune` then reported `kp = NaN`.
+#[test]
+fn issue_14_5_a_flat_thrust_csv_is_refused_at_the_fit() {
+    let dir = temp_dir("flat-thrust");
+    let csv = "command_pct,thrust_n\n0,1\n20,1\n40,1\n60,1\n80,1\n100,1\n";
+    assert!(std::fs::write(dir.join("flat.csv"), csv).is_ok());
+    let fig8 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/fig8-roll-step.toml"
+    ))
+    .unwrap_or_default();
+    assert!(fig8.contains("[controller]\n"));
+    let text = fig8.replace(
+        "[controller]\n",
+        "[actuator]\nthrust_csv = \"flat.csv\"\n\n[controller]\n",
+    );
+    let path = dir.join("flat.toml");
+    assert!(std::fs::write(&path, &text).is_ok());
+    for verb in ["tune", "simulate"] {
+        let err = one_line_error(&[verb, &path.to_string_lossy()]);
+        assert!(!err.contains("NaN"), "{err}");
+        assert!(
+            err.contains("actuator.thrust_csv: ")
+                && err.contains(
+                    "thrust fit: no excitation: the fitted thrust is 1 N at 0 % and 1 N at 100 %"
+                ),
+            "{verb}: {err}"
+        );
+        assert!(err.ends_with("(line 16)"), "{verb}: {err}");
+    }
+}
+
+/// Issue 14, item 6: error messages. A comment after a table header leaked
+/// into the key path; long values were echoed whole (a 50 MB string put
+/// 52 MB on stderr, 1e308 printed 309 digits); a multi-line value broke the
+/// one-line message; a missing `kp` did not name its table; defaults were
+/// reported at "(line 1)".
+#[test]
+fn issue_14_6_scenario_errors_name_the_key_and_cut_their_echoes() {
+    let dir = temp_dir("messages");
+    let huge = "x".repeat(2_000_000);
+    let base = "dt = 0.001\nduration = 0.01\n";
+    let fig8 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/scenarios/fig8-roll-step.toml"
+    ))
+    .unwrap_or_default();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("{base}[controller]   # c\nperiod = 0.01\nperiod = 0.02\n"),
+            "controller.period: duplicate key (line 5)",
+        ),
+        (
+            format!("{base}[ controller . roll ] # gains\nkp = 1\nkd = 1\nkd = 2\n"),
+            "controller.roll.kd: duplicate key (line 6)",
+        ),
+        (
+            format!("{base}model = \"{}\"\n", &huge[..900_000]),
+            "model: unknown model 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx…', expected one of",
+        ),
+        (
+            format!("dt = \"{}\"\nduration = 1\n", &huge[..900_000]),
+            "dt: invalid type: string \"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx…\", expected f64 (line 1)",
+        ),
+        (
+            format!("{base}[vehicle]\nmass = -1e308\n"),
+            "vehicle.mass: must be > 0, got -1e308 (line 4)",
+        ),
+        (
+            format!("{base}model = \"\"\"a\nb\nc\"\"\"\n"),
+            "model: unknown model 'a\\nb\\nc', expected one of",
+        ),
+        (
+            format!("{fig8}\n[controller.roll]\nki = 1\n"),
+            "controller.roll: missing field `kp`",
+        ),
+        (
+            "dt = 0.003\nduration = 1\n[controller]\n".to_string(),
+            "controller.period: must be a whole number of steps dt = 0.003, got 0.01 (default)",
+        ),
+    ];
+    for (i, (text, expected)) in cases.iter().enumerate() {
+        let path = dir.join(format!("case{i}.toml"));
+        assert!(std::fs::write(&path, text).is_ok());
+        let err = one_line_error(&["simulate", &path.to_string_lossy(), "--out", "/dev/null"]);
+        assert!(err.len() < 600, "case {i}: {} bytes", err.len());
+        assert!(err.contains(expected), "case {i}: {err}");
+        assert!(!err.contains("(line 1)") || i == 3, "case {i}: {err}");
+    }
+}
+
+/// Issue 14, item 6: invalid UTF-8 is reported with its line and column, in
+/// every file the CLI reads.
+#[test]
+fn issue_14_6_invalid_utf8_gives_line_and_column() {
+    let dir = temp_dir("utf8");
+    let path = dir.join("bad.toml");
+    assert!(std::fs::write(&path, b"dt = 0.001\nduration = \xff1\n").is_ok());
+    let csv = dir.join("bad.csv");
+    assert!(std::fs::write(&csv, b"t,u3,u1,phi\n0,1,2,\xfe\n").is_ok());
+    let p = path.to_string_lossy().to_string();
+    let c = csv.to_string_lossy().to_string();
+    for (args, expected) in [
+        (vec!["simulate", &p], "line 2, column 12"),
+        (vec!["tune", &p], "line 2, column 12"),
+        (
+            vec!["dh", "0", "0", "0", "--table", &p],
+            "line 2, column 12",
+        ),
+        (
+            vec![
+                "lagrange",
+                "--vehicle",
+                &p,
+                "--eta",
+                "0,0,0",
+                "--eta-dot",
+                "0,0,0",
+            ],
+            "line 2, column 12",
+        ),
+        (vec!["identify", &c], "line 2, column 7"),
+    ] {
+        let err = one_line_error(&args);
+        assert!(
+            err.contains("not UTF-8") && err.contains(expected),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// Issue 14, item 6: clap's "required arguments were not provided" named no
+/// argument for `quadlab dh` and `quadlab lagrange`.
+#[test]
+fn issue_14_6_missing_arguments_are_named() {
+    let err = one_line_error(&["dh"]);
+    assert!(
+        err.contains("the following required arguments were not provided: <Q>..."),
+        "{err}"
+    );
+    let err = one_line_error(&["lagrange", "--eta-dot", "0,0,0"]);
+    assert!(
+        err.contains("the following required arguments were not provided: --eta <ETA>"),
+        "{err}"
+    );
+    let err = one_line_error(&["lagrange"]);
+    assert!(err.contains("--eta <ETA> --eta-dot <ETA_DOT>"), "{err}");
+}

@@ -4,7 +4,7 @@
 
 use std::io::Write;
 
-use crate::error::RunError;
+use crate::error::{RunError, one_line};
 use crate::run::Run;
 
 /// The open-loop columns, the start of every header.
@@ -35,6 +35,21 @@ impl std::fmt::Display for Num {
         } else {
             write!(f, "{:e}", self.0)
         }
+    }
+}
+
+/// [`Num`] rounded to 6 significant digits, for a value a message shows
+/// (`0.019`, not `0.018999999999999906`).
+pub struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{}", Num(x));
+        }
+        let rounded = format!("{x:.5e}").parse::<f64>().unwrap_or(x);
+        write!(f, "{}", Num(rounded))
     }
 }
 
@@ -117,4 +132,137 @@ pub fn write_run_observed(
         on_step(n);
     }
     Ok(())
+}
+
+/// A CSV that `quadlab identify` cannot use: the file, the line and what is
+/// wrong, one line.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct CsvError(pub String);
+
+macro_rules! csv_error {
+    ($($arg:tt)*) => { CsvError(format!($($arg)*)) };
+}
+
+/// The columns of a CSV with a header ([`columns`]), and the 1-based file
+/// line of each row.
+pub struct Columns {
+    /// One vector per wanted column, one value per row.
+    pub values: Vec<Vec<f64>>,
+    /// The 1-based file line of each row.
+    pub lines: Vec<usize>,
+}
+
+/// Reads columns of a CSV with a header; `A-B` gives a difference. Blank
+/// lines and `#` comments are skipped; every value must be a finite number
+/// (`nan`, `inf` and `1e999` are refused with their line and column).
+pub fn columns(name: &str, text: &str, wanted: &[&str]) -> Result<Columns, CsvError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let Some((_, header)) = lines.next() else {
+        return Err(csv_error!("{name}: empty file"));
+    };
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let index = |c: &str| {
+        cols.iter().position(|h| *h == c).ok_or_else(|| {
+            CsvError(format!(
+                "{name}: no column '{}' (columns: {})",
+                one_line(c),
+                one_line(&cols.join(","))
+            ))
+        })
+    };
+    let mut picks = Vec::new();
+    for w in wanted {
+        let pick = match w.split_once('-') {
+            Some((a, b)) if !a.is_empty() && index(w).is_err() => (index(a)?, Some(index(b)?)),
+            _ => (index(w)?, None),
+        };
+        picks.push(pick);
+    }
+    let mut out = Columns {
+        values: vec![Vec::new(); wanted.len()],
+        lines: Vec::new(),
+    };
+    for (line_idx, line) in lines {
+        let vals: Vec<&str> = line.split(',').map(str::trim).collect();
+        let get = |i: usize| -> Result<f64, CsvError> {
+            let at = || {
+                format!(
+                    "{name}: line {}: column {} ({})",
+                    line_idx + 1,
+                    i + 1,
+                    cols[i]
+                )
+            };
+            let Some(text) = vals.get(i) else {
+                return Err(csv_error!("{}: missing", at()));
+            };
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => {
+                    return Err(csv_error!(
+                        "{}: must be a finite number, got '{}'",
+                        at(),
+                        one_line(text)
+                    ));
+                }
+                Err(_) => {
+                    return Err(csv_error!(
+                        "{}: is not a number: '{}'",
+                        at(),
+                        one_line(text)
+                    ));
+                }
+            }
+        };
+        for (o, (a, b)) in out.values.iter_mut().zip(&picks) {
+            let v = get(*a)? - b.map(get).transpose()?.unwrap_or(0.0);
+            o.push(v);
+        }
+        out.lines.push(line_idx + 1);
+    }
+    Ok(out)
+}
+
+/// The largest jump of a row's time step from the median step: a recording
+/// with a gap (or a stray `t = 1e308` at its end) is not evenly sampled, and
+/// the fit would take it to be.
+pub const MAX_STEP_RATIO: f64 = 1.5;
+
+/// The mean time step of `t` \[s\] after checking that it strictly increases
+/// and is evenly spaced (each step within [`MAX_STEP_RATIO`] of the median),
+/// naming the first row that is not.
+pub fn even_time_step(name: &str, t: &[f64], lines: &[usize]) -> Result<f64, CsvError> {
+    let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    for (i, step) in steps.iter().enumerate() {
+        if !(*step > 0.0) {
+            return Err(csv_error!(
+                "{name}: line {}: t = {} does not increase (line {}: t = {}); \
+                 the t column must strictly increase",
+                lines[i + 1],
+                Short(t[i + 1]),
+                lines[i],
+                Short(t[i])
+            ));
+        }
+    }
+    let mut sorted = steps.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    for (i, step) in steps.iter().enumerate() {
+        if !step.is_finite() || *step > MAX_STEP_RATIO * median || *step < median / MAX_STEP_RATIO {
+            return Err(csv_error!(
+                "{name}: line {}: t = {} is {} s after the row before, but the rows are {} s \
+                 apart; identify needs evenly spaced rows",
+                lines[i + 1],
+                Short(t[i + 1]),
+                Short(*step),
+                Short(median)
+            ));
+        }
+    }
+    Ok((t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
 }

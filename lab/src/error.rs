@@ -9,8 +9,9 @@ use quadlab_core::sim::closed_loop::ClosedLoopError;
 /// A scenario file that does not parse or validate: the file, the dotted key
 /// (`vehicle.mass`), the 1-based line and what is wrong.
 ///
-/// Shown as `FILE: KEY: MESSAGE (line N)`; the key and the line are left
-/// out when unknown. A file the scenario names but that cannot be read
+/// Shown as `FILE: KEY: MESSAGE (line N)`, or `(default)` for a value the
+/// file does not give; the key and the line are left out when unknown. The
+/// message is one line, and values it echoes are cut short ([`one_line`]). A file the scenario names but that cannot be read
 /// (`actuator.thrust_csv`) keeps the I/O error as its source.
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: {}", self.explain_with_line())]
@@ -21,6 +22,9 @@ pub struct ScenarioError {
     pub key: Option<String>,
     /// The 1-based line of the offending value, if known.
     pub line: Option<usize>,
+    /// The offending value is a default (not in the file); shown as
+    /// "(default)" instead of a line.
+    pub is_default: bool,
     /// What is wrong, e.g. `must be > 0, got -1`.
     pub message: String,
     /// The I/O error behind it, for a file the scenario names.
@@ -39,9 +43,10 @@ impl ScenarioError {
     }
 
     fn explain_with_line(&self) -> String {
-        match self.line {
-            Some(line) => format!("{} (line {line})", self.explain()),
-            None => self.explain(),
+        match (self.line, self.is_default) {
+            (Some(line), _) => format!("{} (line {line})", self.explain()),
+            (None, true) => format!("{} (default)", self.explain()),
+            (None, false) => self.explain(),
         }
     }
 }
@@ -98,4 +103,113 @@ pub struct ReadError {
     /// Why.
     #[source]
     pub source: std::io::Error,
+}
+
+/// The longest echo of a quoted value in a message \[chars\]: a longer
+/// one is cut to this and "…".
+pub const MAX_ECHO_CHARS: usize = 40;
+
+/// The longest unquoted word (a path, a number) in a message \[chars\].
+pub const MAX_WORD_CHARS: usize = 160;
+
+/// The longest message \[chars\], whatever it echoes.
+pub const MAX_MESSAGE_CHARS: usize = 400;
+
+/// `message` made safe to print as one line of an error: line breaks and
+/// other control characters are escaped (`\n`), a run of more than 20
+/// digits (`1e308` printed in full) is written in exponent form, a quoted
+/// value (`"…"`, `` `…` ``, or `'…'` opened after a space) longer than
+/// [`MAX_ECHO_CHARS`] and an unquoted word longer than [`MAX_WORD_CHARS`]
+/// are cut to that and "…", and the whole to [`MAX_MESSAGE_CHARS`]. A 50 MB
+/// value thus puts a short line on stderr, not 50 MB.
+pub fn one_line(message: &str) -> String {
+    let mut out = String::new();
+    let mut rest = message;
+    let mut prev = ' ';
+    // Quotes found unclosed: not searched again (keeps this linear).
+    let mut unclosed = String::new();
+    while let Some(c) = rest.chars().next() {
+        if out.chars().count() >= MAX_MESSAGE_CHARS {
+            out.push('…');
+            break;
+        }
+        let opens = c == '"' || c == '`' || (c == '\'' && (prev.is_whitespace() || prev == '('));
+        let close = if opens && !unclosed.contains(c) {
+            let close = closing_quote(&rest[1..], c);
+            if close.is_none() {
+                unclosed.push(c);
+            }
+            close
+        } else {
+            None
+        };
+        if let Some(n) = long_number(rest).filter(|_| !prev.is_alphanumeric()) {
+            match rest[..n].parse::<f64>() {
+                Ok(x) => out.push_str(&format!("{x:e}")),
+                Err(_) => push_cut(&mut out, &rest[..n], MAX_ECHO_CHARS),
+            }
+            rest = &rest[n..];
+            prev = '0';
+        } else if let Some(end) = close {
+            out.push(c);
+            push_cut(&mut out, &rest[1..1 + end], MAX_ECHO_CHARS);
+            out.push(c);
+            rest = &rest[1 + end + c.len_utf8()..];
+            prev = c;
+        } else if c == ' ' {
+            out.push(c);
+            rest = &rest[1..];
+            prev = c;
+        } else {
+            let n = rest[c.len_utf8()..]
+                .find([' ', '"', '`', '\''])
+                .map_or(rest.len(), |i| i + c.len_utf8());
+            push_cut(&mut out, &rest[..n], MAX_WORD_CHARS);
+            prev = rest[..n].chars().last().unwrap_or(c);
+            rest = &rest[n..];
+        }
+    }
+    out
+}
+
+/// The byte index in `body` of the quote `q` that closes a quoted value
+/// (one after a backslash does not), if any.
+fn closing_quote(body: &str, q: char) -> Option<usize> {
+    let mut escaped = false;
+    for (i, ch) in body.char_indices() {
+        if ch == q && !escaped {
+            return Some(i);
+        }
+        escaped = ch == '\\' && !escaped;
+    }
+    None
+}
+
+/// The length of the number at the start of `s` (digits with sign, point
+/// and exponent), if it holds more than 20 digits.
+fn long_number(s: &str) -> Option<usize> {
+    if !s.starts_with(|c: char| c.is_ascii_digit() || c == '-') {
+        return None;
+    }
+    let n = s
+        .find(|c: char| !(c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E')))
+        .unwrap_or(s.len());
+    let digits = s[..n].chars().filter(char::is_ascii_digit).count();
+    (digits > 20).then_some(n)
+}
+
+/// Appends `s`, control characters escaped (`\n`), cut to `max` chars and
+/// "…".
+fn push_cut(out: &mut String, s: &str, max: usize) {
+    for (i, ch) in s.chars().enumerate() {
+        if i == max {
+            out.push('…');
+            return;
+        }
+        if ch.is_control() {
+            out.extend(ch.escape_debug());
+        } else {
+            out.push(ch);
+        }
+    }
 }

@@ -6,7 +6,18 @@ use std::ops::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::error::ScenarioError;
+use crate::csv::Num;
+use crate::error::{ScenarioError, one_line};
+
+/// The dotted name of the table a header line opens (`[controller.roll]`,
+/// `[[inputs]]`, a comment after it ignored), or `None` if `line` is no
+/// header.
+fn table_header(line: &str) -> Option<String> {
+    let t = line.trim_start();
+    let inner = t.strip_prefix("[[").or_else(|| t.strip_prefix('['))?;
+    let (name, _) = inner.split_once(']')?;
+    Some(name.split('.').map(str::trim).collect::<Vec<_>>().join("."))
+}
 
 /// A TOML array of exactly `N` numbers. serde's `[f64; N]` takes the first
 /// `N` elements of a longer array and ignores the rest, whatever their type
@@ -77,13 +88,7 @@ impl Source<'_> {
     /// line has no key.
     pub fn key_at(&self, offset: usize) -> Option<String> {
         let line_idx = self.line_of(offset) - 1;
-        let mut table = String::new();
-        for line in self.text.lines().take(line_idx) {
-            let t = line.trim();
-            if t.starts_with('[') {
-                table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-            }
-        }
+        let table = self.table_above(line_idx);
         let line = self.text.lines().nth(line_idx)?;
         let (key, _) = line.split_once('=')?;
         let key = key.trim();
@@ -101,21 +106,43 @@ impl Source<'_> {
         })
     }
 
+    /// The dotted name of the table whose header is on line `line_idx`
+    /// (0-based) or the nearest line above it; empty at the top level.
+    fn table_above(&self, line_idx: usize) -> String {
+        let mut table = String::new();
+        for line in self.text.lines().take(line_idx + 1) {
+            if let Some(name) = table_header(line) {
+                table = name;
+            }
+        }
+        table
+    }
+
+    /// The table whose header is on the line of byte `offset`, if that line
+    /// is a header (`[controller.roll]` → `controller.roll`).
+    fn header_at(&self, offset: usize) -> Option<String> {
+        table_header(self.text.lines().nth(self.line_of(offset) - 1)?)
+    }
+
     /// Parses `T`, turning a TOML error into one naming the key and line.
     pub fn parse<T: for<'de> Deserialize<'de>>(&self) -> Result<T, ScenarioError> {
         toml::from_str(self.text).map_err(|e| {
-            let message = e.message().trim().replace('\n', " ");
+            let message = e.message().trim();
             let Some(span) = e.span() else {
-                return self.error_without_line(None, message);
+                return self.error_without_line(None, message.to_string());
             };
-            let key = self
-                .key_at(span.start)
-                .filter(|_| !message.starts_with("missing field"));
+            // A missing field is reported at its table: name the table.
+            let key = if message.starts_with("missing field") {
+                self.header_at(span.start)
+            } else {
+                self.key_at(span.start)
+            };
             ScenarioError {
                 file: self.name.to_string(),
                 key,
                 line: Some(self.line_of(span.start)),
-                message,
+                is_default: false,
+                message: one_line(message),
                 source: None,
             }
         })
@@ -127,8 +154,26 @@ impl Source<'_> {
             file: self.name.to_string(),
             key: Some(key.to_string()),
             line: Some(self.line_of(span.start)),
-            message,
+            is_default: false,
+            message: one_line(&message),
             source: None,
+        }
+    }
+
+    /// [`Source::error`] for a value that may be absent from the file:
+    /// "`key`: `message` (default)" when `span` is `None`.
+    pub fn error_or_default(
+        &self,
+        key: &str,
+        span: Option<Range<usize>>,
+        message: String,
+    ) -> ScenarioError {
+        match span {
+            Some(span) => self.error(key, &span, message),
+            None => ScenarioError {
+                is_default: true,
+                ..self.error_without_line(Some(key), message)
+            },
         }
     }
 
@@ -139,7 +184,8 @@ impl Source<'_> {
             file: self.name.to_string(),
             key: key.map(str::to_string),
             line: None,
-            message,
+            is_default: false,
+            message: one_line(&message),
             source: None,
         }
     }
@@ -156,7 +202,7 @@ impl Source<'_> {
         if x.is_finite() && ok(x) {
             Ok(x)
         } else {
-            Err(self.error(key, &v.span(), format!("must be {rule}, got {x}")))
+            Err(self.error(key, &v.span(), format!("must be {rule}, got {}", Num(x))))
         }
     }
 

@@ -234,18 +234,18 @@ fn validate(src: &Source, file: ScenarioFile) -> Result<Scenario, ScenarioError>
         }
     };
     if entries.is_empty() && !closed_loop {
-        let span = file.inputs.as_ref().map(Spanned::span).unwrap_or(0..0);
-        return Err(src.error(
+        let span = file.inputs.as_ref().map(Spanned::span);
+        return Err(src.error_or_default(
             "inputs",
-            &span,
+            span,
             "need at least one [[inputs]] entry".to_string(),
         ));
     }
     if rig && !closed_loop {
-        let span = file.model.as_ref().map(Spanned::span).unwrap_or(0..0);
-        return Err(src.error(
+        let span = file.model.as_ref().map(Spanned::span);
+        return Err(src.error_or_default(
             "model",
-            &span,
+            span,
             format!("\"{RIG_MODEL}\" runs closed loop only: add a [controller] table"),
         ));
     }
@@ -290,10 +290,10 @@ fn validate(src: &Source, file: ScenarioFile) -> Result<Scenario, ScenarioError>
     let init = file.initial.unwrap_or_default();
     let euler = finite3(src, "euler", &init.euler)?;
     if euler.y.abs() >= MAX_ABS_PITCH_RAD {
-        let span = init.euler.as_ref().map(Spanned::span).unwrap_or(0..0);
-        return Err(src.error(
+        let span = init.euler.as_ref().map(Spanned::span);
+        return Err(src.error_or_default(
             "initial.euler[1]",
-            &span,
+            span,
             format!(
                 "|theta| must be < {:.1} deg (ZYX singularity), got {}",
                 MAX_ABS_PITCH_RAD.to_degrees(),

@@ -30,6 +30,7 @@ use super::parse::{
     SensorsTable, Source, any, non_negative, positive,
 };
 use super::{AXES, ClosedSpec};
+use crate::csv::Short;
 use crate::error::ScenarioError;
 
 /// The lowest crossover a scenario may ask the tuner for \[rad/s\]: below it
@@ -87,10 +88,10 @@ pub(super) fn closed_spec(
     )?;
     let steps = (period_s / dt_s).round();
     if steps < 1.0 || ((steps * dt_s) - period_s).abs() > 1e-9 * period_s.max(1.0) {
-        let span = c.period.as_ref().map(Spanned::span).unwrap_or(0..0);
-        return Err(src.error(
+        let span = c.period.as_ref().map(Spanned::span);
+        return Err(src.error_or_default(
             "controller.period",
-            &span,
+            span,
             format!("must be a whole number of steps dt = {dt_s}, got {period_s}"),
         ));
     }
@@ -225,12 +226,20 @@ fn parse_actuator(
                         format!("cannot read {}", path.display()),
                     )
                 })?;
-            ThrustCurve::fit_csv(&text, degree).map_err(|e| {
+            let fit = ThrustCurve::fit_csv(&text, degree).map_err(|e| {
                 src.error_without_line(
                     Some("actuator.thrust_csv"),
                     format!("{}: {e}", path.display()),
                 )
-            })?
+            })?;
+            excited(&fit).map_err(|why| {
+                src.error(
+                    "actuator.thrust_csv",
+                    &p.span(),
+                    format!("{}: {why}", path.display()),
+                )
+            })?;
+            fit
         }
     };
     let lag = match a.and_then(|a| a.motor_lag.as_ref()) {
@@ -241,6 +250,30 @@ fn parse_actuator(
         }
     };
     Ok((fit, lag))
+}
+
+/// The smallest rise of a fitted thrust curve from 0 % to 100 % command,
+/// relative to its thrust at 100 %: a flatter curve has no slope for the
+/// mixer to invert and the tuner to design on (it reported `kp = NaN`).
+const MIN_THRUST_RISE: f64 = 1e-3;
+
+/// Whether `fit` comes from data that excite the fit: thrust that rises with
+/// the command. A flat thrust CSV (every point the same thrust) fits a
+/// constant, which would pass on as a plant with no gain.
+fn excited(fit: &ThrustFit) -> Result<(), String> {
+    let curve = &fit.curve;
+    let (low, high) = (curve.thrust_n(0.0), curve.max_thrust_n());
+    if high - low > MIN_THRUST_RISE * high {
+        return Ok(());
+    }
+    Err(format!(
+        "thrust fit: no excitation: the fitted thrust is {} N at 0 % and {} N at 100 % \
+         (it must rise by more than {} % of full thrust); measure the thrust at commands \
+         across 0-100 %",
+        Short(low),
+        Short(high),
+        MIN_THRUST_RISE * 100.0
+    ))
 }
 
 fn parse_reference(
@@ -352,10 +385,10 @@ fn parse_reference(
                  -> Result<usize, ScenarioError> {
                     let m = v.as_ref().map_or(d, |v| *v.get_ref());
                     if !(1..=4).contains(&m) {
-                        let span = v.as_ref().map(Spanned::span).unwrap_or(0..0);
-                        return Err(src.error(
+                        let span = v.as_ref().map(Spanned::span);
+                        return Err(src.error_or_default(
                             &format!("reference.square_wave.{key}"),
-                            &span,
+                            span,
                             format!("must be a motor number 1 to 4, got {m}"),
                         ));
                     }
