@@ -37,7 +37,7 @@ impl ScenarioError {
     /// as the simulator page shows it next to a field.
     pub fn explain(&self) -> String {
         match &self.key {
-            Some(key) => format!("{key}: {}", self.message),
+            Some(key) => format!("{}: {}", one_line(key), self.message),
             None => self.message.clone(),
         }
     }

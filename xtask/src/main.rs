@@ -5,6 +5,7 @@
 mod bench;
 mod csp;
 mod firmware;
+mod fuzz;
 mod serve;
 mod setup;
 mod test;
@@ -24,6 +25,8 @@ Commands:
   firmware build|size|flash|test
                            the STM32F3Discovery firmware: build (zero warnings),
                            flash/RAM sizes, probe-rs flash, host + QEMU tests
+  fuzz [--minutes N] [--seed S]
+                           the fuzz suite, longer and on fresh inputs (default 10 min)
   csp INDEX_HTML           write the Content-Security-Policy into a built page
                            (trunk's post-build hook runs it)
 ";
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Some("bench") => bench::main(),
         Some("csp") => csp::main(&args[1..]),
         Some("firmware") => firmware::main(&args[1..]),
+        Some("fuzz") => fuzz::main(&args[1..]),
         Some("-h") | Some("--help") | Some("help") | None => {
             print!("{USAGE}");
             Ok(())

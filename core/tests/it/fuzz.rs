@@ -18,6 +18,16 @@ const N_DECODER_INPUTS: u64 = 800_000;
 /// Inputs for the vehicle test.
 const N_VEHICLE_INPUTS: u64 = 250_000;
 
+/// Mixed into the fixed seeds: `QUADLAB_FUZZ_SEED` (what `cargo xtask
+/// fuzz` sets for each longer run; `docs/untrusted-input.md`), 0 by default
+/// so a plain `cargo test` replays the same inputs every time.
+fn seed_offset() -> u64 {
+    std::env::var("QUADLAB_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0)
+}
+
 /// A COBS frame of arbitrary `payload` with a correct CRC: gets past the
 /// CRC, so it exercises postcard's decoding of every field.
 fn frame_of_payload(payload: &[u8]) -> Vec<u8> {
@@ -129,7 +139,7 @@ fn check_round_trip<M: Message + std::fmt::Debug>(m: &M) {
 #[test]
 fn fuzz_decoder_never_panics_on_random_and_mutated_frames() {
     let started = std::time::Instant::now();
-    let mut rng = Rng::new(0xf022_0001);
+    let mut rng = Rng::new(0xf022_0001 ^ seed_offset());
     let (frames, payloads) = corpus();
     let mut commands = FrameDecoder::new();
     let mut reports = FrameDecoder::new();
@@ -184,7 +194,7 @@ fn fuzz_decoder_never_panics_on_random_and_mutated_frames() {
 #[test]
 fn fuzz_vehicle_command_handling_never_applies_an_invalid_value() {
     let started = std::time::Instant::now();
-    let mut rng = Rng::new(0xf022_0002);
+    let mut rng = Rng::new(0xf022_0002 ^ seed_offset());
     let (frames, payloads) = corpus();
     let mut v = vehicle();
     let mut t = 0.0;

@@ -4,16 +4,14 @@
 //! html5ever) and checked against the allow-list of what the renderer may
 //! write.
 
-use std::collections::BTreeSet;
-
 use math_core::{LatexToMathML, MathCoreConfig, MathDisplay};
 
 use super::mathml::{self, MathError};
 use super::render::{LessonIndex, LinkStyle, render_lesson};
 
-/// The elements a rendered lesson may contain: the renderer's HTML and the
-/// sanitiser's MathML.
-const PAGE_ELEMENTS: &[&str] = &[
+/// The HTML elements a rendered lesson may contain besides the
+/// sanitiser's MathML ([`mathml::ELEMENTS`]).
+const HTML_ELEMENTS: &[&str] = &[
     "html",
     "head",
     "body", // added by the fragment parser
@@ -57,39 +55,13 @@ const PAGE_ELEMENTS: &[&str] = &[
     "section",
     "figure",
     "figcaption",
-    "b",
-    "i",
-    "math",
-    "semantics",
-    "annotation",
-    "mrow",
-    "mi",
-    "mn",
-    "mo",
-    "ms",
-    "mtext",
-    "mspace",
-    "mfrac",
-    "msqrt",
-    "mroot",
-    "mstyle",
-    "merror",
-    "mpadded",
-    "mphantom",
-    "msub",
-    "msup",
-    "msubsup",
-    "munder",
-    "mover",
-    "munderover",
-    "mmultiscripts",
-    "mprescripts",
-    "none",
-    "mtable",
-    "mtr",
-    "mtd",
-    "menclose",
 ];
+
+/// Whether a rendered lesson may contain element `name`: the renderer's
+/// HTML and the sanitiser's MathML.
+fn page_element(name: &str) -> bool {
+    HTML_ELEMENTS.contains(&name) || mathml::ELEMENTS.contains(&name)
+}
 
 /// Attribute names no rendered lesson may carry, whatever the element.
 fn forbidden_attribute(name: &str) -> bool {
@@ -106,7 +78,7 @@ fn assert_page_safe(html: &str) {
         if let scraper::Node::Element(e) = node.value() {
             let name = e.name();
             assert!(
-                PAGE_ELEMENTS.contains(&name),
+                page_element(name),
                 "element <{name}> outside the allow-list in:\n{html}"
             );
             for (attr, value) in e.attrs() {
@@ -560,6 +532,65 @@ fn page_allow_list_is_not_vacuous() {
         let caught = std::panic::catch_unwind(|| assert_page_safe(bad)).is_err();
         assert!(caught, "{bad} passed the page check");
     }
-    let names: BTreeSet<&str> = PAGE_ELEMENTS.iter().copied().collect();
-    assert!(!names.contains("script") && !names.contains("svg") && !names.contains("style"));
+    for name in [
+        "script",
+        "svg",
+        "style",
+        "iframe",
+        "object",
+        "foreignObject",
+    ] {
+        assert!(!page_element(name), "{name} is allowed");
+    }
+}
+
+/// The lesson target of the fuzz suite (`fuzz/`, `docs/untrusted-input.md`):
+/// the checked-in corpus (`fuzz/corpus/lesson/`), the shipped lessons and
+/// the broken fixtures,
+/// then seeded mutations spliced with [`PIECES`], each rendered on the
+/// smallest stack and re-parsed against the allow-list; every diagnostic is
+/// one line. `cargo xtask fuzz` runs it for longer.
+#[test]
+fn fuzz_lesson_corpus_replays_safely() {
+    let root = quadlab_fuzz::workspace_root();
+    let mut seeds = quadlab_fuzz::seeds_in(&root.join("fuzz/corpus/lesson"));
+    seeds.extend(quadlab_fuzz::seeds_in(&root.join("lessons")));
+    seeds.extend(quadlab_fuzz::seeds_in(
+        &root.join("lab/tests/fixtures/lessons-broken"),
+    ));
+    assert!(
+        seeds.len() > 10,
+        "no lessons found under {}",
+        root.display()
+    );
+    let budget = quadlab_fuzz::Budget::from_env(400);
+    let seed = quadlab_fuzz::seed_from_env(6);
+    let report = on_small_stack(SMALLEST_STACK, move || {
+        let index = LessonIndex {
+            lessons: Vec::new(),
+            links: LinkStyle::App,
+        };
+        let check = |bytes: &[u8]| -> Result<(), String> {
+            let text = String::from_utf8_lossy(bytes);
+            let r = render_lesson("01-fuzz.md", &text, &index);
+            assert_page_safe(&r.html);
+            match r
+                .diagnostics
+                .iter()
+                .find(|d| d.message.contains(['\n', '\r']))
+            {
+                Some(d) => Err(format!("diagnostic not one line: {:?}", d.message)),
+                None => Ok(()),
+            }
+        };
+        let pieces: Vec<&[u8]> = PIECES.iter().map(|p| p.as_bytes()).collect();
+        let target = quadlab_fuzz::Target {
+            name: "lesson",
+            seeds,
+            dictionary: &pieces,
+            check: &check,
+        };
+        quadlab_fuzz::run(&target, budget, seed)
+    });
+    quadlab_fuzz::assert_clean("lesson", &report);
 }

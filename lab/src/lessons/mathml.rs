@@ -176,7 +176,7 @@ pub fn check_shape(latex: &str) -> Result<(), MathError> {
 /// The MathML elements a formula may contain: MathML Core's, plus the three
 /// HTML phrasing elements math-core puts inside `<mtext>` for `\textbf`,
 /// `\textit` and `\texttt`.
-const ELEMENTS: &[&str] = &[
+pub(crate) const ELEMENTS: &[&str] = &[
     "math",
     "semantics",
     "annotation",

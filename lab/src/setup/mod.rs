@@ -21,7 +21,7 @@ use quadlab_core::model::params::VehiclePreset;
 use quadlab_core::sim::ModelKind;
 use toml::{Table, Value};
 
-use crate::error::ScenarioError;
+use crate::error::{ScenarioError, one_line};
 
 mod builtin;
 mod codec;
@@ -902,6 +902,14 @@ impl Setup {
     /// rejected field (the rest is kept); an unknown or missing version
     /// gives the defaults and a message.
     pub fn from_query(query: &str) -> (Setup, Vec<String>) {
+        let (setup, rejected) = Setup::from_query_unshortened(query);
+        // A message is one short line, whatever the link echoes
+        // (`roll_kp=` followed by 19 KB put all of it in the notice).
+        let rejected = rejected.iter().map(|m| one_line(m)).collect();
+        (setup, rejected)
+    }
+
+    fn from_query_unshortened(query: &str) -> (Setup, Vec<String>) {
         let mut setup = Setup::default();
         let mut rejected = Vec::new();
         let pairs: Vec<(String, String)> = query

@@ -5,6 +5,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use quadlab_lab::error::one_line;
 use serde::{Deserialize, Serialize};
 
 /// The storage key; the `v1` is the format version.
@@ -83,12 +84,14 @@ impl Progress {
         if text.len() > MAX_BYTES {
             return Err(format!("the file is larger than {} KiB", MAX_BYTES / 1024));
         }
-        let file: File =
-            serde_json::from_str(text).map_err(|e| format!("not a QuadLab progress file: {e}"))?;
+        // serde_json's message echoes what it read (a field name of any
+        // length): cut to one short line.
+        let file: File = serde_json::from_str(text)
+            .map_err(|e| format!("not a QuadLab progress file: {}", one_line(&e.to_string())))?;
         if file.format != FORMAT {
             return Err(format!(
                 "not a QuadLab progress file: `format` is `{}`, expected `{FORMAT}`",
-                file.format
+                one_line(&file.format)
             ));
         }
         if file.version != VERSION {
