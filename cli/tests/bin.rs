@@ -255,7 +255,11 @@ fn issue_14_3_values_that_would_hang_are_refused_with_their_range() {
 /// Runs `quadlab args` expecting exit 2 and one line on stderr; returns it.
 #[track_caller]
 fn one_line_error(args: &[&str]) -> String {
-    let o = quadlab(args).expect("run quadlab");
+    let o = quadlab(args);
+    assert!(o.is_ok(), "{args:?}: cannot run quadlab: {o:?}");
+    let Ok(o) = o else {
+        return String::new();
+    };
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert_eq!(err.lines().count(), 1, "{args:?}: {err}");

@@ -202,20 +202,16 @@ pub fn columns(name: &str, text: &str, wanted: &[&str]) -> Result<Columns, CsvEr
             };
             match text.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                Ok(_) => {
-                    return Err(csv_error!(
-                        "{}: must be a finite number, got '{}'",
-                        at(),
-                        one_line(text)
-                    ));
-                }
-                Err(_) => {
-                    return Err(csv_error!(
-                        "{}: is not a number: '{}'",
-                        at(),
-                        one_line(text)
-                    ));
-                }
+                Ok(_) => Err(csv_error!(
+                    "{}: must be a finite number, got '{}'",
+                    at(),
+                    one_line(text)
+                )),
+                Err(_) => Err(csv_error!(
+                    "{}: is not a number: '{}'",
+                    at(),
+                    one_line(text)
+                )),
             }
         };
         for (o, (a, b)) in out.values.iter_mut().zip(&picks) {
@@ -238,7 +234,7 @@ pub const MAX_STEP_RATIO: f64 = 1.5;
 pub fn even_time_step(name: &str, t: &[f64], lines: &[usize]) -> Result<f64, CsvError> {
     let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     for (i, step) in steps.iter().enumerate() {
-        if !(*step > 0.0) {
+        if step.is_nan() || *step <= 0.0 {
             return Err(csv_error!(
                 "{name}: line {}: t = {} does not increase (line {}: t = {}); \
                  the t column must strictly increase",

@@ -213,3 +213,31 @@ fn push_cut(out: &mut String, s: &str, max: usize) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_14_6_one_line_escapes_breaks_and_cuts_long_echoes() {
+        assert_eq!(
+            one_line("unknown model 'a\nb', expected x"),
+            "unknown model 'a\\nb', expected x"
+        );
+        let long = format!(
+            "invalid type: string \"{}\", expected f64",
+            "x".repeat(1000)
+        );
+        assert_eq!(
+            one_line(&long),
+            format!("invalid type: string \"{}…\", expected f64", "x".repeat(40))
+        );
+        let digits = format!("got 1{}", "0".repeat(308));
+        assert_eq!(one_line(&digits), "got 1e308");
+        // Prose apostrophes are no quotes; short messages pass unchanged.
+        let prose = "the file's header can't have a comment, got 'abc' (line 3)";
+        assert_eq!(one_line(prose), prose);
+        assert!(one_line(&"ab ".repeat(10_000)).chars().count() <= MAX_MESSAGE_CHARS + 1);
+        assert_eq!(one_line("a\u{0}b"), "a\\0b");
+    }
+}

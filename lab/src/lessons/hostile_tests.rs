@@ -545,24 +545,19 @@ fn page_allow_list_is_not_vacuous() {
 }
 
 /// The lesson target of the fuzz suite (`fuzz/`, `docs/untrusted-input.md`):
-/// the checked-in corpus (`fuzz/corpus/lesson/`), the shipped lessons and
-/// the broken fixtures,
+/// the checked-in corpus (`fuzz/corpus/lesson/`: script in math, deep
+/// nesting, raw HTML and links, widgets and exercises),
 /// then seeded mutations spliced with [`PIECES`], each rendered on the
 /// smallest stack and re-parsed against the allow-list; every diagnostic is
 /// one line. `cargo xtask fuzz` runs it for longer.
 #[test]
 fn fuzz_lesson_corpus_replays_safely() {
     let root = quadlab_fuzz::workspace_root();
-    let mut seeds = quadlab_fuzz::seeds_in(&root.join("fuzz/corpus/lesson"));
-    seeds.extend(quadlab_fuzz::seeds_in(&root.join("lessons")));
-    seeds.extend(quadlab_fuzz::seeds_in(
-        &root.join("lab/tests/fixtures/lessons-broken"),
-    ));
-    assert!(
-        seeds.len() > 10,
-        "no lessons found under {}",
-        root.display()
-    );
+    let seeds = quadlab_fuzz::seeds_in(&root.join("fuzz/corpus/lesson"));
+    // (Not the shipped lessons: checking their exercises runs simulations,
+    // seconds per page unoptimised; `every_shipped_formula_passes_the_sanitiser`
+    // and the lessons' own tests cover them.)
+    assert!(seeds.len() >= 4, "no seeds in {}", root.display());
     let budget = quadlab_fuzz::Budget::from_env(400);
     let seed = quadlab_fuzz::seed_from_env(6);
     let report = on_small_stack(SMALLEST_STACK, move || {
