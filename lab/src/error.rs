@@ -129,8 +129,11 @@ pub fn one_line(message: &str) -> String {
     // Quotes found unclosed: not searched again (keeps this linear).
     let mut unclosed = String::new();
     while let Some(c) = rest.chars().next() {
-        if out.chars().count() >= MAX_MESSAGE_CHARS {
-            out.push('…');
+        let room = MAX_MESSAGE_CHARS.saturating_sub(out.chars().count());
+        if room == 0 {
+            if !out.ends_with('…') {
+                out.push('…');
+            }
             break;
         }
         let opens = c == '"' || c == '`' || (c == '\'' && (prev.is_whitespace() || prev == '('));
@@ -146,13 +149,17 @@ pub fn one_line(message: &str) -> String {
         if let Some(n) = long_number(rest).filter(|_| !prev.is_alphanumeric()) {
             match rest[..n].parse::<f64>() {
                 Ok(x) => out.push_str(&format!("{x:e}")),
-                Err(_) => push_cut(&mut out, &rest[..n], MAX_ECHO_CHARS),
+                Err(_) => push_cut(&mut out, &rest[..n], MAX_ECHO_CHARS.min(room)),
             }
             rest = &rest[n..];
             prev = '0';
         } else if let Some(end) = close {
             out.push(c);
-            push_cut(&mut out, &rest[1..1 + end], MAX_ECHO_CHARS);
+            push_cut(
+                &mut out,
+                &rest[1..1 + end],
+                MAX_ECHO_CHARS.min(room.saturating_sub(2)),
+            );
             out.push(c);
             rest = &rest[1 + end + c.len_utf8()..];
             prev = c;
@@ -164,7 +171,7 @@ pub fn one_line(message: &str) -> String {
             let n = rest[c.len_utf8()..]
                 .find([' ', '"', '`', '\''])
                 .map_or(rest.len(), |i| i + c.len_utf8());
-            push_cut(&mut out, &rest[..n], MAX_WORD_CHARS);
+            push_cut(&mut out, &rest[..n], MAX_WORD_CHARS.min(room));
             prev = rest[..n].chars().last().unwrap_or(c);
             rest = &rest[n..];
         }
