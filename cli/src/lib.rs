@@ -1148,13 +1148,12 @@ mod tests {
         let Ok(v) = serde_json::from_str::<serde_json::Value>(&out) else {
             panic!("{out}")
         };
-        // Truth from the scenario: m g d = 0.468·9.81·0.1, I = 4.856e-3, c = 5e-3,
-        // gain = L T'(50 %) / (m g d) with the example curve.
+        // Truth from the scenario: m g d = 0.468·9.81·0.1, the inertia about
+        // the pivot I = Ixx + m d² = 4.856e-3 + 0.468·0.1² (parallel-axis
+        // theorem), c = 5e-3, gain = L T'(50 %) / (m g d) with the example curve.
         let k = 0.468 * 9.81 * 0.1;
-        let (wn, zeta) = (
-            (k / 4.856e-3_f64).sqrt(),
-            5e-3 / (2.0 * (k * 4.856e-3_f64).sqrt()),
-        );
+        let i = 4.856e-3 + 0.468 * 0.1 * 0.1_f64;
+        let (wn, zeta) = ((k / i).sqrt(), 5e-3 / (2.0 * (k * i).sqrt()));
         let gain =
             0.225 * quadlab_core::model::actuator::ThrustCurve::example().slope_n_per_pct(50.0) / k;
         let m = &v["model"];

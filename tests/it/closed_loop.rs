@@ -496,8 +496,10 @@ fn square_wave_identification_recovers_the_rig() {
         panic!()
     };
     let k = rig.gravity_stiffness_n_m();
-    let wn = (k / rig.inertia_kg_m2).sqrt();
-    let zeta = rig.viscous_friction_n_m_s / (2.0 * (k * rig.inertia_kg_m2).sqrt());
+    // The inertia about the pivot, Ixx + m d² (parallel-axis theorem).
+    let i = rig.com_inertia_kg_m2 + rig.mass_kg * 0.1 * 0.1;
+    let wn = (k / i).sqrt();
+    let zeta = rig.viscous_friction_n_m_s / (2.0 * (k * i).sqrt());
     let gain = torque_per_pct() / k;
     let nrmse = Identified::SecondOrder(m).nrmse(&u, &phi, fit_n..2000);
     println!("second order: {m:?}; truth wn {wn} zeta {zeta} gain {gain}; held-out NRMSE {nrmse}");
@@ -511,7 +513,7 @@ fn square_wave_identification_recovers_the_rig() {
     let Ok(m) = identify_first_order(&u[..fit_n], &p[..fit_n], 0.01) else {
         panic!()
     };
-    let tau = rig.inertia_kg_m2 / rig.viscous_friction_n_m_s;
+    let tau = rig.com_inertia_kg_m2 / rig.viscous_friction_n_m_s;
     let gain = torque_per_pct() / rig.viscous_friction_n_m_s;
     let nrmse = Identified::FirstOrder(m).nrmse(&u, &p, fit_n..2000);
     println!("first order: {m:?}; truth T {tau} K {gain}; held-out NRMSE {nrmse}");

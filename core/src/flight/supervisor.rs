@@ -60,6 +60,61 @@ pub enum FailsafeReason {
     SensorTimeout,
 }
 
+/// How far apart \[s\] two gaps may be and still count as equal: timestamps
+/// on a tick grid (k · 10 ms) carry floating-point rounding, so 2.99 s −
+/// 1.99 s is 1.0000000000000002 s; without the tolerance a 1 s timeout
+/// would trip one tick early on some ticks and not on others. 1 ns is far
+/// below any tick.
+pub const TIMESTAMP_TOLERANCE_S: f64 = 1e-9;
+
+/// The most updates [`link_loss_cut_time_s`] runs (bounded work).
+pub const MAX_CUT_TIME_UPDATES: u64 = 10_000_000;
+
+/// The time \[s\] a supervisor with `config`, updated every
+/// `update_period_s` on an integer tick count (t_k = k · period), armed at
+/// t = 0 with fresh sensor samples at every update and heartbeats at every
+/// update with t_k < `link_loss_s`, forces the motors to 0; `None` if the
+/// inputs are not finite and positive (`link_loss_s` ≥ 0) or it does not
+/// trip within [`MAX_CUT_TIME_UPDATES`] updates.
+///
+/// This is the supervisor's answer to "the link drops at t; when do the
+/// motors stop?": the first update more than the heartbeat timeout after
+/// the last heartbeat. With the paper's Task 1 checking every 0.5 s, pass
+/// `update_period_s` = 0.5.
+pub fn link_loss_cut_time_s(
+    config: SupervisorConfig,
+    link_loss_s: f64,
+    update_period_s: f64,
+) -> Option<f64> {
+    let ok = |x: f64| x.is_finite() && x > 0.0;
+    if !(ok(config.heartbeat_timeout_s)
+        && ok(config.sensor_timeout_s)
+        && ok(update_period_s)
+        && link_loss_s.is_finite()
+        && link_loss_s >= 0.0)
+    {
+        return None;
+    }
+    let horizon = (link_loss_s + config.heartbeat_timeout_s) / update_period_s + 2.0;
+    if horizon > MAX_CUT_TIME_UPDATES as f64 {
+        return None;
+    }
+    let mut s = Supervisor::new(config);
+    for k in 0..=(horizon as u64) {
+        let t = k as f64 * update_period_s;
+        let events = LinkEvents {
+            heartbeat: t < link_loss_s,
+            arm: k == 0,
+            disarm: false,
+        };
+        s.update(t, &events, true);
+        if matches!(s.state(), SupervisorState::Failsafe(_)) {
+            return Some(t);
+        }
+    }
+    None
+}
+
 /// Supervisor settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SupervisorConfig {
@@ -137,10 +192,11 @@ impl Supervisor {
         self.last_heartbeat_s = Some(now_s);
     }
 
-    /// Whether a heartbeat arrived within the timeout before `now_s` \[s\].
+    /// Whether a heartbeat arrived within the timeout before `now_s` \[s\]
+    /// (up to [`TIMESTAMP_TOLERANCE_S`]).
     pub fn link_alive(&self, now_s: f64) -> bool {
         self.last_heartbeat_s
-            .is_some_and(|t| now_s - t <= self.config.heartbeat_timeout_s)
+            .is_some_and(|t| now_s - t <= self.config.heartbeat_timeout_s + TIMESTAMP_TOLERANCE_S)
     }
 
     /// Arms at `now_s` \[s\] if the link and the sensors are alive, no stop
@@ -190,7 +246,7 @@ impl Supervisor {
 
     fn sensors_alive(&self, now_s: f64) -> bool {
         self.last_sensor_s
-            .is_some_and(|t| now_s - t <= self.config.sensor_timeout_s)
+            .is_some_and(|t| now_s - t <= self.config.sensor_timeout_s + TIMESTAMP_TOLERANCE_S)
     }
 
     /// One update at time `now_s` \[s\] with the link `events` and whether a
@@ -344,6 +400,45 @@ mod tests {
             c.sup.state(),
             SupervisorState::Failsafe(FailsafeReason::SensorTimeout)
         );
+    }
+
+    /// The lesson's question: link lost at 2 s, 1 s timeout, 10 ms updates.
+    /// The last heartbeat is at 1.99 s, so the cut is at the first update
+    /// more than 1 s later, 3.00 s (not 2.99 s, where 2.99 − 1.99 rounds
+    /// to just above 1 s).
+    #[test]
+    fn cut_time_counts_whole_ticks() {
+        let c = |timeout, loss, period| {
+            link_loss_cut_time_s(
+                SupervisorConfig {
+                    heartbeat_timeout_s: timeout,
+                    ..SupervisorConfig::default()
+                },
+                loss,
+                period,
+            )
+        };
+        let Some(t) = c(1.0, 2.0, 0.01) else { panic!() };
+        assert!((t - 3.0).abs() < 1e-9, "{t}");
+        // The default 0.5 s timeout: 1.99 + 0.5 → first tick past it 2.50.
+        let Some(t) = c(0.5, 2.0, 0.01) else { panic!() };
+        assert!((t - 2.5).abs() < 1e-9, "{t}");
+        // The paper's Task 1, checking every 0.5 s: last heartbeat 1.5 s,
+        // cut at the first check more than 0.5 s later, 2.5 s.
+        let Some(t) = c(0.5, 2.0, 0.5) else { panic!() };
+        assert!((t - 2.5).abs() < 1e-9, "{t}");
+        // Every loss time on the 10 ms grid gives a cut of exactly
+        // timeout + 1 tick after the last heartbeat.
+        for k in 1..400 {
+            let loss = k as f64 * 0.01;
+            let Some(t) = c(1.0, loss, 0.01) else {
+                panic!()
+            };
+            assert!((t - (loss - 0.01) - 1.01).abs() < 1e-9, "loss {loss}: {t}");
+        }
+        assert_eq!(c(0.0, 2.0, 0.01), None);
+        assert_eq!(c(1.0, f64::NAN, 0.01), None);
+        assert_eq!(c(1.0, 1e300, 0.01), None);
     }
 
     #[test]

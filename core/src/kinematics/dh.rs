@@ -246,6 +246,23 @@ pub fn zyx_equivalent_of_table1(q: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-q.z, q.y + core::f64::consts::FRAC_PI_2, q.x)
 }
 
+/// The ZYX angles (φ, θ, ψ) \[rad\] of `table1_rotation_eq15(q) · Ry(+90°)`
+/// in the standard range (|θ| ≤ 90°), extracted from the matrix by
+/// [`zyx_from_world_from_body`](crate::kinematics::rotation::zyx_from_world_from_body).
+/// The same attitude as [`zyx_equivalent_of_table1`], whose θ = q2 + 90°
+/// leaves the range for q2 > 0: then this returns the other angle set
+/// (φ + 180°, 180° − θ, ψ + 180°), wrapped to (−180°, 180°].
+pub fn zyx_of_table1_in_standard_range(q: &Vector3<f64>) -> Vector3<f64> {
+    // Ry(+90°), exactly (cos = 0, sin = 1).
+    #[rustfmt::skip]
+    let ry_plus_90 = Matrix3::new(
+        0.0,  0.0, 1.0,
+        0.0,  1.0, 0.0,
+        -1.0, 0.0, 0.0,
+    );
+    crate::kinematics::rotation::zyx_from_world_from_body(&(table1_rotation_eq15(q) * ry_plus_90))
+}
+
 /// Joint values that make Table 1 reproduce the ZYX attitude `euler` =
 /// (φ, θ, ψ) \[rad\] of eq. (1): q = (ψ, θ − 90°, −φ), with
 /// `table1_rotation_eq15(q) · Ry(+90°) = R_zyx(φ, θ, ψ)`. The inverse of
@@ -259,6 +276,28 @@ mod tests {
     use super::*;
     use crate::testutil::Rng;
     use nalgebra::Matrix4;
+
+    /// The lesson's q = (30°, 20°, 10°): the usual extraction gives
+    /// (170°, 70°, −150°), the other set of (−10°, 110°, 30°).
+    #[test]
+    fn standard_range_angles_of_table1() {
+        let q = Vector3::new(30.0_f64, 20.0, 10.0).map(f64::to_radians);
+        let e = zyx_of_table1_in_standard_range(&q).map(f64::to_degrees);
+        assert!((e - Vector3::new(170.0, 70.0, -150.0)).amax() < 1e-9, "{e}");
+        let mut rng = Rng::new(3);
+        for _ in 0..100 {
+            let q = random_q(&mut rng);
+            let e = zyx_of_table1_in_standard_range(&q);
+            assert!(e.y.abs() <= core::f64::consts::FRAC_PI_2 + 1e-12);
+            let a = crate::kinematics::rotation::world_from_body_eq1(
+                &crate::kinematics::rotation::EulerTrig::new(&e),
+            );
+            let b = crate::kinematics::rotation::world_from_body_eq1(
+                &crate::kinematics::rotation::EulerTrig::new(&zyx_equivalent_of_table1(&q)),
+            );
+            assert!((a - b).amax() < 1e-9);
+        }
+    }
 
     fn random_q(rng: &mut Rng) -> Vector3<f64> {
         Vector3::new(

@@ -125,10 +125,56 @@ pub fn world_from_body(euler: &Vector3<f64>) -> Rotation3<f64> {
     )))
 }
 
+/// The ZYX Euler angles (φ, θ, ψ) \[rad\] of a rotation matrix
+/// `world_from_body` (the inverse of [`world_from_body_eq1`]) in the
+/// standard range: θ = −asin r₃₁ in [−90°, 90°], φ = atan2(r₃₂, r₃₃) and
+/// ψ = atan2(r₂₁, r₁₁) in (−180°, 180°].
+///
+/// Every matrix with |θ| < 90° has exactly one such triple; the same matrix
+/// is also reached by (φ + 180°, 180° − θ, ψ + 180°), with θ outside the
+/// range. At |θ| = 90° only φ − ψ (or φ + ψ) is determined and this returns
+/// ψ = 0 there (the gimbal lock).
+pub fn zyx_from_world_from_body(r: &Matrix3<f64>) -> Vector3<f64> {
+    let s_theta = (-r[(2, 0)]).clamp(-1.0, 1.0);
+    let theta = libm::asin(s_theta);
+    if libm::fabs(s_theta) > 1.0 - 1e-12 {
+        // Gimbal lock: R = Rz(ψ) Ry(±90°) Rx(φ) depends on φ ∓ ψ only.
+        let phi = libm::atan2(r[(0, 1)] * s_theta, r[(1, 1)]);
+        return Vector3::new(phi, theta, 0.0);
+    }
+    Vector3::new(
+        libm::atan2(r[(2, 1)], r[(2, 2)]),
+        theta,
+        libm::atan2(r[(1, 0)], r[(0, 0)]),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::testutil::Rng;
+
+    #[test]
+    fn zyx_extraction_inverts_eq1_in_the_standard_range() {
+        let mut rng = Rng::new(7);
+        for _ in 0..200 {
+            let e = random_euler(&mut rng);
+            let r = world_from_body_eq1(&EulerTrig::new(&e));
+            let back = zyx_from_world_from_body(&r);
+            assert!((back - e).amax() < 1e-9, "{e} {back}");
+            // The other angle set gives the same matrix.
+            let pi = core::f64::consts::PI;
+            let other = Vector3::new(e.x + pi, pi - e.y, e.z + pi);
+            let r2 = world_from_body_eq1(&EulerTrig::new(&other));
+            assert!((r2 - r).amax() < 1e-12);
+            assert!((zyx_from_world_from_body(&r2) - e).amax() < 1e-9);
+        }
+        // Gimbal lock: the matrix is reproduced.
+        let e = Vector3::new(0.4, core::f64::consts::FRAC_PI_2, 0.0);
+        let r = world_from_body_eq1(&EulerTrig::new(&e));
+        let back = zyx_from_world_from_body(&r);
+        assert!((world_from_body_eq1(&EulerTrig::new(&back)) - r).amax() < 1e-9);
+    }
 
     fn random_euler(rng: &mut Rng) -> Vector3<f64> {
         // |θ| < 80°, away from the singularity.

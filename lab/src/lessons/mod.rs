@@ -461,7 +461,46 @@ fn check_link(report: &mut Report<'_>, at: usize, dest: &str, slugs: &BTreeSet<S
                 format!("broken link: `eq:{number}` is not an equation 1–24"),
             ),
         }
+    } else if let Some(query) = dest.strip_prefix("#/sim?") {
+        if let Err(why) = check_sim_link(query) {
+            report.at(at, format!("broken simulator link: {why}"));
+        }
+    } else if dest.starts_with("#/sim") {
+        report.at(
+            at,
+            "broken simulator link: write `#/sim?v=1&scenario=NAME` (a built-in scenario)",
+        );
     }
+}
+
+/// Checks a lesson's `#/sim?…` link with the Simulator page's own
+/// permalink reader (`setup::Setup::from_query`): it must name a built-in
+/// scenario (one of `examples/scenarios/`) and every field must be
+/// accepted. Returns the scenario's name.
+pub fn check_sim_link(query: &str) -> Result<String, String> {
+    let (setup, rejected) = crate::setup::Setup::from_query(query);
+    if let Some(first) = rejected.first() {
+        return Err(first.clone());
+    }
+    let named = query
+        .split('&')
+        .any(|p| p.strip_prefix("scenario=").is_some_and(|n| !n.is_empty()));
+    let name = setup.scenario();
+    if !named
+        || !crate::setup::BUILTIN_SCENARIOS
+            .iter()
+            .any(|(n, _)| *n == name)
+    {
+        return Err(format!(
+            "name a built-in scenario with scenario=NAME (one of {})",
+            crate::setup::BUILTIN_SCENARIOS
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    Ok(name.to_string())
 }
 
 fn check_callout(report: &mut Report<'_>, body: &str, base: usize, range: &Range<usize>) {
@@ -721,5 +760,7 @@ pub(crate) fn read_error(path: &Path, source: std::io::Error) -> LessonsError {
 
 #[cfg(test)]
 mod hostile_tests;
+#[cfg(test)]
+mod issue16_tests;
 #[cfg(test)]
 mod tests;

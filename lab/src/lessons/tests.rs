@@ -102,12 +102,14 @@ fn the_real_lessons_pass() {
 
 /// Acceptance (issue 6): the union of the `equations` keys of `lessons/`
 /// covers the paper's equations 1–24, and the lessons are the 17 of the
-/// issue, in order.
+/// issue, in order. Issue 16: Table 1, the Throttle2AV fit, Fig. 6, 8 and 9
+/// and the three firmware tasks appear in some lesson's front matter or body.
 #[test]
 fn the_real_lessons_cover_every_equation() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons");
     let mut covered = BTreeSet::new();
     let mut orders = Vec::new();
+    let mut bodies = String::new();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_str().unwrap().to_owned();
@@ -115,6 +117,7 @@ fn the_real_lessons_cover_every_equation() {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
+        bodies.push_str(&text);
         let fm = text
             .strip_prefix("+++\n")
             .and_then(|rest| rest.split_once("\n+++"))
@@ -126,6 +129,19 @@ fn the_real_lessons_cover_every_equation() {
     }
     let missing: Vec<i64> = EQUATIONS.filter(|e| !covered.contains(e)).collect();
     assert!(missing.is_empty(), "no lesson covers equations {missing:?}");
+    // Issue 16: the paper's other results appear in some lesson too.
+    let topics = [
+        "Table 1",
+        "Throttle2AV",
+        "Fig. 6",
+        "Fig. 8",
+        "Fig. 9",
+        "Task 1",
+        "Task 2",
+        "Task 3",
+    ];
+    let absent: Vec<&str> = topics.into_iter().filter(|t| !bodies.contains(t)).collect();
+    assert!(absent.is_empty(), "no lesson covers {absent:?}");
     orders.sort_unstable();
     assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
 }

@@ -569,13 +569,13 @@ fn parse_rig(
     let d = RigParams::for_vehicle(params);
     let Some(r) = r else { return Ok(d) };
     Ok(RigParams {
-        inertia_kg_m2: src.opt(
-            "rig.inertia",
-            &r.inertia,
-            d.inertia_kg_m2,
-            positive,
-            "> 0 kg m^2",
-        )?,
+        com_inertia_kg_m2: d.com_inertia_kg_m2,
+        // `rig.inertia` is the inertia about the pivot; absent, the core uses
+        // the parallel-axis value Ixx + m d².
+        pivot_inertia_override_kg_m2: match &r.inertia {
+            None => None,
+            Some(v) => Some(src.checked("rig.inertia", v, positive, "> 0 kg m^2")?),
+        },
         viscous_friction_n_m_s: src.opt(
             "rig.viscous_friction",
             &r.viscous_friction,

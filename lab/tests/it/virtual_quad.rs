@@ -309,3 +309,75 @@ fn free_flight_rests_on_the_floor_then_climbs_in_manual() {
     assert!(s.state.position.z > 0.05, "{}", s.state.position.z);
     assert!(s.fault.is_none());
 }
+
+/// Lesson 17's guided experiment, step by step, on the virtual quadcopter
+/// (no board): connect, arm, manual "Update", single axis, the square wave,
+/// record, identify. What the lesson tells the student to expect holds.
+#[test]
+fn lesson_17_guided_experiment_on_the_virtual_quadcopter() {
+    use quadlab_core::analysis::sysid::{Identified, identify_second_order};
+    let mut b = Bench::new(VirtualPlant::Rig);
+    // 1–2. Connect, arm in manual; nothing spins until Update.
+    b.armed_in(ControlMode::Manual);
+    assert_eq!(b.quad.state().motors_pct, [0.0; 4]);
+    // 3. Manual: motor 3 faster than motor 1 leans the rig towards motor 1
+    // (τx = L (T3 − T1) > 0: φ grows), and the hanging rig settles at a lean.
+    b.acked(Command::ManualMotors {
+        seq: 0,
+        pct: [40, 40, 45, 40],
+    });
+    b.run(4.0);
+    let lean = b.quad.state().state.euler.x;
+    println!("manual lean {} deg", lean.to_degrees());
+    assert!(
+        (1.0..10.0).contains(&lean.to_degrees()),
+        "lean {} deg",
+        lean.to_degrees()
+    );
+    // 4. Single axis: the PID holds a 10° reference.
+    b.acked(Command::SetMode {
+        seq: 0,
+        mode: ControlMode::SingleAxis,
+    });
+    b.acked(Command::SetReference {
+        seq: 0,
+        roll_rad: 10f32.to_radians(),
+    });
+    b.run(4.0);
+    let phi = b.quad.state().state.euler.x;
+    assert!(
+        (phi.to_degrees() - 10.0).abs() < 1.5,
+        "{}",
+        phi.to_degrees()
+    );
+    // 5–6. Square wave, recorded for 20 s (the telemetry at 50 Hz).
+    b.acked(Command::SetMode {
+        seq: 0,
+        mode: ControlMode::SquareWave,
+    });
+    b.events.clear();
+    b.run(20.0);
+    let rec = b.telemetry();
+    assert!(rec.len() > 900, "{} rows", rec.len());
+    let u: Vec<f64> = rec
+        .iter()
+        .map(|t| f64::from(t.reference_roll_rad))
+        .collect();
+    let y: Vec<f64> = rec.iter().map(|t| f64::from(t.euler_rad[0])).collect();
+    let dt = f64::from(rec[1].time_ms - rec[0].time_ms) * 1e-3;
+    assert!((dt - 0.02).abs() < 1e-9, "telemetry every {dt} s");
+    // 7. Identify the closed loop φ_ref → φ on the first 70 %, predict the rest.
+    let n_fit = u.len() * 7 / 10;
+    let m = identify_second_order(&u[..n_fit], &y[..n_fit], dt).unwrap();
+    let nrmse = Identified::SecondOrder(m).nrmse(&u, &y, n_fit..u.len());
+    println!("closed loop: {m:?}, held-out NRMSE {nrmse}");
+    // Measured: K ≈ 0.49, ωn ≈ 4.5 rad/s, ζ ≈ 0.41, held-out NRMSE ≈ 0.02.
+    // The gain is well below 1: in a 0.5 s half period the loop does not
+    // reach the reference, so the fitted model describes the square-wave
+    // response, not the steady state (the lesson says so).
+    assert!((0.3..0.8).contains(&m.gain), "{m:?}");
+    assert!((0.25..0.7).contains(&m.damping_ratio), "{m:?}");
+    assert!((3.0..8.0).contains(&m.natural_frequency_rad_s), "{m:?}");
+    assert!(nrmse < 0.05, "{nrmse}");
+    assert!(b.quad.state().fault.is_none());
+}

@@ -288,6 +288,8 @@ pub(super) fn disturbance_rejection(i: &WidgetInputs) -> Result<WidgetView, Comp
                 series("same, Ki = 0", without_i.clone()),
             ],
         ),
+        value("auto-tuned roll Kp", f.tuned.angle[0].kp, "N m/rad"),
+        value("auto-tuned roll Ki", f.tuned.angle[0].ki, "N m/(rad s)"),
         value("largest roll deviation, PID", peak(&with_i), "deg"),
         value("largest roll deviation, Ki = 0", peak(&without_i), "deg"),
         value("roll at t = 4 s, PID", last(&with_i), "deg"),

@@ -1,9 +1,9 @@
 //! Newton–Euler dynamics: translation (lesson 4), rotation (lesson 5), and
 //! the integrators (lesson 10).
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+use quadlab_core::analysis::accuracy::tumble_accuracy;
 use quadlab_core::kinematics::rotation::{self, EulerTrig};
-use quadlab_core::model::lagrange;
 use quadlab_core::model::newton_euler;
 use quadlab_core::model::state::State;
 use quadlab_core::sim::integrate::Integrator;
@@ -159,72 +159,56 @@ pub(super) fn gyroscopic_coupling(i: &WidgetInputs) -> Result<WidgetView, Comput
 // ---------------------------------------------------------------------------
 // Lesson 10: integrators.
 
-/// Euler angles [rad] of a torque-free tumble at every `every`-th step of
-/// `dt_s` for 2 s, with its kinetic energy ½ωᵀIω; stops early on an error.
-fn tumble(
-    integrator: Integrator,
-    dt_s: f64,
-    every: u64,
-    rate_rad_s: f64,
-    duration_s: f64,
-) -> Result<(Vec<Vector3<f64>>, Vec<f64>), ComputeError> {
-    let p = default_params()?;
-    let mut s0 = hover_state(&p, Vector3::zeros());
-    s0.body_rates = Vector3::new(0.3, -0.2, 1.0).normalize() * rate_rad_s;
-    let model = ModelKind::NewtonEuler.build(p);
-    let mut sim = Simulator::new(model, integrator, dt_s, &s0).map_err(ComputeError::core)?;
-    let inertia = Matrix3::from_diagonal(&p.inertia_kg_m2());
-    let (mut angles, mut energy) = (vec![], vec![]);
-    let _ = run_sim(&mut sim, duration_s, every, |s| {
-        let st = s.state();
-        angles.push(st.euler);
-        energy.push(lagrange::kinetic_energy(&inertia, &st.body_rates));
-    });
-    Ok((angles, energy))
+/// One integrator's tumble, from the core's `tumble_accuracy`.
+pub(super) struct TumbleRun {
+    /// The attitude error [deg] against RK4 at dt/10, at every step.
+    pub(super) errors_deg: Vec<f64>,
+    /// The energy drift at the end [%].
+    pub(super) drift_pct: f64,
+    /// The last angles [rad].
+    pub(super) last_rad: Vector3<f64>,
+    /// Why it stopped early, if it did.
+    pub(super) stopped: Option<String>,
 }
 
-/// The reference tumble for step `dt_s`: RK4 at dt/10, sampled every dt.
-pub(super) fn reference_tumble(
-    dt_s: f64,
-    rate_rad_s: f64,
-    duration_s: f64,
-) -> Result<Vec<Vector3<f64>>, ComputeError> {
-    Ok(tumble(Integrator::Rk4, dt_s / 10.0, 10, rate_rad_s, duration_s)?.0)
-}
-
-/// Attitude error [deg] of `integrator` at step `dt_s` against `reference`
-/// (from [`reference_tumble`]) per step, the relative energy drift [%] at
-/// the end, and the last angles [rad].
+/// The core's `tumble_accuracy` of `integrator` at step `dt_s`, in the
+/// widget's units.
 pub(super) fn integrator_error(
     integrator: Integrator,
     dt_s: f64,
     rate_rad_s: f64,
     duration_s: f64,
-    reference: &[Vector3<f64>],
-) -> Result<(Vec<f64>, f64, Vector3<f64>), ComputeError> {
-    let (coarse, energy) = tumble(integrator, dt_s, 1, rate_rad_s, duration_s)?;
-    let err: Vec<f64> = coarse
-        .iter()
-        .zip(reference)
-        .map(|(a, b)| (a - b).amax().to_degrees())
-        .collect();
-    let e0 = energy.first().copied().unwrap_or(0.0);
-    let drift = energy
-        .last()
-        .map_or(0.0, |e| (e - e0) / e0.abs().max(1e-30) * 100.0);
-    let last = coarse.last().copied().unwrap_or_else(Vector3::zeros);
-    Ok((err, drift, last))
+) -> Result<TumbleRun, ComputeError> {
+    let p = default_params()?;
+    let mut errors_deg = Vec::new();
+    let a = tumble_accuracy(&p, integrator, dt_s, rate_rad_s, duration_s, |_, e| {
+        errors_deg.push(e.to_degrees());
+    })
+    .map_err(ComputeError::core)?;
+    Ok(TumbleRun {
+        errors_deg,
+        drift_pct: a.energy_drift * 100.0,
+        last_rad: a.final_euler_rad,
+        stopped: a.stopped.map(|e| format!("the run stopped: {e}")),
+    })
 }
 
 pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let dt = i.number("dt")? * 1e-3;
     let rate = i.number("rate")?;
     let duration = 2.0;
-    let reference = reference_tumble(dt, rate, duration)?;
-    let (err_euler, drift_euler, _) =
-        integrator_error(Integrator::Euler, dt, rate, duration, &reference)?;
-    let (err_rk4, drift_rk4, _) =
-        integrator_error(Integrator::Rk4, dt, rate, duration, &reference)?;
+    let TumbleRun {
+        errors_deg: err_euler,
+        drift_pct: drift_euler,
+        stopped: stop_euler,
+        ..
+    } = integrator_error(Integrator::Euler, dt, rate, duration)?;
+    let TumbleRun {
+        errors_deg: err_rk4,
+        drift_pct: drift_rk4,
+        stopped: stop_rk4,
+        ..
+    } = integrator_error(Integrator::Rk4, dt, rate, duration)?;
     let t: Vec<f64> = (0..err_euler.len().max(err_rk4.len()))
         .map(|k| k as f64 * dt)
         .collect();
@@ -233,11 +217,10 @@ pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, Comput
     let mut sweep_euler = Vec::new();
     let mut sweep_rk4 = Vec::new();
     for d in dts_ms {
-        let r = reference_tumble(d * 1e-3, rate, duration)?;
-        let e = integrator_error(Integrator::Euler, d * 1e-3, rate, duration, &r)?;
-        sweep_euler.push(worst(&e.0));
-        let e = integrator_error(Integrator::Rk4, d * 1e-3, rate, duration, &r)?;
-        sweep_rk4.push(worst(&e.0));
+        let e = integrator_error(Integrator::Euler, d * 1e-3, rate, duration)?;
+        sweep_euler.push(worst(&e.errors_deg));
+        let e = integrator_error(Integrator::Rk4, d * 1e-3, rate, duration)?;
+        sweep_rk4.push(worst(&e.errors_deg));
     }
     let items = vec![
         value(
@@ -275,7 +258,10 @@ pub(super) fn integrator_accuracy(i: &WidgetInputs) -> Result<WidgetView, Comput
             ],
         ),
     ];
-    Ok(WidgetView { items })
+    Ok(view_ending_with(
+        items,
+        [named("explicit Euler", stop_euler), named("RK4", stop_rk4)],
+    ))
 }
 
 pub(super) fn yawing_hover(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {

@@ -10,7 +10,7 @@ use quadlab_core::flight::stabilizer::{StabilizerConfig, default_controller_conf
 use quadlab_core::flight::supervisor::SupervisorConfig;
 use quadlab_core::flight::types::{FlightMode, Setpoint};
 use quadlab_core::model::actuator::ThrustCurve;
-use quadlab_core::model::rig::{RigModel, RigParams};
+use quadlab_core::model::rig::{RigLinearModel, RigModel, RigParams};
 use quadlab_core::model::state::State;
 use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant, SensorMode};
 use quadlab_core::sim::sensors::imu::ImuConfig;
@@ -108,10 +108,13 @@ pub(super) fn complementary_filter(i: &WidgetInputs) -> Result<WidgetView, Compu
         gyro_bias_rad_s: Vector3::new(bias, bias, bias),
         ..defaults
     };
+    // The rig of lesson 16 (d = 0.1 m, c = 5e-3 N m s) under the same ±1 %
+    // square wave: its ωn ≈ 6.9 rad/s sits near the wave's 2π rad/s, so 1 %
+    // already swings it by about ±19°.
     let rig = rig_params(0.1, 5e-3)?;
     let duration = 6.0;
     let estimate_of = |a: f64| -> Result<Trace3, ComputeError> {
-        let sim = rig_run(5.0, rig, imu, a)?;
+        let sim = rig_run(1.0, rig, imu, a)?;
         let (mut t, mut truth, mut est) = (vec![], vec![], vec![]);
         if let Some(why) = fly(sim, duration, |s| {
             t.push(s.time_s());
@@ -206,17 +209,12 @@ pub(super) fn identify(
     Ok((model, nrmse))
 }
 
-/// The rig's small-angle truth: (ωn [rad/s], ζ, gain [rad per % of u3 − u1]).
-fn rig_truth(rig: &RigParams) -> Result<(f64, f64, f64), ComputeError> {
+/// The rig's small-angle truth (the core's linear model) for the input
+/// u3 − u1 [%]: the torque per % is L T′(50 %).
+fn rig_truth(rig: &RigParams) -> Result<RigLinearModel, ComputeError> {
     let p = default_params()?;
-    let k = rig.gravity_stiffness_n_m();
-    let i = rig.inertia_kg_m2;
     let slope = ThrustCurve::example().slope_n_per_pct(50.0);
-    Ok((
-        (k / i).sqrt(),
-        rig.viscous_friction_n_m_s / (2.0 * (k * i).sqrt()),
-        p.arm_length_m() * slope / k,
-    ))
+    Ok(rig.small_angle_model(p.arm_length_m() * slope))
 }
 
 pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
@@ -228,7 +226,12 @@ pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, ComputeErro
         .map_err(|_| ComputeError::Invalid("order must be 1 or 2"))?;
     let (t, u, y) = rig_record(amplitude, rig, order == 1, 20.0)?;
     let (model, nrmse) = identify(&u, &y, order)?;
-    let (wn, zeta, gain) = rig_truth(&rig)?;
+    let truth = rig_truth(&rig)?;
+    let (wn, zeta, gain) = (
+        truth.natural_frequency_rad_s,
+        truth.damping_ratio,
+        truth.gain_rad_per_input,
+    );
     let mut items = Vec::new();
     match model {
         Identified::SecondOrder(m) => items.extend([
@@ -236,6 +239,11 @@ pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, ComputeErro
                 "identified natural frequency ωn",
                 m.natural_frequency_rad_s,
                 "rad/s",
+            ),
+            value(
+                "rig's inertia about the pivot I = Ixx + m d²",
+                truth.inertia_about_pivot_kg_m2,
+                "kg m²",
             ),
             value("rig's ωn = √(m g d / I)", wn, "rad/s"),
             value("identified damping ratio ζ", m.damping_ratio, "1"),
@@ -287,5 +295,88 @@ pub(super) fn square_wave_id(i: &WidgetInputs) -> Result<WidgetView, ComputeErro
             y[..shown].iter().map(|v| v * scale).collect(),
         )],
     ));
+    Ok(WidgetView { items })
+}
+
+/// Lesson 16: the rig released with the motors off, hanging (d > 0) or
+/// inverted (d < 0).
+pub(super) fn rig_release(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
+    let d = i.number("com_offset")?;
+    let mut rig = RigParams::for_vehicle(&default_params()?);
+    rig.com_offset_m = d;
+    rig.viscous_friction_n_m_s = i.number("friction")?;
+    rig.validate().map_err(ComputeError::core)?;
+    let phi0 = i.number("phi0")?.to_radians();
+    let duration = i.number("duration")?;
+    let (mut t, mut phi) = (vec![], vec![]);
+    let mut k = 0u64;
+    let r = quadlab_core::analysis::rig_release::rig_release(
+        &default_params()?,
+        &rig,
+        phi0,
+        1e-3,
+        duration,
+        |ts, p| {
+            if k.is_multiple_of(10) {
+                t.push(ts);
+                phi.push(p.to_degrees());
+            }
+            k += 1;
+        },
+    )
+    .map_err(ComputeError::core)?;
+    let lin = rig.small_angle_model(1.0);
+    let mut items = vec![
+        plot(
+            "roll of the released rig, motors off",
+            "time",
+            "s",
+            "deg",
+            t,
+            vec![series("φ", phi)],
+        ),
+        value(
+            "inertia about the pivot I = Ixx + m d²",
+            rig.inertia_about_pivot_kg_m2(),
+            "kg m²",
+        ),
+        value(
+            "gravity stiffness m g d",
+            rig.gravity_stiffness_n_m(),
+            "N m/rad",
+        ),
+    ];
+    if d > 0.0 {
+        items.push(value(
+            "small-angle ωn = √(m g d / I)",
+            lin.natural_frequency_rad_s,
+            "rad/s",
+        ));
+        items.push(value(
+            "period 2π / ωn",
+            2.0 * core::f64::consts::PI / lin.natural_frequency_rad_s,
+            "s",
+        ));
+    } else if d < 0.0 {
+        items.push(value(
+            "small-angle growth rate √(m g |d| / I) (friction ignored)",
+            lin.natural_frequency_rad_s,
+            "1/s",
+        ));
+    }
+    items.push(value("largest |φ|", r.max_abs_roll_rad.to_degrees(), "deg"));
+    items.push(text(match (d, r.fell_at_s) {
+        (_, Some(at)) => format!(
+            "The centre of mass is above the pivot: the rig falls away from level and \
+             passes 90° at t = {at:.2} s. Open loop it is unstable; only the controller \
+             can hold it."
+        ),
+        (d, None) if d > 0.0 => "The centre of mass hangs below the pivot: the rig swings \
+             about level and friction slowly stops it. Open loop it is stable."
+            .to_string(),
+        _ => "With the centre of mass on the pivot axis nothing pulls the rig back: it \
+              stays where it is released (friction stops any motion)."
+            .to_string(),
+    }));
     Ok(WidgetView { items })
 }

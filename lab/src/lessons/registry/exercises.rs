@@ -6,7 +6,7 @@ use quadlab_core::analysis::sysid::Identified;
 use quadlab_core::flight::commander::Axis;
 use quadlab_core::flight::estimator::complementary;
 use quadlab_core::flight::mixer::Mixer;
-use quadlab_core::flight::supervisor::{LinkEvents, Supervisor, SupervisorConfig, SupervisorState};
+use quadlab_core::flight::supervisor::{self, SupervisorConfig};
 use quadlab_core::kinematics::dh;
 use quadlab_core::kinematics::euler_rates;
 use quadlab_core::kinematics::rotation::{self, EulerTrig};
@@ -18,7 +18,7 @@ use quadlab_core::model::rig::RigParams;
 use quadlab_core::sim::integrate::Integrator;
 
 use super::control::{disturbed_hover, flight, roll_step, with_roll_gains};
-use super::dynamics::{integrator_error, reference_tumble};
+use super::dynamics::integrator_error;
 use super::estimation::{identify, rig_params, rig_record};
 use super::helpers::{default_params, layout_params, rad_vec_to_deg, row_major};
 use super::lagrange::min_eigenvalue_of_symmetric_part;
@@ -123,40 +123,33 @@ fn mass_outputs(m: &Matrix3<f64>) -> Vec<f64> {
     out
 }
 
-/// The supervisor alone, updated every 10 ms with heartbeats until
-/// `link_loss_s`: the time [s] it forces the motors to 0.
-fn supervisor_cut_time(link_loss_s: f64, timeout_s: f64) -> Result<f64, ComputeError> {
-    // Bounded work: at most (3600 + 60 + 1) s / 10 ms ≈ 366,000 updates
+/// The supervisor alone (the core's `link_loss_cut_time_s`): the time [s]
+/// it forces the motors to 0.
+fn supervisor_cut_time(
+    link_loss_s: f64,
+    timeout_s: f64,
+    update_period_s: f64,
+) -> Result<f64, ComputeError> {
+    // Bounded work: at most (3600 + 60) s / 1 ms ≈ 3.7e6 updates
     // (a link loss at 1e308 s ran for minutes).
     if !(timeout_s.is_finite()
         && timeout_s > 0.0
         && timeout_s <= 60.0
         && link_loss_s.is_finite()
-        && (0.0..=3600.0).contains(&link_loss_s))
+        && (0.0..=3600.0).contains(&link_loss_s)
+        && (1e-3..=1.0).contains(&update_period_s))
     {
         return Err(ComputeError::Invalid(
-            "link_loss must be in 0..=3600 s and heartbeat_timeout in (0, 60] s",
+            "link_loss must be in 0..=3600 s, heartbeat_timeout in (0, 60] s and \
+             update_period in 0.001..=1 s",
         ));
     }
-    let mut s = Supervisor::new(SupervisorConfig {
+    let config = SupervisorConfig {
         heartbeat_timeout_s: timeout_s,
         ..SupervisorConfig::default()
-    });
-    let horizon = link_loss_s + timeout_s + 1.0;
-    let n = (horizon / 0.01).ceil() as u64;
-    for k in 0..=n {
-        let t = k as f64 * 0.01;
-        let events = LinkEvents {
-            heartbeat: t < link_loss_s,
-            arm: k == 0,
-            disarm: false,
-        };
-        s.update(t, &events, true);
-        if matches!(s.state(), SupervisorState::Failsafe(_)) {
-            return Ok(t);
-        }
-    }
-    Err(ComputeError::Invalid("the supervisor never tripped"))
+    };
+    supervisor::link_loss_cut_time_s(config, link_loss_s, update_period_s)
+        .ok_or(ComputeError::Invalid("the supervisor never tripped"))
 }
 
 /// Every exercise function.
@@ -399,6 +392,17 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
+        name: "kinematics::dh::zyx_of_table1_in_standard_range",
+        doc: "the ZYX angles of R_chain · Ry(+90°) extracted from the matrix in the standard \
+              range |θ| ≤ 90° (θ = −asin r31, φ = atan2(r32, r33), ψ = atan2(r21, r11))",
+        inputs: JOINTS,
+        outputs: &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")],
+        eval: |x| {
+            let e = dh::zyx_of_table1_in_standard_range(&joints(x)?);
+            Ok(vec![e.x.to_degrees(), e.y.to_degrees(), e.z.to_degrees()])
+        },
+    },
+    ExerciseFn {
         name: "model::lagrange::kinetic_energy",
         doc: "rotational kinetic energy ½ η̇ᵀ M η̇ with the derived M = Wᵀ I W",
         inputs: &[
@@ -504,12 +508,10 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
                         "dt must be in 1e-4..=0.1 s and duration in (0, 10] s",
                     ));
                 }
-                let reference = reference_tumble(*dt, *rate, *duration)?;
-                let (err, drift, last) =
-                    integrator_error(integrator, *dt, *rate, *duration, &reference)?;
-                let worst = err.iter().fold(0.0_f64, |m, e| m.max(*e));
-                let d = rad_vec_to_deg(&last);
-                Ok(vec![d.x, d.y, d.z, worst, drift])
+                let run = integrator_error(integrator, *dt, *rate, *duration)?;
+                let worst = run.errors_deg.iter().fold(0.0_f64, |m, e| m.max(*e));
+                let d = rad_vec_to_deg(&run.last_rad);
+                Ok(vec![d.x, d.y, d.z, worst, run.drift_pct])
             }
             _ => Err(arity(4, x.len())),
         },
@@ -765,14 +767,18 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
         },
     },
     ExerciseFn {
-        name: "flight::supervisor::Supervisor::update",
-        doc: "the supervisor updated every 10 ms, armed at t = 0, heartbeats until link_loss: \
-              the time it cuts the motors",
-        inputs: &[q("link_loss", "s"), q("heartbeat_timeout", "s")],
+        name: "flight::supervisor::link_loss_cut_time_s",
+        doc: "the supervisor updated every update_period on a whole tick count, armed at \
+              t = 0, heartbeats at every update before link_loss: the time it cuts the motors",
+        inputs: &[
+            q("link_loss", "s"),
+            q("heartbeat_timeout", "s"),
+            q("update_period", "s"),
+        ],
         outputs: &[q("motors_cut_at", "s")],
         eval: |x| match x {
-            [loss, timeout] => Ok(vec![supervisor_cut_time(*loss, *timeout)?]),
-            _ => Err(arity(2, x.len())),
+            [loss, timeout, period] => Ok(vec![supervisor_cut_time(*loss, *timeout, *period)?]),
+            _ => Err(arity(3, x.len())),
         },
     },
 ];

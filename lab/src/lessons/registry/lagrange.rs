@@ -2,6 +2,8 @@
 //! (lesson 9).
 
 use nalgebra::{Matrix3, Vector3};
+use quadlab_core::analysis::energy::energy_audit;
+use quadlab_core::analysis::lagrange_checks;
 use quadlab_core::kinematics::euler_rates;
 use quadlab_core::model::lagrange;
 use quadlab_core::model::state::State;
@@ -34,51 +36,30 @@ pub(super) fn energy_trajectory(i: &WidgetInputs) -> Result<WidgetView, ComputeE
     let dt = 1e-3;
     let mut sim = Simulator::new(ModelKind::Lagrange.build(p), Integrator::Rk4, dt, &s0)
         .map_err(ComputeError::core)?;
-    let (m, g, kd) = (p.mass_kg(), p.gravity_m_s2(), p.linear_drag());
-    let inertia = p.inertia_kg_m2();
-    let energies = |s: &Simulator| {
-        let st = s.state();
-        let k_trans = 0.5 * m * st.velocity.norm_squared();
-        let u = m * g * st.position.z;
-        let k_rot =
-            lagrange::kinetic_energy(&lagrange::mass_matrix(&inertia, &st.euler), &eta_dot_of(s));
-        (k_trans, u, k_rot)
-    };
-    let (t0, u0, r0) = energies(&sim);
-    let e0 = t0 + u0 + r0;
     let (mut ts, mut kt, mut us, mut kr, mut total, mut drag_work) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mut work = 0.0;
-    let mut prev_power = kd * s0.velocity.norm_squared();
-    let n = (duration / dt).round() as u64;
-    let mut stopped = None;
-    for k in 0..=n {
-        if k > 0 {
-            if let Err(e) = sim.step() {
-                stopped = Some(format!("the run stopped at t = {:.3} s: {e}", sim.time_s()));
-                break;
-            }
-            // Power taken by drag, F_D · v = −k_d |v|², by the trapezoid rule.
-            let power = kd * sim.state().velocity.norm_squared();
-            work += 0.5 * (prev_power + power) * dt;
-            prev_power = power;
-        }
-        if k % 10 == 0 {
-            let (a, b, c) = energies(&sim);
-            ts.push(sim.time_s());
-            kt.push(a);
-            us.push(b);
-            kr.push(c);
-            total.push(a + b + c);
-            drag_work.push(a + b + c + work);
-        }
-    }
-    let (a, b, c) = energies(&sim);
-    let e_end = a + b + c;
+    let audit = energy_audit(&mut sim, &p, duration, 10, |t, e, work| {
+        ts.push(t);
+        kt.push(e.translational_j);
+        us.push(e.potential_j);
+        kr.push(e.rotational_j);
+        total.push(e.total_j());
+        drag_work.push(e.total_j() + work);
+    });
+    let stopped = audit
+        .stopped
+        .map(|e| format!("the run stopped at t = {:.3} s: {e}", audit.last_time_s));
+    let (e0, e_end) = (audit.initial.total_j(), audit.last.total_j());
+    let (r0, c) = (audit.initial.rotational_j, audit.last.rotational_j);
+    let work = audit.drag_work_j;
     let lost = e0 - e_end;
     let items = vec![
         value("energy at t = 0", e0, "J"),
-        value(format!("energy at t = {:.2} s", sim.time_s()), e_end, "J"),
+        value(
+            format!("energy at t = {:.2} s", audit.last_time_s),
+            e_end,
+            "J",
+        ),
         value("energy lost, E(0) − E(t)", lost, "J"),
         value("work done against drag, ∫ k_d |v|² dt", work, "J"),
         check(
@@ -134,8 +115,7 @@ fn matrix_checks(
     let scale = m.amax().max(1e-30);
     let asym = (m - m.transpose()).amax();
     let min_eig = min_eigenvalue_of_symmetric_part(m);
-    let n = m_dot - c * 2.0;
-    let skew_err = (n + n.transpose()).amax();
+    let skew_err = lagrange_checks::skew_symmetry_error(m_dot, c);
     let rate_scale = m_dot.amax().max(c.amax()).max(1e-30);
     vec![
         check(
@@ -168,17 +148,13 @@ pub(super) fn mass_coriolis(i: &WidgetInputs) -> Result<WidgetView, ComputeError
     let inertia = p.inertia_kg_m2();
     let m = lagrange::mass_matrix(&inertia, &eta);
     let c = lagrange::coriolis_matrix(&inertia, &eta, &eta_dot);
-    let dm = lagrange::mass_matrix_partials(&inertia, &eta);
-    let m_dot = dm[0] * eta_dot.x + dm[1] * eta_dot.y + dm[2] * eta_dot.z;
+    let m_dot = lagrange_checks::mass_matrix_rate(&inertia, &eta, &eta_dot);
     let printed_model = lagrange::LagrangePrinted { params: p };
     let (mm, l) = (printed_model.motor_mass_kg(), p.arm_length_m());
     let mp = lagrange::mass_matrix_eq22_printed(mm, l, &eta);
     let cp = lagrange::coriolis_matrix_eq23_printed(mm, l, &eta, &eta_dot);
-    // Ṁ of the printed M along η̇, by a central difference of the core's M.
-    let h = 1e-6;
-    let mp_dot = (lagrange::mass_matrix_eq22_printed(mm, l, &(eta + eta_dot * h))
-        - lagrange::mass_matrix_eq22_printed(mm, l, &(eta - eta_dot * h)))
-        / (2.0 * h);
+    // Ṁ of the printed M along η̇ (the core's central difference).
+    let mp_dot = lagrange_checks::mass_matrix_eq22_printed_rate(mm, l, &eta, &eta_dot);
     let mut items = vec![
         matrix3("M(η) = Wᵀ I W, derived", &m, asymmetric(&m), "kg m²"),
         matrix3(

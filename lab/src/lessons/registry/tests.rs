@@ -262,9 +262,13 @@ fn exercise_answers_match_hand_calculations() {
     );
     assert!((tau[0] - 0.49).abs() < 1e-12);
     // Link lost at 2 s, timeout 1 s: last heartbeat at 1.99 s, cut at the
-    // first 10 ms tick more than 1 s later.
-    let cut = eval("flight::supervisor::Supervisor::update", &[2.0, 1.0]);
-    assert!((cut[0] - 3.0).abs() < 0.0101, "{cut:?}");
+    // first 10 ms tick more than 1 s later: 3.00 s exactly (issue 16, item
+    // 4: it said 2.99 s, as 2.99 − 1.99 rounds to just above 1 s).
+    let cut = eval(
+        "flight::supervisor::link_loss_cut_time_s",
+        &[2.0, 1.0, 0.01],
+    );
+    assert!((cut[0] - 3.0).abs() < 1e-9, "{cut:?}");
     // Hover thrust m g / 4 = 1.148 N needs about half command on the example curve.
     let u = eval(
         "model::actuator::ThrustCurve::command_for_thrust",
@@ -296,7 +300,7 @@ fn exercise_answers_match_hand_calculations() {
 /// minutes; its inputs now have a range that bounds the work.
 #[test]
 fn issue_14_3_supervisor_exercise_refuses_unbounded_times() {
-    let Some(f) = exercise_fn("flight::supervisor::Supervisor::update") else {
+    let Some(f) = exercise_fn("flight::supervisor::link_loss_cut_time_s") else {
         panic!("the supervisor exercise is missing");
     };
     for (loss, timeout) in [
@@ -306,15 +310,15 @@ fn issue_14_3_supervisor_exercise_refuses_unbounded_times() {
         (1.0, 61.0),
         (-1.0, 0.5),
     ] {
-        let got = (f.eval)(&[loss, timeout]);
+        let got = (f.eval)(&[loss, timeout, 0.01]);
         assert!(
             matches!(&got, Err(e) if e.to_string().contains("0..=3600 s")),
             "link_loss {loss}, timeout {timeout}: {got:?}"
         );
     }
-    let cut = (f.eval)(&[1.0, 0.5]).unwrap_or_default();
+    let cut = (f.eval)(&[1.0, 0.5, 0.01]).unwrap_or_default();
     assert!(
-        (cut.first().copied().unwrap_or(0.0) - 1.5).abs() <= 0.011,
+        (cut.first().copied().unwrap_or(0.0) - 1.5).abs() <= 1e-9,
         "{cut:?}"
     );
 }

@@ -4,12 +4,16 @@
 
 use nalgebra::Vector3;
 use quadlab_core::flight::mixer::Mixer;
+use quadlab_core::kinematics::rotation::{self, EulerTrig};
 use quadlab_core::model::actuator::ThrustCurve;
 use quadlab_core::model::newton_euler;
 use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehicleSpec};
+use quadlab_core::sim::integrate::Integrator;
+use quadlab_core::sim::{ModelKind, Simulator, hover_state};
 
 use super::helpers::{
-    arrow, check, column, default_params, layout_params, plot, series, text, value, vehicle_params,
+    arrow, check, column, default_params, frame, layout_params, plot, series, text, value,
+    vehicle_params, view_ending_with,
 };
 use crate::lessons::error::ComputeError;
 use crate::lessons::view::{Marker2d, ViewItem, WidgetInputs, WidgetView};
@@ -342,4 +346,71 @@ pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
             .collect(),
     });
     Ok(WidgetView { items })
+}
+
+/// Lesson 3: predict, then watch. One motor of a hovering vehicle speeds
+/// up; the torque it makes and where the nose goes after a short flight.
+pub(super) fn motor_tilt(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
+    let p = layout_params(i.choice("layout")?)?;
+    let motor: usize = i
+        .choice("motor")?
+        .parse()
+        .map_err(|_| ComputeError::Invalid("motor must be 1, 2, 3 or 4"))?;
+    let extra = i.number("extra")?;
+    let duration = i.number("duration")?;
+    let mut s0 = hover_state(&p, Vector3::zeros());
+    let slot = s0
+        .rotor_speeds
+        .get_mut(motor.wrapping_sub(1))
+        .ok_or(ComputeError::Invalid("motor must be 1, 2, 3 or 4"))?;
+    *slot += extra;
+    let tau = newton_euler::torque_in_body(&p, &s0.rotor_speeds);
+    let mut sim = Simulator::new(ModelKind::NewtonEuler.build(p), Integrator::Rk4, 1e-3, &s0)
+        .map_err(ComputeError::core)?;
+    let n = (duration / 1e-3).round() as u64;
+    let mut stopped = None;
+    for _ in 0..n {
+        if let Err(e) = sim.step() {
+            stopped = Some(format!("the run stopped at t = {:.3} s: {e}", sim.time_s()));
+            break;
+        }
+    }
+    let end = sim.state();
+    let r = rotation::world_from_body_eq1(&EulerTrig::new(&end.euler));
+    // The body x axis (the nose) in the world: its z part says up or down.
+    let nose_z = r[(2, 0)];
+    let position = p
+        .layout()
+        .motors
+        .get(motor - 1)
+        .map_or([0.0; 2], |m| m.position_m);
+    let verdict = if nose_z > 1e-6 {
+        "the nose has risen (θ < 0 in lesson 1's convention)"
+    } else if nose_z < -1e-6 {
+        "the nose has dropped (θ > 0 in lesson 1's convention)"
+    } else {
+        "the nose has neither risen nor dropped"
+    };
+    let items = vec![
+        ViewItem::Scene3d {
+            label: format!(
+                "the vehicle {duration:.2} s after motor {motor} sped up by {extra:.0} rad/s"
+            ),
+            euler_rad: [end.euler.x, end.euler.y, end.euler.z],
+            frames: vec![frame("body", &r, [0.0; 3])],
+        },
+        text(format!(
+            "Motor {motor} sits at x = {:.3} m, y = {:.3} m (x forward, y left).",
+            position[0], position[1]
+        )),
+        value("torque τx (roll)", tau.x, "N m"),
+        value("torque τy (pitch)", tau.y, "N m"),
+        value("torque τz (yaw)", tau.z, "N m"),
+        value("roll φ at the end", end.euler.x.to_degrees(), "deg"),
+        value("pitch θ at the end", end.euler.y.to_degrees(), "deg"),
+        value("yaw ψ at the end", end.euler.z.to_degrees(), "deg"),
+        value("height of the nose tip, body x · world z", nose_z, "1"),
+        text(format!("After {duration:.2} s {verdict}.")),
+    ];
+    Ok(view_ending_with(items, [stopped]))
 }

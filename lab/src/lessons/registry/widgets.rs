@@ -4,10 +4,12 @@
 use super::control::{connection_check, disturbance_rejection, pid_step};
 use super::dh::dh_chain;
 use super::dynamics::{gyroscopic_coupling, integrator_accuracy, tilted_hover, yawing_hover};
-use super::estimation::{complementary_filter, square_wave_id};
+use super::estimation::{complementary_filter, rig_release, square_wave_id};
 use super::frames::{euler_rates, rotation_matrix};
 use super::lagrange::{energy_trajectory, lagrange_drift, mass_coriolis};
-use super::thrust::{hover_speed, linear_drag, mixer, rotor_thrust, rotor_torques, throttle_fit};
+use super::thrust::{
+    hover_speed, linear_drag, mixer, motor_tilt, rotor_thrust, rotor_torques, throttle_fit,
+};
 use super::{ParamKind, Widget, WidgetParam};
 use crate::lessons::view::ParamValue;
 
@@ -108,6 +110,25 @@ pub const WIDGETS: &[Widget] = &[
             num("omega4", 0.0, 1000.0, "rad/s", 600.0, "speed of motor 4"),
         ],
         compute: rotor_torques,
+    },
+    Widget {
+        name: "motor-tilt",
+        doc: "one motor of the hovering vehicle speeds up: the torque it makes and, drawn in \
+              3D, where the nose goes after a short flight (model::newton_euler::torque_in_body)",
+        params: &[
+            choice("layout", LAYOUTS, "motor layout preset"),
+            choice("motor", &["2", "1", "3", "4"], "the motor that speeds up"),
+            num(
+                "extra",
+                0.0,
+                100.0,
+                "rad/s",
+                30.0,
+                "extra speed of that motor",
+            ),
+            num("duration", 0.1, 1.0, "s", 0.3, "simulated time"),
+        ],
+        compute: motor_tilt,
     },
     Widget {
         name: "tilted-hover",
@@ -388,12 +409,39 @@ pub const WIDGETS: &[Widget] = &[
         compute: square_wave_id,
     },
     Widget {
+        name: "rig-release",
+        doc: "the single-axis rig released with the motors off, its centre of mass below \
+              (d > 0, a stable pendulum) or above (d < 0, unstable) the pivot \
+              (analysis::rig_release::rig_release)",
+        params: &[
+            num(
+                "com_offset",
+                -0.1,
+                0.3,
+                "m",
+                0.1,
+                "centre of mass below the pivot d (< 0: above)",
+            ),
+            num(
+                "friction",
+                0.0,
+                0.02,
+                "N m s",
+                0.005,
+                "viscous pivot friction c",
+            ),
+            num("phi0", 1.0, 30.0, "deg", 5.0, "roll at release"),
+            num("duration", 0.5, 5.0, "s", 3.0, "simulated time"),
+        ],
+        compute: rig_release,
+    },
+    Widget {
         name: "connection-check",
         doc: "the hovering vehicle loses its link: the supervisor's heartbeat timeout cuts the \
               motors, and the vehicle falls (flight::supervisor::Supervisor::update)",
         params: &[
             num("link_loss", 0.5, 4.0, "s", 2.0, "time the heartbeats stop"),
-            num("timeout", 0.2, 2.0, "s", 1.0, "heartbeat timeout"),
+            num("timeout", 0.2, 2.0, "s", 0.5, "heartbeat timeout"),
         ],
         compute: connection_check,
     },
