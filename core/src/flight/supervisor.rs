@@ -60,13 +60,6 @@ pub enum FailsafeReason {
     SensorTimeout,
 }
 
-/// How far apart \[s\] two gaps may be and still count as equal: timestamps
-/// on a tick grid (k · 10 ms) carry floating-point rounding, so 2.99 s −
-/// 1.99 s is 1.0000000000000002 s; without the tolerance a 1 s timeout
-/// would trip one tick early on some ticks and not on others. 1 ns is far
-/// below any tick.
-pub const TIMESTAMP_TOLERANCE_S: f64 = 1e-9;
-
 /// The most updates [`link_loss_cut_time_s`] runs (bounded work).
 pub const MAX_CUT_TIME_UPDATES: u64 = 10_000_000;
 
@@ -81,6 +74,11 @@ pub const MAX_CUT_TIME_UPDATES: u64 = 10_000_000;
 /// motors stop?": the first update more than the heartbeat timeout after
 /// the last heartbeat. With the paper's Task 1 checking every 0.5 s, pass
 /// `update_period_s` = 0.5.
+///
+/// The supervisor is run on the tick count itself (its clock in ticks, its
+/// timeouts divided by the period), so no seconds are subtracted: on a
+/// seconds clock 2.99 s − 1.99 s rounds to 1.0000000000000002 s, and a
+/// 1 s timeout trips one tick early.
 pub fn link_loss_cut_time_s(
     config: SupervisorConfig,
     link_loss_s: f64,
@@ -99,7 +97,13 @@ pub fn link_loss_cut_time_s(
     if horizon > MAX_CUT_TIME_UPDATES as f64 {
         return None;
     }
-    let mut s = Supervisor::new(config);
+    // Timeouts in ticks, rounded to 1e-9 of a tick so that 1 s / 10 ms is
+    // 100 ticks exactly.
+    let in_ticks = |s: f64| libm::round(s / update_period_s * 1e9) / 1e9;
+    let mut s = Supervisor::new(SupervisorConfig {
+        heartbeat_timeout_s: in_ticks(config.heartbeat_timeout_s),
+        sensor_timeout_s: in_ticks(config.sensor_timeout_s),
+    });
     for k in 0..=(horizon as u64) {
         let t = k as f64 * update_period_s;
         let events = LinkEvents {
@@ -107,7 +111,7 @@ pub fn link_loss_cut_time_s(
             arm: k == 0,
             disarm: false,
         };
-        s.update(t, &events, true);
+        s.update(k as f64, &events, true);
         if matches!(s.state(), SupervisorState::Failsafe(_)) {
             return Some(t);
         }
@@ -192,11 +196,10 @@ impl Supervisor {
         self.last_heartbeat_s = Some(now_s);
     }
 
-    /// Whether a heartbeat arrived within the timeout before `now_s` \[s\]
-    /// (up to [`TIMESTAMP_TOLERANCE_S`]).
+    /// Whether a heartbeat arrived within the timeout before `now_s` \[s\].
     pub fn link_alive(&self, now_s: f64) -> bool {
         self.last_heartbeat_s
-            .is_some_and(|t| now_s - t <= self.config.heartbeat_timeout_s + TIMESTAMP_TOLERANCE_S)
+            .is_some_and(|t| now_s - t <= self.config.heartbeat_timeout_s)
     }
 
     /// Arms at `now_s` \[s\] if the link and the sensors are alive, no stop
@@ -246,7 +249,7 @@ impl Supervisor {
 
     fn sensors_alive(&self, now_s: f64) -> bool {
         self.last_sensor_s
-            .is_some_and(|t| now_s - t <= self.config.sensor_timeout_s + TIMESTAMP_TOLERANCE_S)
+            .is_some_and(|t| now_s - t <= self.config.sensor_timeout_s)
     }
 
     /// One update at time `now_s` \[s\] with the link `events` and whether a

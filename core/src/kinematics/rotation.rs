@@ -135,7 +135,7 @@ pub fn world_from_body(euler: &Vector3<f64>) -> Rotation3<f64> {
 /// range. At |θ| = 90° only φ − ψ (or φ + ψ) is determined and this returns
 /// ψ = 0 there (the gimbal lock).
 pub fn zyx_from_world_from_body(r: &Matrix3<f64>) -> Vector3<f64> {
-    let s_theta = (-r[(2, 0)]).clamp(-1.0, 1.0);
+    let s_theta = crate::math::clamp(-r[(2, 0)], -1.0, 1.0);
     let theta = libm::asin(s_theta);
     if libm::fabs(s_theta) > 1.0 - 1e-12 {
         // Gimbal lock: R = Rz(ψ) Ry(±90°) Rx(φ) depends on φ ∓ ψ only.

@@ -569,23 +569,3 @@ fn sim_links_are_checked() {
         "{shown:?}"
     );
 }
-
-#[test]
-#[ignore = "prints the numbers the lessons quote"]
-fn print_numbers() {
-    for (name, text) in lessons() {
-        for e in exercises(&text) {
-            println!("{name}: {} {} = {}", e.function, e.answer, e.answer());
-        }
-    }
-    let v = view("lagrange-drift", &[]);
-    println!("drift 3 s: {v:?}");
-    let v = view("lagrange-drift", &[("duration", "10")]);
-    println!("drift 10 s: {v:?}");
-    let v = view("square-wave-id", &[]);
-    println!("square wave: {v:?}");
-    let v = view("integrator-accuracy", &[]);
-    println!("integrators: {:?}", &v[..4]);
-    let v = view("disturbance-rejection", &[]);
-    println!("disturbance: {v:?}");
-}

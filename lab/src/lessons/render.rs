@@ -561,6 +561,11 @@ impl<'a> Writer<'a> {
                 Err(_) => self.index.equation_href(0),
             });
         }
+        // An app route (`#/sim?…`, `#/device`) from a static page, which
+        // lives in `lessons/` beside the app: point at the app.
+        if dest.starts_with("#/") && self.index.links == LinkStyle::Static {
+            return Some(format!("../{dest}"));
+        }
         safe_url(dest).then(|| dest.to_owned())
     }
 
@@ -1015,9 +1020,14 @@ mod tests {
         );
         let mut static_index = index();
         static_index.links = LinkStyle::Static;
-        let s = render_lesson("05-test.md", &format!("{FRONT}[b](eq:1)\n"), &static_index);
+        let s = render_lesson(
+            "05-test.md",
+            &format!("{FRONT}[b](eq:1) [s](#/sim?v=1&scenario=hover)\n"),
+            &static_index,
+        );
         assert!(
-            s.html.contains("href=\"frames-and-rotation.html\""),
+            s.html.contains("href=\"frames-and-rotation.html\"")
+                && s.html.contains("href=\"../#/sim?v=1&amp;scenario=hover\""),
             "{}",
             s.html
         );
