@@ -60,6 +60,65 @@ pub enum FailsafeReason {
     SensorTimeout,
 }
 
+/// The most updates [`link_loss_cut_time_s`] runs (bounded work).
+pub const MAX_CUT_TIME_UPDATES: u64 = 10_000_000;
+
+/// The time \[s\] a supervisor with `config`, updated every
+/// `update_period_s` on an integer tick count (t_k = k · period), armed at
+/// t = 0 with fresh sensor samples at every update and heartbeats at every
+/// update with t_k < `link_loss_s`, forces the motors to 0; `None` if the
+/// inputs are not finite and positive (`link_loss_s` ≥ 0) or it does not
+/// trip within [`MAX_CUT_TIME_UPDATES`] updates.
+///
+/// This is the supervisor's answer to "the link drops at t; when do the
+/// motors stop?": the first update more than the heartbeat timeout after
+/// the last heartbeat. With the paper's Task 1 checking every 0.5 s, pass
+/// `update_period_s` = 0.5.
+///
+/// The supervisor is run on the tick count itself (its clock in ticks, its
+/// timeouts divided by the period), so no seconds are subtracted: on a
+/// seconds clock 2.99 s − 1.99 s rounds to 1.0000000000000002 s, and a
+/// 1 s timeout trips one tick early.
+pub fn link_loss_cut_time_s(
+    config: SupervisorConfig,
+    link_loss_s: f64,
+    update_period_s: f64,
+) -> Option<f64> {
+    let ok = |x: f64| x.is_finite() && x > 0.0;
+    if !(ok(config.heartbeat_timeout_s)
+        && ok(config.sensor_timeout_s)
+        && ok(update_period_s)
+        && link_loss_s.is_finite()
+        && link_loss_s >= 0.0)
+    {
+        return None;
+    }
+    let horizon = (link_loss_s + config.heartbeat_timeout_s) / update_period_s + 2.0;
+    if horizon > MAX_CUT_TIME_UPDATES as f64 {
+        return None;
+    }
+    // Timeouts in ticks, rounded to 1e-9 of a tick so that 1 s / 10 ms is
+    // 100 ticks exactly.
+    let in_ticks = |s: f64| libm::round(s / update_period_s * 1e9) / 1e9;
+    let mut s = Supervisor::new(SupervisorConfig {
+        heartbeat_timeout_s: in_ticks(config.heartbeat_timeout_s),
+        sensor_timeout_s: in_ticks(config.sensor_timeout_s),
+    });
+    for k in 0..=(horizon as u64) {
+        let t = k as f64 * update_period_s;
+        let events = LinkEvents {
+            heartbeat: t < link_loss_s,
+            arm: k == 0,
+            disarm: false,
+        };
+        s.update(k as f64, &events, true);
+        if matches!(s.state(), SupervisorState::Failsafe(_)) {
+            return Some(t);
+        }
+    }
+    None
+}
+
 /// Supervisor settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SupervisorConfig {
@@ -344,6 +403,45 @@ mod tests {
             c.sup.state(),
             SupervisorState::Failsafe(FailsafeReason::SensorTimeout)
         );
+    }
+
+    /// The lesson's question: link lost at 2 s, 1 s timeout, 10 ms updates.
+    /// The last heartbeat is at 1.99 s, so the cut is at the first update
+    /// more than 1 s later, 3.00 s (not 2.99 s, where 2.99 − 1.99 rounds
+    /// to just above 1 s).
+    #[test]
+    fn cut_time_counts_whole_ticks() {
+        let c = |timeout, loss, period| {
+            link_loss_cut_time_s(
+                SupervisorConfig {
+                    heartbeat_timeout_s: timeout,
+                    ..SupervisorConfig::default()
+                },
+                loss,
+                period,
+            )
+        };
+        let Some(t) = c(1.0, 2.0, 0.01) else { panic!() };
+        assert!((t - 3.0).abs() < 1e-9, "{t}");
+        // The default 0.5 s timeout: 1.99 + 0.5 → first tick past it 2.50.
+        let Some(t) = c(0.5, 2.0, 0.01) else { panic!() };
+        assert!((t - 2.5).abs() < 1e-9, "{t}");
+        // The paper's Task 1, checking every 0.5 s: last heartbeat 1.5 s,
+        // cut at the first check more than 0.5 s later, 2.5 s.
+        let Some(t) = c(0.5, 2.0, 0.5) else { panic!() };
+        assert!((t - 2.5).abs() < 1e-9, "{t}");
+        // Every loss time on the 10 ms grid gives a cut of exactly
+        // timeout + 1 tick after the last heartbeat.
+        for k in 1..400 {
+            let loss = k as f64 * 0.01;
+            let Some(t) = c(1.0, loss, 0.01) else {
+                panic!()
+            };
+            assert!((t - (loss - 0.01) - 1.01).abs() < 1e-9, "loss {loss}: {t}");
+        }
+        assert_eq!(c(0.0, 2.0, 0.01), None);
+        assert_eq!(c(1.0, f64::NAN, 0.01), None);
+        assert_eq!(c(1.0, 1e300, 0.01), None);
     }
 
     #[test]
