@@ -543,11 +543,13 @@ fn lessons_link_their_scenarios() {
 #[test]
 fn sim_links_are_checked() {
     assert_eq!(
-        check_sim_link("v=1&scenario=fig8-roll-step").as_deref(),
-        Ok("fig8-roll-step")
+        check_sim_link("v=1&scenario=fig8-roll-step")
+            .ok()
+            .as_deref(),
+        Some("fig8-roll-step")
     );
     assert!(check_sim_link("v=1&scenario=fig8-roll-step&roll_kp=0.2").is_ok());
-    let bad = |q: &str| check_sim_link(q).unwrap_err();
+    let bad = |q: &str| check_sim_link(q).unwrap_err().to_string();
     assert!(
         bad("v=1&scenario=no-such").contains("no-such")
             || bad("v=1&scenario=no-such").contains("built-in")

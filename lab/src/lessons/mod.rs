@@ -477,10 +477,10 @@ fn check_link(report: &mut Report<'_>, at: usize, dest: &str, slugs: &BTreeSet<S
 /// permalink reader (`setup::Setup::from_query`): it must name a built-in
 /// scenario (one of `examples/scenarios/`) and every field must be
 /// accepted. Returns the scenario's name.
-pub fn check_sim_link(query: &str) -> Result<String, String> {
+pub fn check_sim_link(query: &str) -> Result<String, SimLinkError> {
     let (setup, rejected) = crate::setup::Setup::from_query(query);
     if let Some(first) = rejected.first() {
-        return Err(first.clone());
+        return Err(SimLinkError::Rejected(first.clone()));
     }
     let named = query
         .split('&')
@@ -491,16 +491,27 @@ pub fn check_sim_link(query: &str) -> Result<String, String> {
             .iter()
             .any(|(n, _)| *n == name)
     {
-        return Err(format!(
-            "name a built-in scenario with scenario=NAME (one of {})",
-            crate::setup::BUILTIN_SCENARIOS
-                .iter()
-                .map(|(n, _)| *n)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
+        return Err(SimLinkError::NotBuiltin);
     }
     Ok(name.to_string())
+}
+
+/// Why a lesson's `#/sim?…` link is broken.
+#[derive(Debug, thiserror::Error)]
+pub enum SimLinkError {
+    /// The Simulator's permalink reader rejected a field (its message).
+    #[error("{0}")]
+    Rejected(String),
+    /// The link names no built-in scenario.
+    #[error(
+        "name a built-in scenario with scenario=NAME (one of {})",
+        crate::setup::BUILTIN_SCENARIOS
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", ")
+    )]
+    NotBuiltin,
 }
 
 fn check_callout(report: &mut Report<'_>, body: &str, base: usize, range: &Range<usize>) {

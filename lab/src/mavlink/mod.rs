@@ -439,17 +439,19 @@ impl Bridge {
 
     /// Sends `command` on the lab link, remembering what its answer
     /// completes; `Err` says why it could not go.
-    fn send_lab(&mut self, now_s: f64, command: Command, waiting: Waiting) -> Result<(), String> {
+    fn send_lab(
+        &mut self,
+        now_s: f64,
+        command: Command,
+        waiting: Waiting,
+    ) -> Result<(), LabSendError> {
         if !self.gcs_alive {
-            return Err("send HEARTBEAT first (no ground station)".into());
+            return Err(LabSendError::NoGroundStation);
         }
         if self.ground.state() != LinkState::Connected {
-            return Err("the lab link is not up yet".into());
+            return Err(LabSendError::LinkDown);
         }
-        let seq = self
-            .ground
-            .send(now_s, command)
-            .map_err(|e| e.to_string())?;
+        let seq = self.ground.send(now_s, command)?;
         self.waiting.push((seq, waiting));
         Ok(())
     }
@@ -704,3 +706,17 @@ fn command_name(cmd: MavCmd) -> &'static str {
 
 #[cfg(test)]
 mod tests;
+
+/// Why the bridge could not send a command on the lab link.
+#[derive(Debug, thiserror::Error)]
+enum LabSendError {
+    /// No ground station has sent a HEARTBEAT (or it timed out).
+    #[error("send HEARTBEAT first (no ground station)")]
+    NoGroundStation,
+    /// The lab link has not finished its handshake.
+    #[error("the lab link is not up yet")]
+    LinkDown,
+    /// The ground side refused the command.
+    #[error("{0}")]
+    Ground(#[from] quadlab_core::flight::ground::SendError),
+}

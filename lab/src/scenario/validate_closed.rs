@@ -260,20 +260,30 @@ const MIN_THRUST_RISE: f64 = 1e-3;
 /// Whether `fit` comes from data that excite the fit: thrust that rises with
 /// the command. A flat thrust CSV (every point the same thrust) fits a
 /// constant, which would pass on as a plant with no gain.
-fn excited(fit: &ThrustFit) -> Result<(), String> {
+fn excited(fit: &ThrustFit) -> Result<(), NoExcitation> {
     let curve = &fit.curve;
-    let (low, high) = (curve.thrust_n(0.0), curve.max_thrust_n());
-    if high - low > MIN_THRUST_RISE * high {
+    let (low_n, high_n) = (curve.thrust_n(0.0), curve.max_thrust_n());
+    if high_n - low_n > MIN_THRUST_RISE * high_n {
         return Ok(());
     }
-    Err(format!(
-        "thrust fit: no excitation: the fitted thrust is {} N at 0 % and {} N at 100 % \
-         (it must rise by more than {} % of full thrust); measure the thrust at commands \
-         across 0-100 %",
-        Short(low),
-        Short(high),
-        MIN_THRUST_RISE * 100.0
-    ))
+    Err(NoExcitation { low_n, high_n })
+}
+
+/// A thrust fit whose curve does not rise with the command.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "thrust fit: no excitation: the fitted thrust is {} N at 0 % and {} N at 100 % \
+     (it must rise by more than {} % of full thrust); measure the thrust at commands \
+     across 0-100 %",
+    Short(*low_n),
+    Short(*high_n),
+    MIN_THRUST_RISE * 100.0
+)]
+struct NoExcitation {
+    /// Fitted thrust at 0 % command [N].
+    low_n: f64,
+    /// Fitted thrust at 100 % command [N].
+    high_n: f64,
 }
 
 fn parse_reference(

@@ -215,11 +215,9 @@ fn parse_tree(code: &[char], i: &mut usize, prefix: &mut Vec<String>, out: &mut 
     prefix.truncate(depth);
 }
 
-/// Module-level import edges of the crate given as `(file, text)` pairs:
-/// `(from module, to module)` for every `crate::`, `super::` or `self::`
-/// path and every path through a child module, outside comments, strings
-/// and `#[cfg(test)]` modules. Test-only modules are left out.
-fn module_edges(sources: &[(String, String)]) -> BTreeSet<(Vec<String>, Vec<String>)> {
+/// The crate's modules with their code outside comments, strings and
+/// `#[cfg(test)]` modules; test-only modules are left out.
+fn non_test_code(sources: &[(String, String)]) -> Vec<(Vec<String>, String)> {
     let mut files: Vec<(Vec<String>, String)> = sources
         .iter()
         .map(|(name, text)| (module_of(name), code_only(text)))
@@ -233,6 +231,15 @@ fn module_edges(sources: &[(String, String)]) -> BTreeSet<(Vec<String>, Vec<Stri
         }
     }
     files.retain(|(m, _)| !test_only.iter().any(|t| m.starts_with(t)));
+    files
+}
+
+/// Module-level import edges of the crate given as `(file, text)` pairs:
+/// `(from module, to module)` for every `crate::`, `super::` or `self::`
+/// path and every path through a child module, outside comments, strings
+/// and `#[cfg(test)]` modules. Test-only modules are left out.
+fn module_edges(sources: &[(String, String)]) -> BTreeSet<(Vec<String>, Vec<String>)> {
+    let files = non_test_code(sources);
     let modules: BTreeSet<Vec<String>> = files.iter().map(|(m, _)| m.clone()).collect();
     let mut edges = BTreeSet::new();
     for (module, code) in &files {
@@ -435,6 +442,60 @@ fn lab_modules_import_each_other_without_circles() {
             .collect::<Vec<_>>()
             .join("; ")
     );
+}
+
+/// The modules of `sources` whose code outside tests names a
+/// `Result<_, String>`.
+fn string_errors(sources: &[(String, String)]) -> Vec<String> {
+    let mut found = Vec::new();
+    for (module, code) in non_test_code(sources) {
+        let flat: String = code.split_whitespace().collect();
+        let mut from = 0;
+        while let Some(at) = flat[from..].find("Result<").map(|p| p + from) {
+            // The `>` closing this `Result<`.
+            let mut depth = 0i32;
+            let open = at + "Result".len();
+            let close = flat[open..].char_indices().find_map(|(i, ch)| {
+                match ch {
+                    '<' => depth += 1,
+                    '>' => depth -= 1,
+                    _ => {}
+                }
+                (depth == 0).then_some(open + i)
+            });
+            if close.is_some_and(|c| flat[..=c].ends_with(",String>")) {
+                found.push(module.join("::"));
+            }
+            from = at + 1;
+        }
+    }
+    found
+}
+
+/// Library errors are typed (ARCHITECTURE.md, "Errors"): outside tests, no
+/// function of the core or the lab returns `Result<_, String>`.
+#[test]
+fn core_and_lab_return_no_string_errors() {
+    for krate in ["core", "lab"] {
+        let found = string_errors(&crate_sources(krate));
+        assert!(
+            found.is_empty(),
+            "Result<_, String> in {krate}: {}",
+            found.join(", ")
+        );
+    }
+    let planted = [
+        (
+            "lib.rs",
+            "pub mod a;\n#[cfg(test)]\nmod t { fn g() -> Result<(), String> { Ok(()) } }\n",
+        ),
+        (
+            "a.rs",
+            "pub fn f() -> Result<Vec<u8>, String> { Ok(vec![]) }\n",
+        ),
+    ]
+    .map(|(n, t)| (n.to_owned(), t.to_owned()));
+    assert_eq!(string_errors(&planted), ["a"]);
 }
 
 #[test]
