@@ -76,7 +76,7 @@ fn motor_fields(p: &Page) -> Option<[u8; 4]> {
 }
 
 fn allowed(p: &Page) -> bool {
-    p.live.ticked()
+    p.live_manual.ticked()
         && p.ground.state() == LinkState::Connected
         && live_blocked(p.last.as_ref()).is_none()
 }
@@ -84,7 +84,7 @@ fn allowed(p: &Page) -> bool {
 /// Send the live value if one is due at `now_s` [s].
 pub fn poll(p: &mut Page, now_s: f64) {
     let ok = allowed(p);
-    let Some(pct) = p.live.limiter.due(now_s, ok) else {
+    let Some(pct) = p.live_manual.limiter.due(now_s, ok) else {
         return;
     };
     match p.ground.send(now_s, Command::ManualMotors { seq: 0, pct }) {
@@ -94,9 +94,9 @@ pub fn poll(p: &mut Page, now_s: f64) {
                 p.pending.remove(0);
             }
             p.manual_sent = pct;
-            p.live.sent += 1;
+            p.live_manual.sent += 1;
         }
-        Err(_) => p.live.limiter.retry(pct),
+        Err(_) => p.live_manual.limiter.retry(pct),
     }
 }
 
@@ -117,11 +117,11 @@ pub fn install(page: &Rc<RefCell<Page>>) {
             let Ok(mut p) = p.try_borrow_mut() else {
                 return;
             };
-            if !p.live.ticked() {
+            if !p.live_manual.ticked() {
                 return;
             }
             if let Some(pct) = motor_fields(&p) {
-                p.live.limiter.offer(pct);
+                p.live_manual.limiter.offer(pct);
                 let now_s = now_ms() / 1000.0;
                 poll(&mut p, now_s);
                 p.flush(now_s);
@@ -133,17 +133,17 @@ pub fn install(page: &Rc<RefCell<Page>>) {
 /// The line beside the checkbox: why live sending is off, or how many
 /// commands it sent.
 pub fn render(p: &Page) {
-    let Some(info) = &p.live.info else {
+    let Some(info) = &p.live_manual.info else {
         return;
     };
-    let text = if !p.live.ticked() {
+    let text = if !p.live_manual.ticked() {
         String::new()
     } else if p.ground.state() != LinkState::Connected {
         "live: not connected".to_owned()
     } else if let Some(why) = live_blocked(p.last.as_ref()) {
         why.to_owned()
     } else {
-        format!("live: {} commands sent", p.live.sent)
+        format!("live: {} commands sent", p.live_manual.sent)
     };
     info.set_text_content(Some(&text));
 }
@@ -156,7 +156,7 @@ pub fn device_live() -> Result<js_sys::Object, JsValue> {
         .try_borrow()
         .map_err(|_| JsValue::from_str("the Device page is busy"))?;
     let o = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(&o, &"sent".into(), &(p.live.sent as f64).into());
+    let _ = js_sys::Reflect::set(&o, &"sent".into(), &(p.live_manual.sent as f64).into());
     let _ = js_sys::Reflect::set(&o, &"allowed".into(), &allowed(&p).into());
     Ok(o)
 }

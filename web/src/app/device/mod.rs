@@ -84,7 +84,7 @@ struct Page {
     kind_connected: Option<ConnectionKind>,
     serial: serial::KeptPort,
     twin: twin::Mirror,
-    live: manual::Live,
+    live_manual: manual::Live,
     connecting: bool,
     rx: Vec<u8>,
     meter: RateMeter,
@@ -428,7 +428,7 @@ pub fn start(document: &Document) {
         kind_connected: None,
         serial: serial::KeptPort::default(),
         twin: twin::Mirror::build(document),
-        live: manual::Live::build(document),
+        live_manual: manual::Live::build(document),
         connecting: false,
         rx: Vec::new(),
         meter: RateMeter::default(),
@@ -664,7 +664,7 @@ impl Page {
         self.ground = Ground::new(GroundConfig::default());
         self.ground.connect(now);
         twin::attach(self, now, kind);
-        self.live.clear();
+        self.live_manual.clear();
         self.say("");
         self.els.version.set_text_content(Some("Handshaking…"));
         self.flush(now);
