@@ -4,6 +4,8 @@
 
 use std::io::Write;
 
+pub use crate::num::{Num, Short};
+
 use crate::error::{RunError, one_line};
 use crate::run::Run;
 
@@ -23,35 +25,6 @@ pub const CLOSED_LOOP_HEADER: &str = concat!(
     open_loop_columns!(),
     ",phi_ref,theta_ref,psi_ref,z_ref,phi_est,theta_est,psi_est,u1,u2,u3,u4"
 );
-
-/// Shortest round-trip decimal; exponent form for very small or large magnitudes.
-pub struct Num(pub f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = self.0.abs();
-        if a == 0.0 || (1e-4..1e15).contains(&a) {
-            write!(f, "{}", self.0)
-        } else {
-            write!(f, "{:e}", self.0)
-        }
-    }
-}
-
-/// [`Num`] rounded to 6 significant digits, for a value a message shows
-/// (`0.019`, not `0.018999999999999906`).
-pub struct Short(pub f64);
-
-impl std::fmt::Display for Short {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let x = self.0;
-        if x == 0.0 || !x.is_finite() {
-            return write!(f, "{}", Num(x));
-        }
-        let rounded = format!("{x:.5e}").parse::<f64>().unwrap_or(x);
-        write!(f, "{}", Num(rounded))
-    }
-}
 
 /// The header of `run`'s CSV, with its newline.
 pub fn write_header(out: &mut dyn Write, run: &Run) -> std::io::Result<()> {

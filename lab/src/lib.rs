@@ -38,6 +38,7 @@ pub mod error;
 pub mod lessons;
 #[cfg(feature = "mavlink")]
 pub mod mavlink;
+pub mod num;
 pub mod plot;
 pub mod run;
 pub mod scenario;

@@ -6,8 +6,8 @@ use std::ops::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::csv::Num;
 use crate::error::{ScenarioError, one_line};
+use crate::num::Num;
 
 /// The dotted name of the table a header line opens (`[controller.roll]`,
 /// `[[inputs]]`, a comment after it ignored), or `None` if `line` is no

@@ -30,8 +30,8 @@ use super::parse::{
     SensorsTable, Source, any, non_negative, positive,
 };
 use super::{AXES, ClosedSpec};
-use crate::csv::Short;
 use crate::error::ScenarioError;
+use crate::num::Short;
 
 /// The lowest crossover a scenario may ask the tuner for \[rad/s\]: below it
 /// the tuning and the settling take minutes (1e-3 rad/s ran 27 s).
