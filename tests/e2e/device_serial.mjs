@@ -329,19 +329,23 @@ for (const backend of BACKENDS) {
   await check(`${backend.name}: live manual follows the slider, rate-limited, armed in manual`, async () => {
     const before = (await page.evaluate(() => window.wasmBindings.device_live())).sent;
     const t0 = Date.now();
+    // Motors 1 and 3 (the roll pair) move together, so the rig feels no
+    // roll torque and is still near level for the square-wave run below
+    // (motor 1 alone at 40 % swings the pendulum rig over the top).
     for (let v = 1; v <= 40; v++) {
       await slide(page, 1, v);
+      await slide(page, 3, v);
       await page.waitForTimeout(5);
     }
     const elapsed = Date.now() - t0;
     await waitFor(page, () => {
       const m = window.wasmBindings.device_status().motors;
-      return m[0] === 40 && m[1] === 0 && m[2] === 0 && m[3] === 0;
-    }, 'motor 1 did not follow the slider to 40 %');
+      return m[0] === 40 && m[1] === 0 && m[2] === 40 && m[3] === 0;
+    }, 'motors 1 and 3 did not follow the sliders to 40 %');
     const sent = (await page.evaluate(() => window.wasmBindings.device_live())).sent - before;
     // At most one command per 50 ms, plus the first and the trailing one.
     assert(sent >= 2 && sent <= Math.ceil((elapsed + 200) / 50) + 2, `${sent} live commands in ${elapsed} ms for 40 moves`);
-    assert(sent < 40, `not rate-limited: ${sent} commands for 40 moves`);
+    assert(sent < 80, `not rate-limited: ${sent} commands for 80 moves`);
     await waitFor(page, () => window.wasmBindings.device_twin().motors?.[0] === 40, 'the twin did not follow the live command');
     await page.locator('#device-live').uncheck();
   });
