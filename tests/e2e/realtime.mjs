@@ -1,6 +1,7 @@
 // The Simulator keeps up in the build `cargo xtask serve` serves: on both
-// backends, after its first second, the simulated clock advances at ×1 of
-// wall time (≥ 0.9) and the clock never says "slowed". The serve-watch
+// backends, from 3 s on (its first second, plus the 2 s the "slowed" meter
+// looks back over, so a start-up hitch has aged out), the simulated clock
+// advances at ×1 of wall time (≥ 0.9) and the clock never says "slowed". The serve-watch
 // stage runs it against `trunk serve` (xtask/src/serve.rs); not part of the
 // e2e stage. Usage: node realtime.mjs BASE_URL
 import { BACKENDS, launch, newPage, check, assert, summary } from './lib.mjs';
@@ -14,7 +15,7 @@ if (!base) {
 for (const backend of BACKENDS) {
   const browser = await launch(backend.args);
   const { page, problems, context } = await newPage(browser);
-  await check(`${backend.name}: the served Simulator runs at ×1 without "slowed" after its first second`, async () => {
+  await check(`${backend.name}: the served Simulator runs at ×1 without "slowed" once start-up has aged out of the meter`, async () => {
     await page.goto(`${base}/#/sim?v=1&scenario=fig8-roll-step&duration=60`);
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 120_000 });
     await page.waitForFunction(() => window.wasmBindings?.sim_status !== undefined, null, { timeout: 60_000 });
@@ -24,7 +25,7 @@ for (const backend of BACKENDS) {
       const start = performance.now();
       let t0Sim = null, t0Wall = null, slowed = null, frames = 0;
       const tick = (now) => {
-        if (now - start > 1000) {
+        if (now - start > 3000) {
           if (t0Sim === null) {
             t0Sim = window.wasmBindings.sim_status().t_s;
             t0Wall = now;
@@ -33,7 +34,7 @@ for (const backend of BACKENDS) {
           const clock = document.getElementById('sim-clock')?.textContent ?? '';
           if (slowed === null && /slowed/.test(clock)) slowed = `${((now - start) / 1000).toFixed(2)} s: ${clock}`;
         }
-        if (now - start < 5000) requestAnimationFrame(tick);
+        if (now - start < 7000) requestAnimationFrame(tick);
         else {
           const t = window.wasmBindings.sim_status().t_s;
           resolve({ simPerWall: (t - t0Sim) / ((now - t0Wall) / 1000), slowed, frames, seconds: (now - t0Wall) / 1000 });
@@ -43,7 +44,7 @@ for (const backend of BACKENDS) {
     }));
     console.log(`     ${backend.name}: ×${r.simPerWall.toFixed(3)} of wall time, ${(r.frames / r.seconds).toFixed(1)} frames/s`);
     assert(r.simPerWall >= 0.9, `the simulated clock ran at ×${r.simPerWall.toFixed(3)} of wall time`);
-    assert(r.slowed === null, `the clock said "slowed" after the first second (at ${r.slowed})`);
+    assert(r.slowed === null, `the clock said "slowed" after 3 s (at ${r.slowed})`);
     assert(problems.length === 0, problems.join('; '));
   });
   await context.close();
