@@ -421,7 +421,7 @@ fn simulate(path: &Path, out_path: Option<&Path>, out: &mut dyn Write) -> Result
 fn write_run(scenario: Scenario, out: &mut dyn Write) -> Result<()> {
     let total = scenario.n_steps;
     let mut run = Run::start(scenario)?;
-    let mut progress = Progress::new(total);
+    let mut progress = Progress::new(total, "step");
     let result = match csv::write_run_observed(out, &mut run, |n| progress.step(n)) {
         Ok(()) => Ok(()),
         Err(csv::WriteRunError::Run(e)) => Err(e),
@@ -440,8 +440,10 @@ fn write_run(scenario: Scenario, out: &mut dyn Write) -> Result<()> {
 /// A progress line on stderr for a long run: after the first
 /// [`Progress::QUIET`], every [`Progress::EVERY`], steps done, total and the
 /// time left at the rate so far.
-struct Progress {
+pub(crate) struct Progress {
     total: u64,
+    /// What is counted, as the line names it (`step`, `sweep run`).
+    what: &'static str,
     started: Instant,
     last: Instant,
 }
@@ -452,10 +454,11 @@ impl Progress {
     /// How often a long run reports.
     const EVERY: Duration = Duration::from_secs(5);
 
-    fn new(total: u64) -> Progress {
+    pub(crate) fn new(total: u64, what: &'static str) -> Progress {
         let now = Instant::now();
         Progress {
             total,
+            what,
             started: now,
             last: now,
         }
@@ -463,9 +466,13 @@ impl Progress {
 
     fn step(&mut self, n: u64) {
         // Reading the clock every step would cost more than the step.
-        if !n.is_multiple_of(4096) {
-            return;
+        if n.is_multiple_of(4096) {
+            self.report(n);
         }
+    }
+
+    /// Prints the line if it is due: `n` of the total are done.
+    pub(crate) fn report(&mut self, n: u64) {
         let now = Instant::now();
         let elapsed = now.duration_since(self.started);
         if elapsed < Self::QUIET || now.duration_since(self.last) < Self::EVERY {
@@ -475,7 +482,8 @@ impl Progress {
         let done = n as f64 / self.total.max(1) as f64;
         let left_s = elapsed.as_secs_f64() * (1.0 - done) / done.max(1e-9);
         eprintln!(
-            "quadlab: step {n} of {} ({:.0} %), about {left_s:.0} s left",
+            "quadlab: {} {n} of {} ({:.0} %), about {left_s:.0} s left",
+            self.what,
             self.total,
             100.0 * done
         );

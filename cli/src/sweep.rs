@@ -8,7 +8,6 @@
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use quadlab_lab::sweep::{Plan, parse_shard, row, shard_range};
@@ -60,7 +59,7 @@ pub fn sweep(args: &SweepArgs, out: &mut dyn Write) -> Result<()> {
         .context("starting the worker threads")?;
     writeln!(out, "{}", plan.header())?;
     let done = AtomicU64::new(0);
-    let mut progress = Progress::new(hi - lo);
+    let mut progress = crate::Progress::new(hi - lo, "sweep run");
     let mut start = lo;
     while start < hi {
         let end = hi.min(start + CHUNK_PER_THREAD * jobs as u64);
@@ -82,44 +81,6 @@ pub fn sweep(args: &SweepArgs, out: &mut dyn Write) -> Result<()> {
     }
     out.flush().context("writing output")?;
     Ok(())
-}
-
-/// A progress line on stderr: after [`Progress::QUIET`], every
-/// [`Progress::EVERY`], runs done, total and the time left.
-struct Progress {
-    total: u64,
-    started: Instant,
-    last: Instant,
-}
-
-impl Progress {
-    const QUIET: Duration = Duration::from_secs(2);
-    const EVERY: Duration = Duration::from_secs(2);
-
-    fn new(total: u64) -> Progress {
-        let now = Instant::now();
-        Progress {
-            total,
-            started: now,
-            last: now,
-        }
-    }
-
-    fn report(&mut self, done: u64) {
-        let now = Instant::now();
-        let elapsed = now.duration_since(self.started);
-        if elapsed < Self::QUIET || now.duration_since(self.last) < Self::EVERY {
-            return;
-        }
-        self.last = now;
-        let frac = done as f64 / self.total.max(1) as f64;
-        let left_s = elapsed.as_secs_f64() * (1.0 - frac) / frac.max(1e-9);
-        eprintln!(
-            "quadlab: sweep run {done} of {} ({:.0} %), about {left_s:.0} s left",
-            self.total,
-            100.0 * frac
-        );
-    }
 }
 
 #[cfg(test)]
