@@ -17,7 +17,7 @@
 // (NotFoundError, SecurityError) and a browser without WebSerial.
 // No real board is involved.
 // Usage: node device_serial.mjs BASE_URL (cargo xtask test --only e2e; the
-// stage sets QUADLAB_BIN to the release `quadlab`).
+// stage sets QUADLAB_BIN to the dev-profile `quadlab` it builds).
 import { execFileSync, spawn } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { existsSync, mkdtempSync } from 'node:fs';

@@ -143,8 +143,15 @@ impl LiveClock {
 pub const SLOW_WINDOW_S: f64 = 2.0;
 
 /// Simulated time dropped within [`SLOW_WINDOW_S`] above which the run
-/// counts as slowed [s] (default 0.01: a frame or two of jitter is not).
+/// may count as slowed [s] (default 0.01: a frame or two of jitter is not).
 pub const SLOW_THRESHOLD_S: f64 = 0.01;
+
+/// The share of the window's simulated time that must be dropped before the
+/// run counts as slowed (default 0.05: "cannot keep up" means below ×0.95
+/// of the chosen speed over the window). On a busy 2-core machine the run
+/// went at ×0.98 for seconds, a few late frames in every window, while a
+/// user saw it keep up; a 0.5 s hitch drops 20 % of a 2 s window.
+pub const SLOW_FRACTION: f64 = 0.05;
 
 /// Frames [`SlowMeter`] keeps at most (default 2048), whatever their rate.
 const SLOW_MAX_FRAMES: usize = 2048;
@@ -238,7 +245,8 @@ impl SlowMeter {
     }
 
     /// `Some(rate)` while the run is slowed: more than
-    /// [`SLOW_THRESHOLD_S`] dropped within the window; `rate` is the
+    /// [`SLOW_THRESHOLD_S`] and more than [`SLOW_FRACTION`] of the wanted
+    /// simulated time dropped within the window; `rate` is the
     /// simulated seconds run per wall second over the counted frames of the
     /// window (×1 is real time). `None` when it keeps up.
     pub fn slowed(&self) -> Option<f64> {
@@ -251,7 +259,7 @@ impl SlowMeter {
             .iter()
             .filter(|f| f.wanted_s > 0.0)
             .fold((0.0, 0.0), |(w, s), f| (w + f.wall_s, s + f.wanted_s));
-        if wall_s <= 0.0 {
+        if wall_s <= 0.0 || dropped_s <= SLOW_FRACTION * wanted_s {
             return None;
         }
         Some(((wanted_s - dropped_s).max(0.0) / wall_s).max(0.0))
@@ -385,6 +393,46 @@ mod tests {
         meter.frame(5.0, clock.speed(), 0.0, false);
         run_frames(&mut clock, &mut meter, 3.0);
         assert_eq!(meter.slowed(), None);
+    }
+
+    /// A loaded machine: one frame in 60 comes 2/60 s later than the
+    /// clock's 0.1 s gap, so about 3 % of the simulated time is dropped
+    /// (×0.97): that is keeping up; one frame in five 0.3 s long (about
+    /// ×0.45) is not.
+    #[test]
+    fn issue_19_a_few_late_frames_are_not_slowed() {
+        let mut clock = LiveClock::default();
+        let mut meter = SlowMeter::default();
+        let mut frame = |meter: &mut SlowMeter, dt: f64| {
+            let f = clock.advance(dt, 0.001);
+            meter.frame(dt, 1.0, f.dropped_s, true);
+        };
+        for i in 0..600 {
+            // 1/60 s, and every 60th frame 0.1 s + 2/60 s (the clock runs
+            // 0.1 s of it; the rest is dropped).
+            frame(
+                &mut meter,
+                if i % 60 == 59 {
+                    0.1 + 2.0 / 60.0
+                } else {
+                    1.0 / 60.0
+                },
+            );
+        }
+        let dropped = meter.dropped_s();
+        assert!(
+            dropped > SLOW_THRESHOLD_S,
+            "the window did drop {dropped} s"
+        );
+        assert_eq!(meter.slowed(), None);
+        for i in 0..60 {
+            frame(&mut meter, if i % 5 == 4 { 0.3 } else { 1.0 / 60.0 });
+        }
+        assert!(
+            meter.slowed().is_some_and(|r| r < 0.95),
+            "{:?}",
+            meter.slowed()
+        );
     }
 
     #[test]

@@ -10,6 +10,7 @@ mod fuzz;
 mod serve;
 mod setup;
 mod test;
+mod wasm_opt;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,6 +33,8 @@ Commands:
                            flash/RAM sizes, probe-rs flash, host + QEMU tests
   fuzz [--minutes N] [--seed S]
                            the fuzz suite, longer and on fresh inputs (default 10 min)
+  wasm-opt ARGS…          binaryen's wasm-opt behind a cache of optimised modules
+                           (trunk runs it through the set-up's wrapper)
   csp INDEX_HTML           write the Content-Security-Policy into a built page
                            (trunk's post-build hook runs it)
 ";
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
         Some("test") => return test::main(&args[1..]),
         Some("bench") => bench::main(),
         Some("csp") => csp::main(&args[1..]),
+        Some("wasm-opt") => wasm_opt::main(&args[1..]),
         Some("firmware") => firmware::main(&args[1..]),
         Some("fuzz") => fuzz::main(&args[1..]),
         Some("-h") | Some("--help") | Some("help") | None => {

@@ -128,7 +128,8 @@ impl Drop for WatchGuard {
 /// "`cargo xtask serve` serves a lab that keeps up, and rebuilds on a
 /// lesson change", checked for real: run `trunk serve` with the arguments
 /// of `cargo xtask serve` ([`Build::DEFAULT`], into a temporary `dist`),
-/// wait for the first build, add a paragraph with a unique
+/// wait for the first build, check that its Simulator runs at ×1 without
+/// "slowed" (`tests/e2e/realtime.mjs`), add a paragraph with a unique
 /// marker to a lesson, and wait until the served Lessons module and the
 /// lesson's static page contain it. The lesson is restored even when the
 /// check fails.
@@ -163,9 +164,12 @@ pub fn check_rebuild_on_lesson_change() -> Result<()> {
         fetch(&base, LESSONS_MODULE).is_some_and(|b| !b.is_empty())
     })
     .context("trunk serve never served the Lessons module")?;
-    // `tests/e2e/realtime.mjs` (the served Simulator at ×1 with no "slowed"
-    // notice) is not run here yet: on its first runs the notice showed at
-    // ×0.98 under load, so the meter's threshold needs deciding first.
+    println!("xtask: first build served; checking that its Simulator keeps up");
+    crate::test::node_e2e(
+        "realtime.mjs",
+        &[std::ffi::OsStr::new(&format!("http://{base}"))],
+    )
+    .context("the Simulator of the served build does not keep up")?;
 
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

@@ -39,6 +39,9 @@ pub fn ensure(needs: Needs) -> Result<()> {
         "tools",
         "the release-build optimiser (wasm-opt from npm binaryen)",
     )?;
+    // trunk then finds the cache (xtask/src/wasm_opt.rs) before binaryen.
+    let cache_bin = crate::wasm_opt::ensure_wrapper()?;
+    prepend_to_path(&cache_bin);
     if needs == Needs::Test {
         ensure_npm_packages(
             "tests/e2e",
@@ -51,6 +54,16 @@ pub fn ensure(needs: Needs) -> Result<()> {
         println!("xtask: set-up finished in {}", human(secs));
     }
     Ok(())
+}
+
+/// Puts `dir` at the front of `PATH` (once).
+fn prepend_to_path(dir: &std::path::Path) {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let mut parts: Vec<PathBuf> = std::env::split_paths(&path).filter(|p| p != dir).collect();
+    parts.insert(0, dir.to_path_buf());
+    if let Ok(joined) = std::env::join_paths(parts) {
+        set_path(joined);
+    }
 }
 
 /// Make `~/.cargo/bin` (the tools cargo installs) and `tools/node_modules/.bin`

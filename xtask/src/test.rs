@@ -337,17 +337,12 @@ fn e2e() -> Result<()> {
     let root = crate::root();
     // The device tests run `quadlab identify`, and `device_serial.mjs`
     // bridges the page's fake WebSerial port to `quadlab sitl --stdio`:
-    // the release CLI (built here if it is not yet, or out of date).
-    run(&mut cargo(&[
-        "build",
-        "--release",
-        "-q",
-        "-p",
-        "quadlab-cli",
-    ]))?;
+    // the dev-profile CLI the `native` stage built (its physics crates are
+    // optimised; a release build of the CLI alone took 1½ min in CI).
+    run(&mut cargo(&["build", "-q", "-p", "quadlab-cli"]))?;
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map_or_else(|| root.join("target"), std::path::PathBuf::from);
-    let quadlab = target.join("release").join("quadlab");
+    let quadlab = target.join("debug").join("quadlab");
     let base = crate::serve::spawn_static(root.join("dist"))?;
     let mut failed = Vec::new();
     for script in e2e_scripts(&root.join("tests/e2e"))? {

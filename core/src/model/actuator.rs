@@ -25,6 +25,11 @@ pub const MAX_DEGREE: usize = 5;
 /// Largest motor command \[%\].
 pub const MAX_COMMAND_PCT: f64 = 100.0;
 
+/// Largest thrust a thrust-CSV point may state \[N\]: 10 kN, far above any
+/// quadcopter rotor (a large drone motor gives a few hundred newtons), and
+/// low enough that the fit's sums of squares stay finite.
+pub const MAX_THRUST_N: f64 = 1.0e4;
+
 /// The shipped example data set (synthetic, see the file's header).
 pub const EXAMPLE_THRUST_CSV: &str = include_str!("../../data/throttle2av.csv");
 
@@ -50,8 +55,8 @@ pub enum ActuatorError {
         /// 1-based line number.
         line: usize,
     },
-    /// A command outside 0–100 or a negative or non-finite thrust.
-    #[error("line {line}: command must be in 0..=100 and thrust finite and >= 0")]
+    /// A command outside 0–100 or a thrust outside 0–[`MAX_THRUST_N`].
+    #[error("line {line}: command must be in 0..=100 % and thrust in 0..={MAX_THRUST_N} N")]
     CsvRange {
         /// 1-based line number.
         line: usize,
@@ -107,8 +112,7 @@ pub fn parse_thrust_csv(
             return Some(Err(ActuatorError::CsvSyntax { line }));
         };
         if !((0.0..=MAX_COMMAND_PCT).contains(&command_pct)
-            && thrust_n.is_finite()
-            && thrust_n >= 0.0)
+            && (0.0..=MAX_THRUST_N).contains(&thrust_n))
         {
             return Some(Err(ActuatorError::CsvRange { line }));
         }
@@ -234,6 +238,11 @@ impl ThrustCurve {
         }
         ThrustCurve::fit(parse_thrust_csv(csv).filter_map(Result::ok), degree)
     }
+
+    /// Largest thrust a thrust-CSV point may state \[N\]: 10 kN, far above any
+    /// quadcopter rotor (a large drone motor gives a few hundred newtons), and
+    /// low enough that the fit's sums of squares stay finite.
+    pub const MAX_THRUST_N: f64 = 1.0e4;
 
     /// The shipped example data set fitted with [`DEFAULT_DEGREE`]. A test
     /// proves this fit succeeds; should it ever fail, the exact model the
@@ -521,6 +530,12 @@ mod tests {
         assert_eq!(
             ThrustCurve::fit_csv("0,0\n150,1\n", 1),
             Err(ActuatorError::CsvRange { line: 2 })
+        );
+        // Found by `cargo xtask fuzz`: a finite but absurd thrust fitted a
+        // curve whose inverse overflowed to an infinite command.
+        assert_eq!(
+            ThrustCurve::fit_csv("0,0\n40,1.0\n60,1e308\n100,4.1\n", 1),
+            Err(ActuatorError::CsvRange { line: 3 })
         );
         assert_eq!(
             ThrustCurve::fit_csv("50,1\n50,1.1\n50,0.9\n", 1),
