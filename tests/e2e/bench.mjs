@@ -12,18 +12,32 @@ for (const backend of BACKENDS) {
     const { page, context } = await newPage(browser);
     await page.goto(`${base}/#/sim`);
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
-    const ms = await page.evaluate(() => performance.getEntriesByName('quadlab-first-frame')[0]?.startTime);
+    // The start-up steps (the app's performance marks, and the main wasm
+    // module's download), so a slower first frame says where it went.
+    const { ms, split } = await page.evaluate(() => {
+      const at = (name) => performance.getEntriesByName(name)[0]?.startTime;
+      const wasm = performance.getEntriesByType('resource')
+        .find((r) => /quadlab-web[^/]*\.wasm$/.test(r.name));
+      const split = { 'wasm-downloaded': wasm?.responseEnd };
+      for (const m of ['wasm-start', 'sim-started', 'app-started', 'gpu-device', 'renderer-ready']) {
+        split[m] = at(`quadlab-${m}`);
+      }
+      for (const k of Object.keys(split)) split[k] = split[k] === undefined ? null : Math.round(split[k]);
+      return { ms: at('quadlab-first-frame'), split };
+    });
     const status = await page.locator('#status-backend').textContent();
     if (!status.includes(backend.expect)) throw new Error(`expected ${backend.expect}, got '${status}'`);
-    samples.push(ms);
+    samples.push({ ms, split });
     await context.close();
     await browser.close();
   }
-  samples.sort((a, b) => a - b);
+  samples.sort((a, b) => a.ms - b.ms);
+  const median = samples[Math.floor(RUNS / 2)];
   console.log(JSON.stringify({
     name: `first-3d-frame-${backend.name}`,
-    value: Math.round(samples[Math.floor(RUNS / 2)]),
+    value: Math.round(median.ms),
     unit: 'ms',
+    split_ms: median.split,
   }));
 }
 

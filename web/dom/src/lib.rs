@@ -147,3 +147,11 @@ pub fn download_blob(document: &Document, name: &str, blob: &web_sys::Blob) -> R
 pub fn warn(message: &str) {
     web_sys::console::warn_1(&JsValue::from_str(message));
 }
+
+/// A `performance.mark(name)` (the benchmarks read the page's start-up
+/// steps from them); nothing when the page has no `performance`.
+pub fn mark(name: &str) {
+    if let Some(perf) = window().and_then(|w| w.performance()) {
+        let _ = perf.mark(name);
+    }
+}

@@ -39,8 +39,11 @@ pub struct BuiltExercise {
 
 // The generated table holds the lessons' input values as written (e.g. an
 // angular rate of 3.1416 rad/s), which are data, not approximations of π.
+// A course without exercises (`cargo xtask dist --lessons DIR`) names no
+// `BuiltExercise`.
 #[allow(clippy::approx_constant)]
 mod generated {
+    #[allow(unused_imports)]
     use super::{BuiltExercise, BuiltLesson};
     include!(concat!(env!("OUT_DIR"), "/lessons.rs"));
 }

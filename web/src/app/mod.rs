@@ -23,6 +23,7 @@ use wasm_bindgen::prelude::*;
 #[wasm_bindgen(start)]
 pub fn start() {
     install_panic_hook();
+    dom::mark("quadlab-wasm-start");
     let Some(document) = dom::document() else {
         return;
     };
@@ -37,7 +38,9 @@ pub fn start() {
     router::install(&document);
     lessons_loader::install(&document);
     sim::start(&document);
+    dom::mark("quadlab-sim-started");
     device::start(&document);
+    dom::mark("quadlab-app-started");
 }
 
 /// Report a panic in the console and in the status line instead of dying

@@ -265,10 +265,14 @@ impl View3d {
                 return;
             }
         };
+        if inner.config.primary {
+            dom::mark("quadlab-gpu-device");
+        }
         let (width, height) = canvas_size(&canvas, gpu.max_texture_dimension());
         gpu.resize(width, height);
         let renderer = Renderer::init(&gpu.device, &gpu.queue, gpu.format(), width, height);
         if inner.config.primary {
+            dom::mark("quadlab-renderer-ready");
             dom::set_text(
                 &inner.doc,
                 "status-backend",
@@ -333,9 +337,7 @@ impl View3d {
         }
         view.frames += 1;
         if view.frames == 1 && inner.config.primary {
-            if let Some(perf) = dom::window().and_then(|w| w.performance()) {
-                let _ = perf.mark("quadlab-first-frame");
-            }
+            dom::mark("quadlab-first-frame");
             if let Some(body) = inner.doc.body() {
                 let _ = body.set_attribute("data-first-frame", &format!("{time_ms:.0}"));
             }
