@@ -474,6 +474,60 @@ Deep $${deep}$ math.
     assert(await page.locator('#lesson-list').isVisible(), 'closing the preview did not bring the list back');
   });
 
+  await check('lessons 22–24: the widgets answer their inputs as the lessons say', async () => {
+    const open = async (slug) => {
+      await page.goto(`${base}/#/lessons/${slug}`);
+      await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
+    };
+    /** The widget named `name`, once mounted, and a wait for its output to match `re`. */
+    const widgetNamed = async (name) => {
+      const w = page.locator(`#lesson-view .widget[data-widget="${name}"]`).first();
+      assert(await w.count() === 1, `no widget ${name}`);
+      await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
+      const shows = async (re, what) => {
+        await page.waitForFunction(([el, src]) => new RegExp(src).test(el.querySelector('.widget-output').textContent),
+          [await w.elementHandle(), re.source], { timeout: 30_000 }).catch(() => {});
+        const out = await w.locator('.widget-output').textContent();
+        assert(re.test(out), `${name}: ${what}: ${out.slice(0, 400)}`);
+      };
+      return { w, shows };
+    };
+    await open('sampling-and-calibration');
+    const alias = await widgetNamed('aliasing');
+    await alias.shows(/✗ fails: Shannon/, '95 Hz at 10 ms is above the Nyquist frequency');
+    await alias.w.locator('input[type="number"]').first().fill('20');
+    await alias.shows(/✓ holds: Shannon/, '20 Hz at 10 ms is below it');
+    const cal = await widgetNamed('gyro-calibration');
+    await cal.shows(/✓ holds: calibrated/, 'a still board calibrates');
+    await cal.w.locator('select').first().selectOption('every-window');
+    await cal.shows(/✗ fails: calibrated/, 'a board knocked in every window is a fault');
+    await open('lagrangian-steps');
+    const steps = await widgetNamed('euler-lagrange-steps');
+    await steps.shows(/✓ holds: eq\. \(19\) with this C follows/, 'the derived M and C');
+    await steps.w.locator('select').first().selectOption('printed');
+    await steps.shows(/✗ fails: eq\. \(19\) with this C follows/, 'the printed M and C');
+    await open('fig8-and-fig9');
+    const fig = await widgetNamed('fig8-fig9');
+    await fig.shows(/Fig\. 8: overshoot[\s\S]*Fig\. 9: 2 % settling time/, 'both figures measured');
+    const before = await fig.w.locator('.widget-output').textContent();
+    await fig.w.locator('input[type="number"]').nth(1).fill('30');
+    await page.waitForFunction(([el, b]) => el.querySelector('.widget-output').textContent !== b,
+      [await fig.w.elementHandle(), before], { timeout: 60_000 }).catch(() => {});
+    assert(await fig.w.locator('.widget-output').textContent() !== before, 'fig8-fig9: a 30° margin changed nothing');
+    // Printed without JavaScript: the static pages of the three lessons.
+    const ctx = await browser.newContext({ javaScriptEnabled: false });
+    const p = await ctx.newPage();
+    for (const slug of ['sampling-and-calibration', 'fig8-and-fig9', 'lagrangian-steps']) {
+      const res = await p.goto(`${base}/lessons/${slug}.html`);
+      assert(res.ok(), `lessons/${slug}.html: HTTP ${res.status()}`);
+      await p.emulateMedia({ media: 'print' });
+      assert(await p.locator('math').count() > 0, `${slug}: no MathML in the static page`);
+      assert(await p.locator('.widget .widget-fallback').first().isVisible(), `${slug}: print hides the widget fallback`);
+      assert(await p.locator('form.exercise, .exercise').count() > 0, `${slug}: no exercise in the static page`);
+    }
+    await ctx.close();
+  });
+
   await check('an unknown lesson says so and shows the list', async () => {
     await page.goto(`${base}/#/lessons/no-such-lesson`);
     await page.waitForFunction(() => !document.getElementById('lesson-missing').hidden);

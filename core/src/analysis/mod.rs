@@ -3,7 +3,8 @@
 //! step response, and system identification in [`sysid`]; the checks the
 //! lessons show: integrator [`accuracy`] on a tumble, [`energy`] bookkeeping
 //! along a run, the [`lagrange_checks`] of M and C, and the open-loop
-//! [`rig_release`]. The least-squares
+//! [`rig_release`], and the Nyquist frequency and aliases of
+//! [`sampling`]. The least-squares
 //! solver they and the Throttle2AV fit share is [`crate::lsq`].
 
 pub mod accuracy;
@@ -12,4 +13,5 @@ pub mod energy;
 pub mod lagrange_checks;
 pub mod metrics;
 pub mod rig_release;
+pub mod sampling;
 pub mod sysid;

@@ -19,12 +19,16 @@
 //! - [`ground`]: the ground station's link state machine (handshake,
 //!   heartbeats, retries, link-quality counters).
 //!
+//! Before the stabilizer runs, [`calibration`] averages the gyro's offsets
+//! while the board is still (the firmware's boot calibration).
+//!
 //! Paper §III.B: manual mode (a 0–100 value per motor, sent with
 //! "Update"), single-axis control (a roll reference held by the PID), a 1 s
 //! square wave for identification, the complementary-filter parameters set
 //! from the GUI, and a connection-check message after every 5 data sets,
 //! without which the motors are forced to 0.
 
+pub mod calibration;
 pub mod commander;
 pub mod controller;
 pub mod estimator;

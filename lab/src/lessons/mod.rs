@@ -774,4 +774,6 @@ mod hostile_tests;
 #[cfg(test)]
 mod issue16_tests;
 #[cfg(test)]
+mod teach_tests;
+#[cfg(test)]
 mod tests;

@@ -142,8 +142,13 @@ fn the_real_lessons_cover_every_equation() {
     ];
     let absent: Vec<&str> = topics.into_iter().filter(|t| !bodies.contains(t)).collect();
     assert!(absent.is_empty(), "no lesson covers {absent:?}");
+    // Issue 16 adds lessons 18–24 (written in parallel, so any of them may
+    // be missing here): the first 17 are there, none twice, none past 24.
     orders.sort_unstable();
-    assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
+    let first: Vec<u32> = orders.iter().copied().filter(|o| *o <= 17).collect();
+    assert_eq!(first, (1..=17).collect::<Vec<u32>>());
+    assert!(orders.windows(2).all(|w| w[0] < w[1]), "{orders:?}");
+    assert!(orders.iter().all(|o| *o <= 24), "{orders:?}");
 }
 
 /// The shape of `shared/LESSONS.md` in every real lesson: a question first,

@@ -107,6 +107,12 @@ core_functions!(
     analysis::lagrange_checks::mass_matrix_eq22_printed_rate,
     analysis::lagrange_checks::skew_symmetry_error,
     analysis::lagrange_checks::mass_matrix_rate,
+    analysis::lagrange_checks::euler_lagrange_steps,
+    analysis::metrics::StepMetricsBuilder::finish,
+    analysis::sampling::alias_of_sine,
+    analysis::sampling::nyquist_frequency_hz,
+    flight::calibration::GyroCalibrator::push,
+    flight::calibration::offset_standard_error_rad_s,
     flight::supervisor::Supervisor::update,
     flight::stabilizer::Stabilizer::step,
 );

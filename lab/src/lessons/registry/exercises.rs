@@ -713,6 +713,10 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             _ => Err(arity(2, x.len())),
         },
     },
+    super::sampling::ALIAS_EXERCISE,
+    super::sampling::CALIBRATION_EXERCISE,
+    super::figures::FIGURE_METRICS_EXERCISE,
+    super::lagrange_steps::EULER_LAGRANGE_EXERCISE,
     ExerciseFn {
         name: "analysis::sysid::identify_second_order",
         doc: "20 s of the rig's square-wave run (amplitude on motors 3 and 1, centre of mass \

@@ -15,9 +15,12 @@ mod dh;
 mod dynamics;
 mod estimation;
 mod exercises;
+mod figures;
 mod frames;
 mod helpers;
 mod lagrange;
+mod lagrange_steps;
+mod sampling;
 #[cfg(test)]
 mod tests;
 mod thrust;

@@ -370,6 +370,10 @@ pub const WIDGETS: &[Widget] = &[
         ],
         compute: complementary_filter,
     },
+    super::sampling::ALIASING,
+    super::sampling::GYRO_CALIBRATION,
+    super::figures::FIG8_FIG9,
+    super::lagrange_steps::EULER_LAGRANGE_STEPS,
     Widget {
         name: "square-wave-id",
         doc: "the firmware's 1 s square wave on motors 3 and 1 of the single-axis rig → \
