@@ -86,6 +86,13 @@ impl EulerLagrangeSteps {
     }
 }
 
+/// A mass matrix as a function of the angles: η \[rad\] → M \[kg m²\].
+pub type MassMatrixFn<'a> = dyn Fn(&Vector3<f64>) -> Matrix3<f64> + 'a;
+
+/// A Coriolis matrix as a function of the angles and rates: (η \[rad\],
+/// η̇ \[rad/s\]) → C \[kg m²/s\].
+pub type CoriolisMatrixFn<'a> = dyn Fn(&Vector3<f64>, &Vector3<f64>) -> Matrix3<f64> + 'a;
+
 /// The steps from eq. (18) to eq. (19) at (η, η̇, η̈) \[rad, rad/s,
 /// rad/s²\] for the mass matrix `mass` (η → M \[kg m²\]) and Coriolis
 /// matrix `coriolis` ((η, η̇) → C \[kg m²/s\]); with the derived
@@ -95,8 +102,8 @@ impl EulerLagrangeSteps {
 /// and L is a central difference of step [`EULER_LAGRANGE_STEP`], so any
 /// M can be checked, printed or derived.
 pub fn euler_lagrange_steps(
-    mass: &dyn Fn(&Vector3<f64>) -> Matrix3<f64>,
-    coriolis: &dyn Fn(&Vector3<f64>, &Vector3<f64>) -> Matrix3<f64>,
+    mass: &MassMatrixFn<'_>,
+    coriolis: &CoriolisMatrixFn<'_>,
     eta: &Vector3<f64>,
     eta_dot: &Vector3<f64>,
     eta_ddot: &Vector3<f64>,

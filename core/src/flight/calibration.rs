@@ -106,6 +106,7 @@ impl GyroCalibrator {
         ) {
             return self.status;
         }
+        #[allow(clippy::needless_range_loop)] // sum, min and max: one index, three arrays
         for axis in 0..3 {
             let r = if rate_rad_s[axis].is_finite() {
                 rate_rad_s[axis]
@@ -177,7 +178,7 @@ mod tests {
 
     /// A still board with offsets (0.01, -0.02, 0.03) rad/s and ±0.01 rad/s of noise.
     fn still(i: usize) -> [f32; 3] {
-        let noise = if i % 2 == 0 { 0.01 } else { -0.01 };
+        let noise = if i.is_multiple_of(2) { 0.01 } else { -0.01 };
         [0.01 + noise, -0.02 - noise, 0.03 + noise]
     }
 
@@ -255,8 +256,8 @@ mod tests {
     fn persistent_motion_ends_in_a_fault_that_stays() {
         let mut cal = GyroCalibrator::new(small());
         let mut last = cal.status();
-        for i in 0..30 {
-            let wobble = if i % 2 == 0 { 0.3 } else { -0.3 };
+        for i in 0..30_usize {
+            let wobble = if i.is_multiple_of(2) { 0.3 } else { -0.3 };
             last = cal.push([wobble, 0.0, 0.0]);
         }
         assert_eq!(last, CalibrationStatus::Failed);

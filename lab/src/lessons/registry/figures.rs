@@ -218,10 +218,12 @@ pub(super) const FIGURE_METRICS_EXERCISE: ExerciseFn = ExerciseFn {
     ],
     eval: |x| match x {
         [wc, pm, perturbed] => {
-            let scenario = match *perturbed {
-                p if p == 0.0 => "fig8-roll-step",
-                p if p == 1.0 => "fig9-roll-step-perturbed",
-                _ => return Err(ComputeError::Invalid("perturbed must be 0 or 1")),
+            let scenario = if *perturbed == 0.0 {
+                "fig8-roll-step"
+            } else if *perturbed == 1.0 {
+                "fig9-roll-step-perturbed"
+            } else {
+                return Err(ComputeError::Invalid("perturbed must be 0 or 1"));
             };
             let m = run_figure(scenario, *wc, *pm)?.metrics;
             Ok(vec![

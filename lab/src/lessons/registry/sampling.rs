@@ -339,7 +339,7 @@ pub(super) const CALIBRATION_EXERCISE: ExerciseFn = ExerciseFn {
             let mut cal = GyroCalibrator::new(config);
             let mut windows = 1.0;
             for k in 0..usize::from(n) * usize::from(config.max_attempts) {
-                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
                 let v = (offset + sign * noise) as f32;
                 let bumped = if k == 0 { v + *bump as f32 } else { v };
                 match cal.push([bumped, v, v]) {
