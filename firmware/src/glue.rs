@@ -5,18 +5,18 @@
 //! bytes between tasks, and picks the LED state.
 
 use quadlab_core::VehicleParams;
-use quadlab_core::model::actuator::ThrustCurve;
 use quadlab_core::flight::commander::Reference;
 use quadlab_core::flight::controller::pid::PidGains;
 use quadlab_core::flight::estimator::Estimator;
 use quadlab_core::flight::estimator::complementary::ComplementaryFilter;
 use quadlab_core::flight::protocol::messages::{FirmwareVersion, LogText};
 use quadlab_core::flight::protocol::{ParamValues, Report, TextLevel, VehicleKind, VehicleMode};
-use quadlab_core::flight::vehicle::{Vehicle, VehicleConfig};
-use quadlab_core::nalgebra::Vector3;
 use quadlab_core::flight::stabilizer::{Stabilizer, StabilizerConfig, default_controller_config};
-use quadlab_core::flight::types::{SensorData, Setpoint};
 use quadlab_core::flight::supervisor::SupervisorConfig;
+use quadlab_core::flight::types::{SensorData, Setpoint};
+use quadlab_core::flight::vehicle::{Vehicle, VehicleConfig};
+use quadlab_core::model::actuator::ThrustCurve;
+use quadlab_core::nalgebra::Vector3;
 
 use crate::led::LedState;
 

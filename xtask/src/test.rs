@@ -18,7 +18,7 @@ const STAGES: &[Stage] = &[
     Stage {
         name: "fmt",
         group: "fmt",
-        what: "cargo fmt --check",
+        what: "cargo fmt --check (workspace and firmware)",
         run: fmt,
     },
     Stage {
@@ -185,7 +185,15 @@ fn cargo(args: &[&str]) -> Command {
 }
 
 fn fmt() -> Result<()> {
-    run(&mut cargo(&["fmt", "--all", "--check"]))
+    run(&mut cargo(&["fmt", "--all", "--check"]))?;
+    // The firmware is its own workspace.
+    run(&mut cargo(&[
+        "fmt",
+        "--all",
+        "--check",
+        "--manifest-path",
+        "firmware/Cargo.toml",
+    ]))
 }
 
 fn clippy() -> Result<()> {
