@@ -136,7 +136,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Measure steps per second of each model and integrator (JSON lines).
+    /// Measure steps per second of each model and integrator, and the
+    /// protocol decoder's telemetry frames per second (JSON lines).
     Bench {
         /// Wall time per benchmark [s].
         #[arg(long, default_value_t = 0.5)]
@@ -173,6 +174,14 @@ enum Command {
         /// Seed of the simulated IMU and sonar noise.
         #[arg(long, default_value_t = 11)]
         seed: u64,
+        /// Telemetry frames per second at boot and after "revert to
+        /// defaults", 1-1000 (default: the vehicle's 50 Hz; the
+        /// `telemetry_rate` parameter changes it later). Above 100 Hz the
+        /// vehicle's control loop runs at that rate too (at most the 1 kHz
+        /// plant step), with the roll gains and filter α derived for it.
+        #[arg(long, value_name = "HZ",
+              value_parser = clap::value_parser!(u32).range(1..=1000))]
+        telemetry_hz: Option<u32>,
     },
     /// The MAVLink bridge in front of a lab-protocol serial device (a board,
     /// or a `quadlab sitl --pty` pseudo-terminal); see docs/mavlink.md.
@@ -281,6 +290,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
             gcs_timeout,
             free_flight,
             seed,
+            telemetry_hz,
             ..
         }) => {
             let link = match (pty, stdio, mavlink) {
@@ -302,6 +312,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>, out: &mut dyn Write) -> Res
                 gcs_timeout_s: mavlink::check_gcs_timeout(gcs_timeout)?,
                 plant,
                 seed,
+                telemetry_rate_hz: telemetry_hz,
             };
             sitl::run(options, out)
         }
@@ -680,6 +691,36 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
     if "newton-euler-rk4-flat".starts_with(only) {
         bench_flat(budget, out)?;
     }
+    if "protocol-decode-telemetry".starts_with(only) {
+        bench_decode(budget, out)?;
+    }
+    Ok(())
+}
+
+/// The protocol decoder on the core's telemetry stream
+/// (`quadlab_core::bench::protocol`, encoded by the real encoder), a fresh
+/// decoder per pass as the ground has after connecting: telemetry frames
+/// decoded per second of wall time. Every pass must decode every frame.
+fn bench_decode(budget: Duration, out: &mut dyn Write) -> Result<()> {
+    use quadlab_core::bench::protocol::{STREAM_FRAMES, TelemetryStream};
+    let stream = TelemetryStream::new().map_err(|e| anyhow!("protocol-decode-telemetry: {e}"))?;
+    let start = Instant::now();
+    let mut frames: u64 = 0;
+    while frames == 0 || start.elapsed() < budget {
+        let count = std::hint::black_box(&stream).decode();
+        if count.telemetry as usize != STREAM_FRAMES || count.other != 0 {
+            bail!("protocol-decode-telemetry: a pass decoded {count:?}");
+        }
+        std::hint::black_box(count.seq_sum);
+        frames += u64::from(count.telemetry);
+    }
+    let per_s = frames as f64 / start.elapsed().as_secs_f64();
+    writeln!(
+        out,
+        "{}",
+        json!({"name": "protocol-decode-telemetry", "value": per_s.round() as u64, "unit": "frames/s",
+            "bytes_per_frame": (stream.bytes().len() as f64 / STREAM_FRAMES as f64 * 10.0).round() / 10.0})
+    )?;
     Ok(())
 }
 
@@ -1174,6 +1215,10 @@ mod tests {
             values,
             [
                 ("newton-euler-rk4-to-flat".to_string(), "ratio".to_string()),
+                (
+                    "protocol-decode-telemetry".to_string(),
+                    "frames/s".to_string()
+                ),
                 ("autotune-4-axes".to_string(), "ms".to_string()),
                 (
                     "closed-loop-10000-roll-steps-5s".to_string(),

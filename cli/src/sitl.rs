@@ -128,13 +128,29 @@ pub struct SitlOptions {
     pub plant: VirtualPlant,
     /// Noise seed.
     pub seed: u64,
+    /// `--telemetry-hz` \[Hz\] (see [`VirtualQuadConfig::telemetry_rate_hz`]).
+    pub telemetry_rate_hz: Option<u32>,
 }
 
 /// Runs the SITL until interrupted (or, on stdio, until stdin ends). `out`
 /// is stdout.
 pub fn run(options: SitlOptions, out: &mut dyn Write) -> Result<()> {
-    let SitlOptions { plant, seed, .. } = options;
-    let quad = VirtualQuad::new(VirtualQuadConfig { plant, seed })?;
+    let SitlOptions {
+        plant,
+        seed,
+        telemetry_rate_hz,
+        ..
+    } = options;
+    let quad = VirtualQuad::new(VirtualQuadConfig {
+        plant,
+        seed,
+        telemetry_rate_hz,
+    })?;
+    eprintln!(
+        "quadlab sitl: telemetry {} Hz, control period {:.1} ms",
+        quad.vehicle().params().telemetry_rate_hz,
+        quad.vehicle().stabilizer().control_period_s() * 1e3
+    );
     let stop = stop_flag()?;
     let what = match plant {
         VirtualPlant::Rig => "single-axis rig",

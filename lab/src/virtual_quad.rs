@@ -12,11 +12,17 @@
 //! the plant does not model: the vehicle rests there level and still.
 //!
 //! Time is the caller's: [`VirtualQuad::advance_to`] steps the physics at
-//! the scenario's dt (1 ms) and the vehicle at its control period (10 ms),
-//! as a zero-order hold. Everything is deterministic for a given seed and
+//! the scenario's dt (1 ms) and the vehicle at its control period (10 ms;
+//! shorter for a telemetry rate above 100 Hz, see
+//! [`VirtualQuadConfig::telemetry_rate_hz`]), as a zero-order hold. Everything is deterministic for a given seed and
 //! sequence of calls.
 
+use quadlab_core::flight::estimator::Estimator;
+use quadlab_core::flight::estimator::complementary::{
+    alpha_from_time_constant, time_constant_from_alpha,
+};
 use quadlab_core::flight::mixer::MixerError;
+use quadlab_core::flight::protocol::ParamId;
 use quadlab_core::flight::protocol::VehicleKind;
 use quadlab_core::flight::protocol::VehicleMode;
 use quadlab_core::flight::protocol::messages::FirmwareVersion;
@@ -29,7 +35,7 @@ use quadlab_core::sim::closed_loop::{ClosedLoopConfig, ClosedLoopError, SensorMo
 use quadlab_core::sim::plant_sim::PlantSim;
 
 use crate::error::{RunError, ScenarioError};
-use crate::scenario::{Scenario, Source};
+use crate::scenario::{ClosedSpec, Scenario, Source};
 use crate::setup::BUILTIN_SCENARIOS;
 
 /// Which plant the virtual quadcopter flies.
@@ -51,6 +57,14 @@ pub struct VirtualQuadConfig {
     pub plant: VirtualPlant,
     /// Seed of the IMU and sonar noise (default 11, the rig scenario's).
     pub seed: u64,
+    /// The telemetry rate at boot and after "revert to defaults" \[Hz\],
+    /// 1–1000 (`None`: the vehicle's default, 50 Hz). The vehicle sends at
+    /// most one frame per control period, so above the scenario's 100 Hz
+    /// control rate the control period shortens to the longest whole
+    /// number of plant steps (1 ms) within one telemetry period, and the
+    /// roll gains and the filter's α are derived for that period (the
+    /// filter keeps its time constant).
+    pub telemetry_rate_hz: Option<u32>,
 }
 
 impl Default for VirtualQuadConfig {
@@ -58,9 +72,14 @@ impl Default for VirtualQuadConfig {
         VirtualQuadConfig {
             plant: VirtualPlant::Rig,
             seed: 11,
+            telemetry_rate_hz: None,
         }
     }
 }
+
+/// The telemetry rates a virtual quadcopter takes \[Hz\] (the
+/// `telemetry_rate` parameter's range).
+pub const TELEMETRY_RATES_HZ: std::ops::RangeInclusive<u32> = 1..=1000;
 
 /// Why a virtual quadcopter could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +102,9 @@ pub enum VirtualQuadError {
     /// The vehicle program refused the stabilizer's settings.
     #[error("{0}")]
     Vehicle(#[from] VehicleError),
+    /// The telemetry rate is outside [`TELEMETRY_RATES_HZ`].
+    #[error("virtual quadcopter: telemetry rate {0} Hz: must be 1–1000 Hz")]
+    TelemetryRate(u32),
 }
 
 /// What to draw: the true state and what the vehicle does, at
@@ -114,6 +136,36 @@ pub struct VirtualQuad {
     n_steps: u64,
     motors_pct: [f64; N_MOTORS],
     fault: Option<ClosedLoopError>,
+    /// The vehicle's frames taken out of its outbox after each tick, so that
+    /// a catch-up over many ticks loses none to the outbox's 2 KiB (at most
+    /// [`MAX_BACKLOG`] bytes).
+    backlog: Vec<u8>,
+}
+
+/// The most output bytes held between two [`VirtualQuad::drain_output`]
+/// calls; beyond it the vehicle's outbox fills and drops (and counts) its
+/// reports, as a board's would \[bytes\].
+pub const MAX_BACKLOG: usize = 256 * 1024;
+
+/// Shortens `spec`'s control period, if need be, so that the vehicle can
+/// send `rate_hz` frames per second (one per control period at most): to
+/// the longest whole number of plant steps `dt_s` \[s\] within one
+/// telemetry period, at least one. The complementary filter keeps its time
+/// constant (its α is derived again for the new period).
+fn shorten_control_period(spec: &mut ClosedSpec, dt_s: f64, rate_hz: u32) {
+    let steps = ((1.0 / (f64::from(rate_hz) * dt_s)) + 1e-9)
+        .floor()
+        .max(1.0) as u32;
+    if steps >= spec.steps_per_tick {
+        return;
+    }
+    let period_s = f64::from(steps) * dt_s;
+    if let Estimator::Complementary(f) = &mut spec.estimator {
+        let tau_s = time_constant_from_alpha(f.alpha, spec.period_s);
+        f.alpha = alpha_from_time_constant(tau_s, period_s);
+    }
+    spec.steps_per_tick = steps;
+    spec.period_s = period_s;
 }
 
 fn builtin(name: &'static str) -> Result<Scenario, VirtualQuadError> {
@@ -132,7 +184,16 @@ impl VirtualQuad {
             VirtualPlant::Rig => "rig-single-axis",
             VirtualPlant::FreeFlight => "hover",
         };
-        let scenario = builtin(name)?;
+        let mut scenario = builtin(name)?;
+        if let Some(hz) = config.telemetry_rate_hz {
+            if !TELEMETRY_RATES_HZ.contains(&hz) {
+                return Err(VirtualQuadError::TelemetryRate(hz));
+            }
+            let dt_s = scenario.dt_s;
+            if let Some(spec) = scenario.closed.as_mut() {
+                shorten_control_period(spec, dt_s, hz);
+            }
+        }
         let spec = scenario
             .closed
             .as_ref()
@@ -182,7 +243,7 @@ impl VirtualQuad {
             spec.reference,
         )
         .map_err(VirtualQuadError::Mixer)?;
-        let vehicle = Vehicle::new(
+        let mut vehicle = Vehicle::new(
             stabilizer,
             VehicleConfig {
                 kind: VehicleKind::Virtual,
@@ -192,6 +253,13 @@ impl VirtualQuad {
                 )),
             },
         )?;
+        if let Some(hz) = config.telemetry_rate_hz {
+            let mut defaults = *vehicle.defaults();
+            defaults
+                .set(ParamId::TelemetryRate, hz as f32)
+                .and_then(|()| vehicle.set_defaults(defaults))
+                .map_err(|_| VirtualQuadError::TelemetryRate(hz))?;
+        }
         Ok(VirtualQuad {
             sim,
             vehicle,
@@ -199,6 +267,7 @@ impl VirtualQuad {
             n_steps: 0,
             motors_pct: [0.0; N_MOTORS],
             fault: None,
+            backlog: Vec::new(),
         })
     }
 
@@ -244,6 +313,11 @@ impl VirtualQuad {
             let commands = self.vehicle.tick(now_s, &sensors);
             self.motors_pct = commands.commands_pct;
             self.sim.set_commands(&commands.commands_pct);
+            let outbox = self.vehicle.outbox_mut();
+            if self.backlog.len() + outbox.pending().len() <= MAX_BACKLOG {
+                self.backlog.extend_from_slice(outbox.pending());
+                outbox.clear();
+            }
         }
         self.n_steps += 1;
         if self.fault.is_some() {
@@ -274,9 +348,10 @@ impl VirtualQuad {
         }
     }
 
-    /// Appends the encoded frames waiting for the ground to `out` and
-    /// empties the vehicle's outbox.
+    /// Appends the encoded frames waiting for the ground to `out`, oldest
+    /// first, and empties the vehicle's outbox.
     pub fn drain_output(&mut self, out: &mut Vec<u8>) {
+        out.append(&mut self.backlog);
         let outbox = self.vehicle.outbox_mut();
         out.extend_from_slice(outbox.pending());
         outbox.clear();

@@ -1,11 +1,22 @@
 // Browser benchmarks: navigation → first 3D frame, per backend, the median
-// of 3 cold loads; the core's speed in wasm; and the live simulator's frame
-// time. Prints one JSON line per figure. Usage: node bench.mjs BASE_URL
-import { BACKENDS, launch, newPage } from './lib.mjs';
+// of 3 cold loads; the core's speed in wasm; the live simulator's frame
+// time; and the Device page fed 100 Hz and 1 kHz telemetry over WebSerial.
+// Prints one JSON line per figure.
+// Usage: node bench.mjs BASE_URL [PART] — PART (load, wasm, sim or device)
+// runs only that part (`cargo xtask bench` runs them all; the device part
+// needs the release `quadlab`, QUADLAB_BIN).
+import { BACKENDS, launch, newPage, readBackStats } from './lib.mjs';
+import { Sitl, fakeSerial, quadlabBin } from './lib_serial.mjs';
 
 const base = process.argv[2];
+const part = process.argv[3];
+if (!base || (part && !['load', 'wasm', 'sim', 'device'].includes(part))) {
+  console.error('usage: node bench.mjs BASE_URL [load|wasm|sim|device]');
+  process.exit(2);
+}
+const want = (name) => !part || part === name;
 const RUNS = 3;
-for (const backend of BACKENDS) {
+if (want('load')) for (const backend of BACKENDS) {
   const samples = [];
   for (let i = 0; i < RUNS; i++) {
     const browser = await launch(backend.args);
@@ -29,7 +40,7 @@ for (const backend of BACKENDS) {
 
 // The core compiled to wasm, in the page (the same workload `quadlab bench`
 // times natively; cargo xtask bench prints the ratio).
-{
+if (want('wasm')) {
   const browser = await launch(BACKENDS[0].args);
   const { page, context } = await newPage(browser);
   await page.goto(`${base}/#/sim`);
@@ -49,7 +60,7 @@ for (const backend of BACKENDS) {
 // scenario, lengthened so it runs through the whole measurement). The p95 of
 // the intervals between animation frames over 5 s, after 1 s of warm-up, the
 // frames that missed a vsync, and the main thread's time per frame.
-for (const backend of BACKENDS) {
+if (want('sim')) for (const backend of BACKENDS) {
   const browser = await launch(backend.args);
   const { page, context } = await newPage(browser, { width: 1280, height: 720 });
   await page.goto(`${base}/#/sim?v=1&scenario=fig8-roll-step&duration=60`);
@@ -131,4 +142,97 @@ for (const backend of BACKENDS) {
   }
   await context.close();
   await browser.close();
+}
+
+// The Device page keeping up with telemetry over the real WebSerial code
+// path: the fake `navigator.serial` of device_serial.mjs (lib_serial.mjs),
+// its port bridged to `quadlab sitl --stdio --telemetry-hz HZ`, at 100 Hz
+// and at 1 kHz, 1280×720, the 3D view and the four live plots drawing.
+// After the handshake and 1 s, DEVICE_SECONDS of animation frames: the
+// telemetry frames the page's link counted in that time, the sequence
+// gaps and CRC errors its link statistics counted over the whole session
+// (`device_status`, what the status line shows), and the p95 of the
+// intervals between animation frames (goal: 0 gaps, p95 ≤ 16.7 ms).
+const DEVICE_RATES_HZ = [100, 1000];
+const DEVICE_SECONDS = 10;
+if (want('device')) {
+  const bin = quadlabBin('bench');
+  for (const backend of BACKENDS) {
+    for (const hz of DEVICE_RATES_HZ) {
+      const browser = await launch(backend.args);
+      const { page, context, problems } = await newPage(browser, { width: 1280, height: 720 });
+      const sitl = new Sitl(bin, ['--telemetry-hz', String(hz)]);
+      await page.exposeFunction('__sitlRead', (id) => (id === 'bench' ? sitl.read() : { end: 'error' }));
+      await page.exposeFunction('__sitlWrite', (id, bytes) => { if (id === 'bench') sitl.write(bytes); });
+      await page.addInitScript(fakeSerial);
+      await page.goto(`${base}/#/device`);
+      await page.waitForFunction(() => window.wasmBindings?.device_status !== undefined, null, { timeout: 60_000 });
+      await page.evaluate(() => window.__fakeSerial.plug('bench'));
+      await page.locator('#device-kind').selectOption('serial');
+      await page.locator('#device-connect').click();
+      await page.waitForFunction(() => {
+        const s = window.wasmBindings.device_status();
+        return s.state === 'connected' && s.telemetry > 10;
+      }, null, { timeout: 30_000 }).catch(() => {
+        throw new Error(`device ${hz} Hz on ${backend.name}: no handshake over the fake port; sitl said: ${sitl.stderr.trim()}`);
+      });
+      const r = await page.evaluate((seconds) => new Promise((resolve) => {
+        const times = [];
+        let s0 = null, t0 = 0;
+        const start = performance.now();
+        const tick = (now) => {
+          if (now - start > 1000) {
+            if (s0 === null) {
+              s0 = window.wasmBindings.device_status();
+              t0 = performance.now();
+            }
+            times.push(now);
+          }
+          if (now - start < 1000 + seconds * 1000) {
+            requestAnimationFrame(tick);
+            return;
+          }
+          const s1 = window.wasmBindings.device_status();
+          const wall = (performance.now() - t0) / 1000;
+          const d = [];
+          for (let i = 1; i < times.length; i++) d.push(times[i] - times[i - 1]);
+          d.sort((a, b) => a - b);
+          const plots = window.wasmBindings.device_live_status().samples;
+          resolve({
+            p95: d[Math.min(d.length - 1, Math.floor(d.length * 0.95))],
+            missed: d.filter((x) => x > 1.5 * (1000 / 60)).length,
+            intervals: d.length,
+            telemetry: s1.telemetry - s0.telemetry,
+            total: s1.telemetry,
+            rate: (s1.telemetry - s0.telemetry) / wall,
+            gaps: s1.gaps,
+            crc: s1.crc,
+            state: s1.state,
+            plots,
+          });
+        };
+        requestAnimationFrame(tick);
+      }), DEVICE_SECONDS);
+      const view = await readBackStats(page, 'device-view3d');
+      if (view.backend !== backend.expect) throw new Error(`device view on ${view.backend}, expected ${backend.expect}`);
+      if (r.state !== 'connected') throw new Error(`device ${hz} Hz on ${backend.name}: the link ended ${r.state}`);
+      if (problems.length > 0) throw new Error(`device ${hz} Hz on ${backend.name}: ${problems.join('; ')}`);
+      const name = `device-${hz}hz`;
+      console.log(JSON.stringify({
+        name: `${name}-telemetry-rate-${backend.name}`, value: Math.round(r.rate * 10) / 10, unit: 'frames/s',
+        frames: r.telemetry, seconds: DEVICE_SECONDS, plot_samples: r.plots.angles,
+      }));
+      console.log(JSON.stringify({
+        name: `${name}-sequence-gaps-${backend.name}`, value: r.gaps, unit: 'gaps',
+        crc_errors: r.crc, of_frames: r.total,
+      }));
+      console.log(JSON.stringify({
+        name: `${name}-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
+        intervals: r.intervals, missed: r.missed,
+      }));
+      sitl.unplug('end');
+      await context.close();
+      await browser.close();
+    }
+  }
 }

@@ -22,6 +22,9 @@ use quadlab_lab::virtual_quad::{
 };
 use std::collections::VecDeque;
 
+use crate::devview;
+use crate::simview::{PlotKind, Series};
+
 /// Twin telemetry samples kept [samples] (2 min at the virtual
 /// quadcopter's 50 Hz).
 pub const TWIN_TRACE_LEN: usize = 6_000;
@@ -109,6 +112,104 @@ pub struct TwinAnswers {
     pub nacks: u64,
     /// Version reports (one per handshake).
     pub versions: u64,
+}
+
+/// The twin's colour on the plots: white, apart from the board's
+/// Okabe–Ito colours (its motor commands are dashed in the motors' own).
+const TWIN_COLOUR: &str = "#ffffff";
+
+const fn series(name: &'static str, colour: &'static str, dashed: bool) -> Series {
+    Series {
+        name,
+        colour,
+        dashed,
+    }
+}
+
+const TWIN_ANGLES: [Series; 1] = [series("twin φ", TWIN_COLOUR, false)];
+const TWIN_RATES: [Series; 1] = [series("twin p", TWIN_COLOUR, false)];
+const TWIN_MOTORS: [Series; 4] = [
+    series("twin 1", "#e69f00", true),
+    series("twin 2", "#56b4e9", true),
+    series("twin 3", "#009e73", true),
+    series("twin 4", "#f0e442", true),
+];
+const TWIN_ALTITUDE: [Series; 1] = [series("twin z", TWIN_COLOUR, false)];
+
+/// The twin's series overlaid on a Device plot of `kind` (empty for a plot
+/// the page does not show): its roll on the attitude plot, its roll rate,
+/// its four motor commands, its height.
+pub fn overlay_series(kind: PlotKind) -> &'static [Series] {
+    match kind {
+        PlotKind::Angles => &TWIN_ANGLES,
+        PlotKind::Rates => &TWIN_RATES,
+        PlotKind::Commands => &TWIN_MOTORS,
+        PlotKind::Altitude => &TWIN_ALTITUDE,
+        PlotKind::RotorSpeeds | PlotKind::Residual => &[],
+    }
+}
+
+/// A twin telemetry frame's values for the overlay of `kind`, in
+/// [`overlay_series`] order and the plot's unit (what the board's own
+/// series of the same names show: the measured, filtered values).
+pub fn overlay_values(kind: PlotKind, t: &Telemetry) -> Option<Vec<f64>> {
+    let own = devview::plot_values(kind, t)?;
+    Some(match kind {
+        // φ of (φ, θ, ψ, φ ref, θ ref, φ est); p of (p, q, r); z of (z, z ref).
+        PlotKind::Angles | PlotKind::Rates | PlotKind::Altitude => {
+            own.into_iter().take(1).collect()
+        }
+        PlotKind::Commands => own,
+        PlotKind::RotorSpeeds | PlotKind::Residual => return None,
+    })
+}
+
+/// Puts the twin's samples on the board's time axis. The plots' time is
+/// the board's vehicle time; the twin's samples carry the page time they
+/// were decoded at. Both are decoded in the same poll, so a twin sample is
+/// placed at the board time of the last board frame received, shifted by
+/// the page time between the two: aligned to within one poll (20 ms) and
+/// the link's latency. Times never go back (a plot's ring would restart).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OverlayClock {
+    /// Board time − page time at the last board frame \[s\].
+    offset_s: Option<f64>,
+    last_s: f64,
+}
+
+impl Default for OverlayClock {
+    fn default() -> Self {
+        OverlayClock {
+            offset_s: None,
+            last_s: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl OverlayClock {
+    /// A board frame of vehicle time `board_s` \[s\], received at page time
+    /// `page_s` \[s\].
+    pub fn anchor(&mut self, page_s: f64, board_s: f64) {
+        if page_s.is_finite() && board_s.is_finite() {
+            self.offset_s = Some(board_s - page_s);
+        }
+    }
+
+    /// The board time \[s\] of a twin sample received at page time
+    /// `page_s` \[s\]; `None` before any board frame.
+    pub fn board_time_s(&mut self, page_s: f64) -> Option<f64> {
+        let t = page_s + self.offset_s?;
+        if !t.is_finite() {
+            return None;
+        }
+        self.last_s = t.max(self.last_s);
+        Some(self.last_s)
+    }
+
+    /// Forget the anchor and the last time (a new twin or connection).
+    pub fn reset(&mut self) {
+        *self = OverlayClock::default();
+    }
 }
 
 /// The virtual twin of a board.
@@ -241,6 +342,63 @@ mod tests {
             link: VehicleLink::Alive,
             errors: ErrorCounters::default(),
         }
+    }
+
+    #[test]
+    fn the_overlay_takes_the_twins_roll_rate_motors_and_height() {
+        let t = Telemetry {
+            euler_rad: [0.1, 0.2, 0.3],
+            body_rates_rad_s: [0.5, 0.6, 0.7],
+            motors_pct: [10.0, 20.0, 30.0, 40.0],
+            height_m: 0.25,
+            ..dummy_telemetry()
+        };
+        for kind in devview::plot_kinds() {
+            let values = overlay_values(kind, &t).unwrap_or_default();
+            assert_eq!(values.len(), overlay_series(kind).len(), "{kind:?}");
+        }
+        let deg = |x: f32| f64::from(x).to_degrees();
+        assert_eq!(overlay_values(PlotKind::Angles, &t), Some(vec![deg(0.1)]));
+        assert_eq!(overlay_values(PlotKind::Rates, &t), Some(vec![deg(0.5)]));
+        assert_eq!(
+            overlay_values(PlotKind::Commands, &t),
+            Some(vec![10.0, 20.0, 30.0, 40.0])
+        );
+        assert_eq!(
+            overlay_values(PlotKind::Altitude, &t),
+            Some(vec![f64::from(0.25f32)])
+        );
+        assert_eq!(overlay_values(PlotKind::Residual, &t), None);
+        assert!(overlay_series(PlotKind::RotorSpeeds).is_empty());
+        // Every twin series is named as such in the legend.
+        for kind in devview::plot_kinds() {
+            assert!(
+                overlay_series(kind)
+                    .iter()
+                    .all(|s| s.name.starts_with("twin "))
+            );
+        }
+    }
+
+    #[test]
+    fn the_overlay_clock_puts_twin_samples_on_the_board_time_and_never_back() {
+        let mut clock = OverlayClock::default();
+        // No board frame yet: nowhere to put it.
+        assert_eq!(clock.board_time_s(10.0), None);
+        // The board's vehicle time is 3 s when the page clock reads 10 s.
+        clock.anchor(10.0, 3.0);
+        let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
+        assert!(near(clock.board_time_s(10.0), 3.0));
+        assert!(near(clock.board_time_s(10.02), 3.02));
+        // The next poll's anchor is 5 ms earlier (jitter): a twin sample of
+        // that poll is not put before the last one.
+        clock.anchor(10.04, 3.015);
+        let t = clock.board_time_s(10.02).unwrap_or(f64::NAN);
+        assert!(t >= 3.02 - 1e-12, "{t}");
+        clock.reset();
+        assert_eq!(clock.board_time_s(11.0), None);
+        clock.anchor(f64::NAN, 1.0);
+        assert_eq!(clock.board_time_s(11.0), None);
     }
 
     #[test]

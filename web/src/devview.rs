@@ -192,6 +192,16 @@ impl RateMeter {
         self.times_s.len() as f64 / RATE_WINDOW_S
     }
 
+    /// Frames per second at `now_s` [s], as [`RateMeter::rate_hz`], without
+    /// forgetting old frames (for a reader that may not change it).
+    pub fn rate_at(&self, now_s: f64) -> f64 {
+        self.times_s
+            .iter()
+            .filter(|t| now_s - **t <= RATE_WINDOW_S)
+            .count() as f64
+            / RATE_WINDOW_S
+    }
+
     /// Forget every frame.
     pub fn clear(&mut self) {
         self.times_s.clear();
@@ -643,8 +653,11 @@ mod tests {
         for k in 0..200 {
             m.tick(f64::from(k) * 0.01);
         }
+        let seen = m.rate_at(1.995);
         let hz = m.rate_hz(1.995);
         assert!((99.0..=102.0).contains(&hz), "{hz}");
+        assert_eq!(seen, hz);
+        assert_eq!(m.rate_at(10.0), 0.0);
         assert_eq!(m.rate_hz(10.0), 0.0);
     }
 

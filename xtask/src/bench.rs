@@ -23,10 +23,15 @@ pub fn main() -> Result<()> {
     let native = core_benches()?;
     sweep_times(SWEEP_RUNS)?;
     let base = crate::serve::spawn_static(dist)?;
+    // The Device part feeds the page from `quadlab sitl --stdio`: the
+    // release CLI that `core_benches` ran.
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map_or_else(|| root.join("target"), std::path::PathBuf::from);
     let out = Command::new("node")
         .arg(root.join("tests/e2e/bench.mjs"))
         .arg(&base)
         .env("NODE_PATH", root.join("tests/e2e/node_modules"))
+        .env("QUADLAB_BIN", target.join("release").join("quadlab"))
         .output()
         .context("could not start node for the browser benchmarks")?;
     std::io::stderr().write_all(&out.stderr)?;

@@ -317,14 +317,19 @@ fn firmware() -> Result<()> {
 const NOT_E2E: [&str; 3] = ["lib.mjs", "dist.mjs", "realtime.mjs"];
 
 /// The end-to-end scripts: every `tests/e2e/*.mjs` except the shared
-/// `lib.mjs`, the benchmarks (`bench*.mjs`) and the scripts of the `dist`
-/// and `serve-watch` stages ([`NOT_E2E`]), in name order.
+/// `lib*.mjs` (`lib.mjs`, `lib_serial.mjs`), the benchmarks (`bench*.mjs`)
+/// and the scripts of the `dist` and `serve-watch` stages ([`NOT_E2E`]),
+/// in name order.
 fn e2e_scripts(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
     let mut scripts = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
         let path = entry?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if name.ends_with(".mjs") && !NOT_E2E.contains(&name) && !name.starts_with("bench") {
+        if name.ends_with(".mjs")
+            && !NOT_E2E.contains(&name)
+            && !name.starts_with("bench")
+            && !name.starts_with("lib")
+        {
             scripts.push(path);
         }
     }

@@ -277,3 +277,48 @@ fn sitl_needs_a_link() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--pty") && err.contains("--stdio"), "{err}");
 }
+
+#[test]
+fn sitl_telemetry_hz_sets_the_rate_and_refuses_out_of_range() {
+    let mut child = spawn(&["sitl", "--stdio", "--telemetry-hz", "1000"]);
+    let rx = reader(child.0.stdout.take().unwrap());
+    let tx = child.0.stdin.take().unwrap();
+    let mut c = Client::new(rx, Box::new(tx));
+    // Tuning for the 1 ms period at start takes seconds in a debug build
+    // on a busy machine (as in `fly`): the first telemetry says it is up.
+    c.rx.recv_timeout(Duration::from_secs(60))
+        .expect("no bytes from the SITL within 60 s");
+    c.ground.connect(c.t());
+    c.until(10.0, "the handshake", |c| {
+        c.ground.state() == LinkState::Connected
+    });
+    c.until(10.0, "300 telemetry frames", |c| c.telemetry().len() >= 300);
+    let tel = c.telemetry();
+    // One frame per 1 ms of vehicle time, none lost (the vehicle's clock,
+    // not the wall's: a stalled SITL skips time, not frames).
+    let tail = &tel[tel.len() - 250..];
+    assert!(tail.windows(2).all(|w| w[1].seq == w[0].seq + 1));
+    // (time_ms truncates the vehicle time: a step may read 0 or 2 ms.)
+    let span_ms = tail[tail.len() - 1].time_ms - tail[0].time_ms;
+    assert!(
+        (248..=250).contains(&span_ms) && tail.windows(2).all(|w| w[1].time_ms - w[0].time_ms <= 2),
+        "{:?}",
+        tail.iter().map(|t| t.time_ms).collect::<Vec<_>>()
+    );
+    assert_eq!(c.ground.stats().sequence_gaps, 0);
+    // The read-back says so; "revert to defaults" keeps it.
+    match c.send(Cmd::RevertParams { seq: 0 }) {
+        GroundEvent::Params { values, .. } => assert_eq!(values.telemetry_rate_hz, 1000.0),
+        other => panic!("{other:?}"),
+    }
+    for bad in ["0", "1001", "50.5", "fast"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_quadlab"))
+            .args(["sitl", "--stdio", "--telemetry-hz", bad])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "--telemetry-hz {bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--telemetry-hz"), "{err}");
+    }
+}

@@ -5,10 +5,12 @@
 //! of [`BATCH_STEPS`] steps (10 s simulated at dt = 1 ms) from the same start,
 //! with small alternating rotor inputs, so every batch does the same work.
 //! The flight-stack workloads (auto-tune, closed-loop roll steps) are in
-//! [`flight`].
+//! [`flight`], the protocol decoder's (a telemetry stream, timed natively
+//! only) in [`protocol`].
 
 pub mod flat;
 pub mod flight;
+pub mod protocol;
 
 use crate::model::params::VehicleParams;
 use crate::sim::integrate::Integrator;

@@ -21,7 +21,12 @@ struct Bench {
 
 impl Bench {
     fn new(plant: VirtualPlant) -> Bench {
-        let quad = VirtualQuad::new(VirtualQuadConfig { plant, seed: 3 }).unwrap();
+        let quad = VirtualQuad::new(VirtualQuadConfig {
+            plant,
+            seed: 3,
+            ..VirtualQuadConfig::default()
+        })
+        .unwrap();
         Bench {
             quad,
             ground: Ground::new(GroundConfig::default()),
@@ -381,4 +386,89 @@ fn lesson_17_guided_experiment_on_the_virtual_quadcopter() {
     assert!((3.0..8.0).contains(&m.natural_frequency_rad_s), "{m:?}");
     assert!(nrmse < 0.05, "{nrmse}");
     assert!(b.quad.state().fault.is_none());
+}
+
+/// Telemetry frames (their sequence numbers) of `seconds` of a virtual
+/// quadcopter at `rate_hz`, drained once at the end: a catch-up over many
+/// ticks (a stalled SITL) loses no frame to the vehicle's 2 KiB outbox.
+fn telemetry_seqs(rate_hz: Option<u32>, seconds: f64) -> (VirtualQuad, Vec<u32>) {
+    use quadlab_core::flight::protocol::{FrameDecoder, Report};
+    let mut quad = VirtualQuad::new(VirtualQuadConfig {
+        telemetry_rate_hz: rate_hz,
+        ..VirtualQuadConfig::default()
+    })
+    .unwrap();
+    quad.advance_to(seconds);
+    let mut out = Vec::new();
+    quad.drain_output(&mut out);
+    let mut seqs = Vec::new();
+    FrameDecoder::new().push::<Report>(&out, |r| {
+        if let Ok(Report::Telemetry(t)) = r {
+            seqs.push(t.seq);
+        }
+    });
+    (quad, seqs)
+}
+
+#[test]
+fn a_telemetry_rate_above_the_control_rate_shortens_the_control_period() {
+    // 1 kHz: a 1 ms control period, one frame per period, none lost over
+    // 0.5 s drained at once (about 40 KB, twenty outboxes' worth).
+    let (quad, seqs) = telemetry_seqs(Some(1000), 0.5);
+    assert!((499..=501).contains(&seqs.len()), "{} frames", seqs.len());
+    assert!(seqs.windows(2).all(|w| w[1] == w[0] + 1), "a gap");
+    assert!((quad.vehicle().stabilizer().control_period_s() - 0.001).abs() < 1e-12);
+    assert_eq!(quad.vehicle().params().get(ParamId::TelemetryRate), 1000.0);
+    // "Revert to defaults" keeps the rate the quadcopter was started with.
+    assert_eq!(
+        quad.vehicle().defaults().get(ParamId::TelemetryRate),
+        1000.0
+    );
+    // 100 Hz: the scenario's 10 ms period is kept.
+    let (quad, seqs) = telemetry_seqs(Some(100), 1.0);
+    assert!((99..=101).contains(&seqs.len()), "{} frames", seqs.len());
+    assert!((quad.vehicle().stabilizer().control_period_s() - 0.01).abs() < 1e-12);
+    // The default: 50 Hz.
+    let (_, seqs) = telemetry_seqs(None, 1.0);
+    assert!((49..=51).contains(&seqs.len()), "{} frames", seqs.len());
+}
+
+#[test]
+fn a_telemetry_rate_outside_1_to_1000_hz_is_refused() {
+    for hz in [0, 1001, u32::MAX] {
+        let e = VirtualQuad::new(VirtualQuadConfig {
+            telemetry_rate_hz: Some(hz),
+            ..VirtualQuadConfig::default()
+        })
+        .err()
+        .map(|e| e.to_string());
+        assert_eq!(
+            e.as_deref(),
+            Some(format!("virtual quadcopter: telemetry rate {hz} Hz: must be 1–1000 Hz").as_str())
+        );
+    }
+}
+
+#[test]
+fn at_1_khz_the_rig_still_holds_its_roll_reference() {
+    // The gains and the filter are derived for the 1 ms period: the rig
+    // armed in single axis holds a 10° reference as at 10 ms.
+    let mut b = Bench::new(VirtualPlant::Rig);
+    b.quad = VirtualQuad::new(VirtualQuadConfig {
+        telemetry_rate_hz: Some(1000),
+        ..VirtualQuadConfig::default()
+    })
+    .unwrap();
+    b.armed_in(ControlMode::SingleAxis);
+    b.acked(Command::SetReference {
+        seq: 0,
+        roll_rad: 10f32.to_radians(),
+    });
+    b.run(5.0);
+    let roll_deg = b.quad.state().state.euler.x.to_degrees();
+    // 1.5°, as at 10 ms (`single_axis…` above): settling plus IMU noise and
+    // the filter's bias on the hanging rig.
+    assert!((roll_deg - 10.0).abs() < 1.5, "roll {roll_deg}°");
+    assert!(b.quad.state().fault.is_none());
+    assert_eq!(b.ground.stats().sequence_gaps, 0);
 }

@@ -8,7 +8,7 @@
 
 use super::dom;
 use crate::plotview::{self, Axis, TimeWindow};
-use crate::simview::{PlotKind, fmt_unit};
+use crate::simview::{PlotKind, Series, fmt_unit};
 use quadlab_lab::plot::Ring;
 use quadlab_lab::session::Sample;
 use std::cell::RefCell;
@@ -26,6 +26,9 @@ const RING_CAPACITY: usize = 30_000;
 
 /// Plot margins [CSS px]: left (y labels), right, top, bottom (t labels).
 const MARGIN: (f64, f64, f64, f64) = (52.0, 8.0, 8.0, 20.0);
+
+/// The readout shows an overlay sample only this near the readout's time [s].
+const READOUT_MATCH_S: f64 = 0.1;
 
 const BACKGROUND: &str = "#10151b";
 const GRID: &str = "#26303b";
@@ -52,6 +55,22 @@ pub struct Plot {
     css_size: (f64, f64),
     /// The time under the pointer at the last drawing [s].
     hover_t: Option<f64>,
+    /// A second trace drawn over the plot's own (the Device page's virtual
+    /// twin), if the page added one.
+    overlay: Option<Overlay>,
+}
+
+/// A plot's second trace: its own series, samples and legend entries, on
+/// the plot's axes.
+struct Overlay {
+    series: &'static [Series],
+    ring: Ring,
+    /// The legend entries (one span, hidden while the overlay is).
+    legend: Element,
+    shown: bool,
+    /// Pixel columns with overlay data in the last drawing, summed over
+    /// its series.
+    drawn_columns: usize,
 }
 
 /// A page that owns plots, as the plots' input handlers (hover, wheel
@@ -96,14 +115,7 @@ fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) 
     let legend = dom::el(doc, "span", "", "")?;
     let _ = legend.set_attribute("class", "sim-legend");
     for s in kind.series() {
-        let item = dom::el(doc, "span", "", "")?;
-        let _ = item.set_attribute("style", &format!("color: {}", s.colour));
-        item.set_text_content(Some(&format!(
-            "{} {}",
-            if s.dashed { "┄" } else { "━" },
-            s.name
-        )));
-        let _ = legend.append_child(&item);
+        let _ = legend.append_child(&legend_item(doc, s)?);
     }
     let _ = caption.append_child(&legend);
     let png = dom::el(doc, "button", "", "")?;
@@ -160,7 +172,91 @@ fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) 
         time_axis: None,
         css_size: (1.0, 1.0),
         hover_t: None,
+        overlay: None,
     })
+}
+
+/// The legend entry of one series: its line style and name, in its colour.
+fn legend_item(doc: &Document, series: &Series) -> Option<Element> {
+    let item = dom::el(doc, "span", "", "")?;
+    let _ = item.set_attribute("style", &format!("color: {}", series.colour));
+    item.set_text_content(Some(&format!(
+        "{} {}",
+        if series.dashed { "┄" } else { "━" },
+        series.name
+    )));
+    Some(item)
+}
+
+/// Draw every plot of a page for one animation frame: all layout reads
+/// first, then the canvases, then the hovered plots' readouts (no forced
+/// reflow between plots).
+pub fn draw_all(plots: &mut [Plot], window: &TimeWindow) {
+    for plot in plots.iter_mut() {
+        plot.measure();
+    }
+    for plot in plots.iter_mut() {
+        plot.draw(window);
+    }
+    for plot in plots.iter().filter(|p| p.hovered()) {
+        plot.update_readout();
+    }
+}
+
+/// Refresh every plot's readout (the page's periodic text update).
+pub fn update_readouts(plots: &[Plot]) {
+    for plot in plots {
+        plot.update_readout();
+    }
+}
+
+/// Stroke `series` from their min/max `columns` (one per pixel column
+/// from `x0` [CSS px]) on the value axis `vy`: one SVG path per series, one
+/// vertical min–max stroke per column, joined. Returns the columns that
+/// held data.
+fn stroke_columns(
+    ctx: &CanvasRenderingContext2d,
+    series: &[Series],
+    columns: &[Vec<Option<(f64, f64)>>],
+    x0: f64,
+    vy: &Axis,
+) -> usize {
+    let dash = js_sys::Array::of2(&JsValue::from_f64(5.0), &JsValue::from_f64(4.0));
+    let mut drawn = 0;
+    for (series, cols) in series.iter().zip(columns) {
+        ctx.set_stroke_style_str(series.colour);
+        let _ = if series.dashed {
+            ctx.set_line_dash(&dash)
+        } else {
+            ctx.set_line_dash(&js_sys::Array::new())
+        };
+        // One SVG path string per series: one call into the canvas
+        // instead of two per pixel column.
+        let mut d = String::with_capacity(cols.len() * 24);
+        let mut drawing = false;
+        for (c, span) in cols.iter().enumerate() {
+            let Some((lo, hi)) = span else {
+                drawing = false;
+                continue;
+            };
+            drawn += 1;
+            let x = x0 + c as f64 + 0.5;
+            let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
+            d.push(if drawing { 'L' } else { 'M' });
+            plotview::push_fixed1(&mut d, x);
+            d.push(' ');
+            plotview::push_fixed1(&mut d, ylo);
+            drawing = true;
+            if (yhi - ylo).abs() >= 0.05 {
+                d.push('V');
+                plotview::push_fixed1(&mut d, yhi);
+            }
+        }
+        if let Ok(path) = web_sys::Path2d::new_with_path_string(&d) {
+            ctx.stroke_with_path(&path);
+        }
+    }
+    drawn
 }
 
 impl Plot {
@@ -186,6 +282,82 @@ impl Plot {
         if self.available {
             self.ring.push(t_s, values);
         }
+    }
+
+    /// Give the plot a second trace of `series` (values in the plot's
+    /// unit), hidden until [`Plot::show_overlay`]; its legend entries go
+    /// after the plot's own, in a span with id `legend_id`.
+    pub fn add_overlay(&mut self, doc: &Document, series: &'static [Series], legend_id: &str) {
+        let Some(legend) = dom::el(doc, "span", "sim-legend-overlay", "") else {
+            return;
+        };
+        legend.set_id(legend_id);
+        for s in series {
+            if let Some(item) = legend_item(doc, s) {
+                let _ = legend.append_child(&item);
+            }
+        }
+        if let Ok(Some(own)) = self.figure.query_selector(".sim-legend") {
+            let _ = own.append_child(&legend);
+        }
+        let _ = legend.set_attribute("hidden", "");
+        self.overlay = Some(Overlay {
+            series,
+            ring: Ring::new(RING_CAPACITY, series.len()),
+            legend,
+            shown: false,
+            drawn_columns: 0,
+        });
+    }
+
+    /// Record overlay `values` at `t_s` [s] on the plot's time axis (as
+    /// [`Plot::push_values`]).
+    pub fn push_overlay(&mut self, t_s: f64, values: &[f64]) {
+        if let Some(o) = &mut self.overlay {
+            o.ring.push(t_s, values);
+        }
+    }
+
+    /// Forget the overlay's data.
+    pub fn clear_overlay(&mut self) {
+        if let Some(o) = &mut self.overlay {
+            o.ring.clear();
+        }
+    }
+
+    /// Show or hide the overlay and its legend entries; whether that
+    /// changed anything.
+    pub fn show_overlay(&mut self, shown: bool) -> bool {
+        let Some(o) = &mut self.overlay else {
+            return false;
+        };
+        if o.shown == shown {
+            return false;
+        }
+        o.shown = shown;
+        if shown {
+            let _ = o.legend.remove_attribute("hidden");
+        } else {
+            let _ = o.legend.set_attribute("hidden", "");
+            o.drawn_columns = 0;
+        }
+        true
+    }
+
+    /// Overlay samples held.
+    pub fn overlay_len(&self) -> usize {
+        self.overlay.as_ref().map_or(0, |o| o.ring.len())
+    }
+
+    /// Pixel columns that showed overlay data in the last drawing, summed
+    /// over its series (0 while it is hidden).
+    pub fn overlay_drawn(&self) -> usize {
+        self.overlay.as_ref().map_or(0, |o| o.drawn_columns)
+    }
+
+    /// The shown overlay, if any.
+    fn shown_overlay(&self) -> Option<&Overlay> {
+        self.overlay.as_ref().filter(|o| o.shown)
     }
 
     /// The plot's kind.
@@ -233,10 +405,19 @@ impl Plot {
         let (t0, t1) = window.range(newest);
         let width = (x1 - x0).round().max(1.0) as usize;
         let columns = self.ring.columns(t0, t1, width);
+        let overlay_columns = self
+            .shown_overlay()
+            .map(|o| o.ring.columns(t0, t1, width))
+            .unwrap_or_default();
         let (v0, v1) = self
             .kind
             .fixed_range()
-            .or_else(|| plotview::value_range(columns.iter().flatten(), self.kind.min_span()))
+            .or_else(|| {
+                plotview::value_range(
+                    columns.iter().chain(&overlay_columns).flatten(),
+                    self.kind.min_span(),
+                )
+            })
             .unwrap_or((-1.0, 1.0));
         let tx = Axis {
             v0: t0,
@@ -299,38 +480,13 @@ impl Plot {
         ctx.rect(x0, y0, x1 - x0, y1 - y0);
         ctx.clip();
         ctx.set_line_width(1.5);
-        let dash = js_sys::Array::of2(&JsValue::from_f64(5.0), &JsValue::from_f64(4.0));
-        for (series, cols) in self.kind.series().iter().zip(&columns) {
-            ctx.set_stroke_style_str(series.colour);
-            let _ = if series.dashed {
-                ctx.set_line_dash(&dash)
+        stroke_columns(ctx, self.kind.series(), &columns, x0, &vy);
+        if let Some(o) = &mut self.overlay {
+            o.drawn_columns = if o.shown {
+                stroke_columns(ctx, o.series, &overlay_columns, x0, &vy)
             } else {
-                ctx.set_line_dash(&js_sys::Array::new())
+                0
             };
-            // One SVG path string per series: one call into the canvas
-            // instead of two per pixel column.
-            let mut d = String::with_capacity(cols.len() * 24);
-            let mut drawing = false;
-            for (c, span) in cols.iter().enumerate() {
-                let Some((lo, hi)) = span else {
-                    drawing = false;
-                    continue;
-                };
-                let x = x0 + c as f64 + 0.5;
-                let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
-                d.push(if drawing { 'L' } else { 'M' });
-                plotview::push_fixed1(&mut d, x);
-                d.push(' ');
-                plotview::push_fixed1(&mut d, ylo);
-                drawing = true;
-                if (yhi - ylo).abs() >= 0.05 {
-                    d.push('V');
-                    plotview::push_fixed1(&mut d, yhi);
-                }
-            }
-            if let Ok(path) = web_sys::Path2d::new_with_path_string(&d) {
-                ctx.stroke_with_path(&path);
-            }
         }
         ctx.restore();
 
@@ -377,7 +533,16 @@ impl Plot {
         let text = match found {
             Some((t, values)) => {
                 let mut s = format!("{prefix} t = {}", fmt_unit(t, 3, "s"));
-                for (series, v) in self.kind.series().iter().zip(values) {
+                let overlay = self
+                    .shown_overlay()
+                    .and_then(|o| o.ring.at(t).map(|at| (o.series, at)))
+                    .filter(|(_, (t_twin, _))| (t_twin - t).abs() <= READOUT_MATCH_S)
+                    .map(|(series, (_, values))| (series, values));
+                let own = self.kind.series().iter().zip(values);
+                let twin = overlay
+                    .iter()
+                    .flat_map(|(series, values)| series.iter().zip(values.iter().copied()));
+                for (series, v) in own.chain(twin) {
                     s.push_str(&format!(
                         " · {} {}",
                         series.name,

@@ -3,6 +3,10 @@
 //! same wgpu 3D view, showing the measured attitude. What they draw of a
 //! telemetry frame is `devview` (pure, tested natively); this is the glue.
 //!
+//! With "Mirror to a virtual twin" ticked, the plots overlay the twin's
+//! trace (its roll, roll rate, motor commands and height, labelled "twin"
+//! in each plot's legend) on the board's time axis (`devtwin::OverlayClock`).
+//!
 //! The page has one frame loop (`frame_loop`): per animation frame while
 //! `#/device` is shown it draws the plots that got telemetry since the last
 //! frame and hands the newest frame's scene to the 3D view, which renders.
@@ -12,7 +16,8 @@
 use super::super::frame_loop::{self, Tick};
 use super::super::plots::{self, Plot, PlotHost};
 use super::super::view3d::{self, View3d, ViewConfig};
-use super::{Page, dom};
+use super::{HookObject, Page, dom, twin};
+use crate::devtwin::{self, OverlayClock};
 use crate::devview;
 use crate::plotview::TimeWindow;
 use crate::render::SceneInput;
@@ -45,6 +50,11 @@ pub(super) struct Live {
     /// New telemetry since the last drawing.
     dirty: bool,
     last_readout_ms: f64,
+    /// Where the twin's samples go on the board's time axis.
+    twin_clock: OverlayClock,
+    /// The twin the overlay is of ([`twin::Mirror::generation`]) and how
+    /// many of its samples it took.
+    twin_seen: (u64, u64),
 }
 
 impl Live {
@@ -58,42 +68,68 @@ impl Live {
             scene: view3d::hover_scene(),
             dirty: true,
             last_readout_ms: f64::NEG_INFINITY,
+            twin_clock: OverlayClock::default(),
+            twin_seen: (0, 0),
         }
     }
 
-    /// Record one telemetry frame (the page calls this per frame received).
-    pub(super) fn push(&mut self, t: &Telemetry) {
+    /// Record one telemetry frame of the board, received at page time
+    /// `now_s` [s] (the page calls this per frame received).
+    pub(super) fn push(&mut self, now_s: f64, t: &Telemetry) {
         let t_s = devview::telemetry_time_s(t);
         for plot in &mut self.plots {
             if let Some(values) = devview::plot_values(plot.kind(), t) {
                 plot.push_values(t_s, &values);
             }
         }
+        self.twin_clock.anchor(now_s, t_s);
         self.scene = devview::live_scene(t);
         self.dirty = true;
+    }
+
+    /// Take the twin's new samples into the plots' overlays, and show the
+    /// overlays while the twin is on.
+    fn take_twin(&mut self, mirror: &twin::Mirror) {
+        let generation = mirror.generation();
+        if self.twin_seen.0 != generation {
+            for plot in &mut self.plots {
+                plot.clear_overlay();
+            }
+            self.twin_clock.reset();
+            self.twin_seen = (generation, 0);
+            self.dirty = true;
+        }
+        if let Some(trace) = mirror.trace() {
+            for s in trace.since(self.twin_seen.1) {
+                let Some(t_s) = self.twin_clock.board_time_s(s.received_s) else {
+                    continue;
+                };
+                for plot in &mut self.plots {
+                    if let Some(values) = devtwin::overlay_values(plot.kind(), &s.telemetry) {
+                        plot.push_overlay(t_s, &values);
+                    }
+                }
+                self.dirty = true;
+            }
+            self.twin_seen.1 = trace.total();
+        }
+        let shown = mirror.overlaid();
+        for plot in &mut self.plots {
+            if plot.show_overlay(shown) {
+                self.dirty = true;
+            }
+        }
     }
 
     /// One animation frame of the page: the plots, then the 3D view.
     fn frame(&mut self, time_ms: f64) {
         if self.dirty {
-            // Layout reads first, then canvas work: no forced reflow.
-            for plot in &mut self.plots {
-                plot.measure();
-            }
-            let span = self.window;
-            for plot in &mut self.plots {
-                plot.draw(&span);
-            }
-            for plot in self.plots.iter().filter(|p| p.hovered()) {
-                plot.update_readout();
-            }
+            plots::draw_all(&mut self.plots, &self.window);
             self.dirty = false;
         }
         if time_ms - self.last_readout_ms >= READOUT_PERIOD_MS {
             self.last_readout_ms = time_ms;
-            for plot in &self.plots {
-                plot.update_readout();
-            }
+            plots::update_readouts(&self.plots);
         }
         if let Some(view) = &self.view {
             view.frame(&self.scene, time_ms);
@@ -132,8 +168,22 @@ fn build_dom(doc: &Document, root: &Element) -> Option<(Vec<Plot>, Option<View3d
     let container = dom::el(doc, "div", "sim-plots", "")?;
     container.set_id("device-plots");
     let _ = group.append_child(&container);
-    let plots = plots::build(doc, &container, "device", &devview::plot_kinds());
+    let mut plots = plots::build(doc, &container, "device", &devview::plot_kinds());
+    for plot in &mut plots {
+        let kind = plot.kind();
+        let series = devtwin::overlay_series(kind);
+        if !series.is_empty() {
+            plot.add_overlay(doc, series, &format!("device-legend-twin-{}", kind.id()));
+        }
+    }
     Some((plots, View3d::new(doc, VIEW)))
+}
+
+/// The twin's news into the plots (the page calls this after each poll of
+/// the twin, and when its checkbox changes).
+pub(super) fn feed_twin(p: &mut Page) {
+    let Page { live, twin, .. } = p;
+    live.take_twin(twin);
 }
 
 impl PlotHost for Page {
@@ -176,23 +226,25 @@ pub(super) fn start(page: &Rc<RefCell<Page>>) {
     });
 }
 
-/// Test hook: what the live display holds, `{samples: {angles, rates,
-/// commands, altitude}}` (samples per plot).
+/// Test hook: what the live display holds, per plot (`angles`, `rates`,
+/// `commands`, `altitude`): `samples` of the board, `overlay` samples of
+/// the twin, `overlay_drawn` (pixel columns the twin's series covered in
+/// the last drawing, 0 while hidden); and `overlay_shown`.
 #[wasm_bindgen]
 pub fn device_live_status() -> Result<js_sys::Object, JsValue> {
-    let page = super::page()?;
-    let p = page
-        .try_borrow()
-        .map_err(|_| JsValue::from_str("the Device page is busy"))?;
-    let samples = js_sys::Object::new();
-    for plot in &p.live.plots {
-        js_sys::Reflect::set(
-            &samples,
-            &JsValue::from_str(plot.kind().id()),
-            &JsValue::from_f64(plot.len() as f64),
-        )?;
-    }
-    let out = js_sys::Object::new();
-    js_sys::Reflect::set(&out, &JsValue::from_str("samples"), &samples)?;
-    Ok(out)
+    super::with_page(|p| {
+        let (samples, overlay, drawn) = (HookObject::new(), HookObject::new(), HookObject::new());
+        for plot in &p.live.plots {
+            let id = plot.kind().id();
+            samples.set(id, plot.len() as f64);
+            overlay.set(id, plot.overlay_len() as f64);
+            drawn.set(id, plot.overlay_drawn() as f64);
+        }
+        let out = HookObject::new();
+        out.set("samples", js_sys::Object::from(samples));
+        out.set("overlay", js_sys::Object::from(overlay));
+        out.set("overlay_drawn", js_sys::Object::from(drawn));
+        out.set("overlay_shown", p.twin.overlaid());
+        Ok(out.into())
+    })
 }

@@ -844,6 +844,7 @@ impl Page {
         manual::poll(self, now);
         self.flush(now);
         self.twin.poll(now);
+        live::feed_twin(self);
         if now_ms - self.last_text_ms >= TEXT_EVERY_MS {
             self.last_text_ms = now_ms;
             self.render(false);
@@ -885,7 +886,7 @@ impl Page {
                 if self.recording {
                     self.recorder.push(&t);
                 }
-                self.live.push(&t);
+                self.live.push(now, &t);
                 self.last = Some(t);
             }
             GroundEvent::Acked { seq } => {
@@ -1019,53 +1020,78 @@ fn page() -> Result<Rc<RefCell<Page>>, JsValue> {
         .ok_or_else(|| JsValue::from_str("the Device page is not running"))
 }
 
-/// Test hook: the link and vehicle state as the page sees it.
-#[wasm_bindgen]
-pub fn device_status() -> Result<js_sys::Object, JsValue> {
+/// A test hook's look at the page: `f` on the page, or why it cannot.
+fn with_page<R>(f: impl FnOnce(&Page) -> Result<R, JsValue>) -> Result<R, JsValue> {
     let page = page()?;
     let p = page
         .try_borrow()
         .map_err(|_| JsValue::from_str("the Device page is busy"))?;
-    let o = js_sys::Object::new();
-    let set = |k: &str, v: JsValue| {
-        let _ = js_sys::Reflect::set(&o, &k.into(), &v);
-    };
-    set("state", devview::link_label(p.ground.state()).into());
-    set("telemetry", (p.ground.stats().telemetry as f64).into());
-    set("gaps", (p.ground.stats().sequence_gaps as f64).into());
-    set("crc", f64::from(p.ground.decoder_stats().crc).into());
-    set("rows", (p.recorder.len() as f64).into());
-    if let Some(t) = &p.last {
-        set("armed", t.armed.into());
-        set("mode", devview::mode_label(t.mode).into());
-        set(
-            "control_mode",
-            devview::control_mode_label(t.control_mode).into(),
-        );
-        set(
+    f(&p)
+}
+
+/// A test hook's answer, built field by field.
+struct HookObject(js_sys::Object);
+
+impl HookObject {
+    fn new() -> HookObject {
+        HookObject(js_sys::Object::new())
+    }
+
+    fn set(&self, key: &str, value: impl Into<JsValue>) {
+        let _ = js_sys::Reflect::set(&self.0, &key.into(), &value.into());
+    }
+
+    /// What a telemetry frame says of the vehicle: armed, mode, control
+    /// mode, motors [%], roll reference [rad].
+    fn telemetry(&self, t: &Telemetry) {
+        self.set("armed", t.armed);
+        self.set("mode", devview::mode_label(t.mode));
+        self.set("control_mode", devview::control_mode_label(t.control_mode));
+        self.set(
             "motors",
-            js_sys::Array::from_iter(t.motors_pct.iter().map(|m| JsValue::from(*m))).into(),
+            js_sys::Array::from_iter(t.motors_pct.iter().map(|m| JsValue::from(*m))),
         );
-        set("roll_ref_rad", t.reference_roll_rad.into());
+        self.set("roll_ref_rad", t.reference_roll_rad);
     }
-    if let Some(v) = &p.read_back {
-        let params = js_sys::Object::new();
-        for id in ParamId::ALL {
-            let _ = js_sys::Reflect::set(&params, &id.spec().name.into(), &v.get(id).into());
+}
+
+impl From<HookObject> for js_sys::Object {
+    fn from(o: HookObject) -> js_sys::Object {
+        o.0
+    }
+}
+
+/// Test hook: the link and vehicle state as the page sees it, with the
+/// link's counters as the status line shows them (`telemetry` frames,
+/// sequence `gaps`, `crc` errors, `rate_hz` frames/s over the last second).
+#[wasm_bindgen]
+pub fn device_status() -> Result<js_sys::Object, JsValue> {
+    with_page(|p| {
+        let o = HookObject::new();
+        o.set("state", devview::link_label(p.ground.state()));
+        o.set("telemetry", p.ground.stats().telemetry as f64);
+        o.set("gaps", p.ground.stats().sequence_gaps as f64);
+        o.set("crc", f64::from(p.ground.decoder_stats().crc));
+        o.set("rate_hz", p.meter.rate_at(now_ms() / 1000.0));
+        o.set("rows", p.recorder.len() as f64);
+        if let Some(t) = &p.last {
+            o.telemetry(t);
         }
-        set("params", params.into());
-    }
-    Ok(o)
+        if let Some(v) = &p.read_back {
+            let params = HookObject::new();
+            for id in ParamId::ALL {
+                params.set(id.spec().name, v.get(id));
+            }
+            o.set("params", js_sys::Object::from(params));
+        }
+        Ok(o.into())
+    })
 }
 
 /// Test hook: the recorded telemetry as CSV (what Download CSV saves).
 #[wasm_bindgen]
 pub fn device_csv() -> Result<String, JsValue> {
-    let page = page()?;
-    let p = page
-        .try_borrow()
-        .map_err(|_| JsValue::from_str("the Device page is busy"))?;
-    Ok(p.recorder.csv())
+    with_page(|p| Ok(p.recorder.csv()))
 }
 
 /// Test hook: connect through the test transport (the core vehicle on a

@@ -22,6 +22,9 @@ pub struct Mirror {
     twin: Option<Twin>,
     running: bool,
     error: Option<String>,
+    /// +1 per twin started or dropped, so that the plots know their
+    /// overlay is of an earlier twin.
+    generation: u64,
 }
 
 impl Mirror {
@@ -67,6 +70,7 @@ impl Mirror {
     }
 
     fn start(&mut self, twin: Result<Twin, String>) {
+        self.generation += 1;
         match twin {
             Ok(t) => {
                 self.twin = Some(t);
@@ -108,6 +112,17 @@ impl Mirror {
         self.twin.as_ref().map(Twin::trace)
     }
 
+    /// Which twin [`Mirror::trace`] is of (it changes with every new twin).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Whether the plots overlay the twin's trace: the box is ticked and
+    /// there is a twin (running, or kept from the board just unplugged).
+    pub fn overlaid(&self) -> bool {
+        self.wanted() && self.twin.is_some()
+    }
+
     /// The line beside the checkbox.
     pub fn render(&self) {
         let Some(info) = &self.info else {
@@ -139,6 +154,9 @@ impl Mirror {
 /// fresh twin that hears the handshake from the start.
 pub fn attach(p: &mut Page, now_s: f64, kind: ConnectionKind) {
     p.twin.running = false;
+    if p.twin.twin.take().is_some() {
+        p.twin.generation += 1;
+    }
     if kind == ConnectionKind::Serial && p.twin.wanted() {
         p.twin.start(Twin::new(now_s).map_err(|e| e.to_string()));
     }
@@ -165,44 +183,33 @@ pub fn install(page: &Rc<RefCell<Page>>) {
             p.twin.start(twin);
         }
         p.twin.render();
+        super::live::feed_twin(&mut p);
     });
 }
 
 /// Test hook: the twin as the page sees it.
 #[wasm_bindgen]
 pub fn device_twin() -> Result<js_sys::Object, JsValue> {
-    let page = super::page()?;
-    let p = page
-        .try_borrow()
-        .map_err(|_| JsValue::from_str("the Device page is busy"))?;
-    let o = js_sys::Object::new();
-    let set = |k: &str, v: JsValue| {
-        let _ = js_sys::Reflect::set(&o, &k.into(), &v);
-    };
-    set("running", p.twin.running.into());
-    if let Some(e) = &p.twin.error {
-        set("error", e.as_str().into());
-    }
-    if let Some(t) = &p.twin.twin {
-        set("samples", (t.trace().total() as f64).into());
-        let a = t.answers();
-        set("acks", (a.acks as f64).into());
-        set("nacks", (a.nacks as f64).into());
-        set("versions", (a.versions as f64).into());
-        set("roll_rad", t.state().state.euler.x.into());
-        if let Some(s) = t.trace().latest() {
-            let t = &s.telemetry;
-            set("received_s", s.received_s.into());
-            set("armed", t.armed.into());
-            set("mode", devview::mode_label(t.mode).into());
-            set(
-                "motors",
-                js_sys::Array::from_iter(t.motors_pct.iter().map(|m| JsValue::from(*m))).into(),
-            );
-            set("roll_ref_rad", t.reference_roll_rad.into());
+    super::with_page(|p| {
+        let o = super::HookObject::new();
+        o.set("running", p.twin.running);
+        if let Some(e) = &p.twin.error {
+            o.set("error", e.as_str());
         }
-    }
-    Ok(o)
+        if let Some(t) = &p.twin.twin {
+            o.set("samples", t.trace().total() as f64);
+            let a = t.answers();
+            o.set("acks", a.acks as f64);
+            o.set("nacks", a.nacks as f64);
+            o.set("versions", a.versions as f64);
+            o.set("roll_rad", t.state().state.euler.x);
+            if let Some(s) = t.trace().latest() {
+                o.set("received_s", s.received_s);
+                o.telemetry(&s.telemetry);
+            }
+        }
+        Ok(o.into())
+    })
 }
 
 /// Test hook: the twin's telemetry after the first `seen` samples, as
@@ -210,10 +217,10 @@ pub fn device_twin() -> Result<js_sys::Object, JsValue> {
 /// overlay).
 #[wasm_bindgen]
 pub fn device_twin_trace(seen: f64) -> Result<js_sys::Array, JsValue> {
-    let page = super::page()?;
-    let p = page
-        .try_borrow()
-        .map_err(|_| JsValue::from_str("the Device page is busy"))?;
+    super::with_page(|p| twin_rows(p, seen))
+}
+
+fn twin_rows(p: &Page, seen: f64) -> Result<js_sys::Array, JsValue> {
     let rows = js_sys::Array::new();
     let seen = if seen.is_finite() && seen > 0.0 {
         seen as u64

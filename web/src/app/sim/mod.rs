@@ -325,24 +325,11 @@ impl Page {
         let t2 = now();
         let text_due = time_ms - self.last_text_ms >= TEXT_PERIOD_MS;
         if self.dirty {
-            // Layout reads first, then canvas work, then DOM writes: no
-            // forced reflow between plots.
-            for plot in &mut self.plots {
-                plot.measure();
-            }
-            let span = self.window;
-            for plot in &mut self.plots {
-                plot.draw(&span);
-            }
-            for plot in self.plots.iter().filter(|p| p.hovered()) {
-                plot.update_readout();
-            }
+            plots::draw_all(&mut self.plots, &self.window);
             self.dirty = false;
         }
         if text_due {
-            for plot in &self.plots {
-                plot.update_readout();
-            }
+            plots::update_readouts(&self.plots);
         }
         let t3 = now();
         self.frames += 1;
