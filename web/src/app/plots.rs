@@ -115,7 +115,8 @@ fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) 
     let legend = dom::el(doc, "span", "", "")?;
     let _ = legend.set_attribute("class", "sim-legend");
     for s in kind.series() {
-        let _ = legend.append_child(&legend_item(doc, s)?);
+        let item = legend_item(doc, s)?;
+        let _ = legend.append_child(&item);
     }
     let _ = caption.append_child(&legend);
     let png = dom::el(doc, "button", "", "")?;
