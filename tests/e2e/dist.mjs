@@ -1,13 +1,15 @@
 // The published site (`cargo xtask dist`) on a plain static file server
 // under /course/, on both backends: it loads, a deep lesson link opens, the
 // fixture course's lessons are listed (not the repository's), the
-// Simulator runs. Not checked yet: a second build with a changed
-// lesson is offered as "A new version is available — reload", the open page
-// keeps showing its own build until then, and shows the new text after.
-// Those checks, and a reload with the server stopped (offline), failed on
-// their first runs (2026-12-18: no offline note on WebGL2, the Simulator did
-// not run offline on WebGPU, no update offer within 60 s on WebGL2) and are
-// left out until that is fixed.
+// Simulator runs; the first visit's page is taken over by the service
+// worker, and with the server stopped a reload still runs the app, the
+// Simulator, a lesson and the printable pages from the worker while the
+// footer says offline. Not checked yet: a second build offered as "A new
+// version is available — reload" (on its last run, 2026-12-18, the offer
+// did not come within 60 s on WebGL2: Chromium left the page's
+// registration.update() pending; on WebGPU it came and the reload showed
+// the new text, but reading the responses' bytes after the navigation
+// failed in the test itself).
 // The `dist` test stage builds both sites (xtask/src/test.rs); not part of
 // the e2e stage. Usage: node dist.mjs SITE_A SITE_B
 import http from 'node:http';
@@ -67,7 +69,6 @@ const versionA = versionOf(siteA), versionB = versionOf(siteB);
 assert(versionA && versionB && versionA !== versionB, `site versions ${versionA}, ${versionB}`);
 
 const FIRST_TEXT = 'Fixture course text: four rotors';
-const CHANGED_TEXT = 'Second build of the fixture course';
 
 const lessonText = (page) => page.locator('#lesson-view').textContent();
 async function openLesson(page, slug) {
@@ -78,11 +79,26 @@ async function openLesson(page, slug) {
 }
 async function simRuns(page) {
   await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+  // The hover scenario ends at 5 s, which a slow start may have reached:
+  // start it again, then watch the clock.
+  await page.locator('#sim-reset').click();
   const t0 = await page.evaluate(() => window.wasmBindings.sim_status().t_s);
   await page.waitForTimeout(1000);
   const t1 = await page.evaluate(() => window.wasmBindings.sim_status().t_s);
   assert(t1 > t0 + 0.3, `the simulated clock went from ${t0} s to ${t1} s in 1 s`);
 }
+/** The build the page's controlling worker serves, or null. */
+const workerVersion = (page) => page.evaluate(() => new Promise((resolve) => {
+  const worker = navigator.serviceWorker.controller;
+  if (!worker) {
+    resolve(null);
+    return;
+  }
+  const channel = new MessageChannel();
+  channel.port1.onmessage = (e) => resolve(e.data.version);
+  worker.postMessage({ type: 'quadlab-version' }, [channel.port2]);
+}));
+const pageVersion = (page) => page.evaluate(() => document.querySelector('meta[name="quadlab-version"]').content);
 
 let port = 0;
 for (const backend of BACKENDS) {
@@ -112,6 +128,31 @@ for (const backend of BACKENDS) {
     const printable = await context.request.get(`${base}lessons/index.html`);
     assert(printable.ok() && (await printable.text()).includes('Tilt and thrust'), 'printable index');
     assert(problems.length === 0, problems.join('; '));
+  });
+  await check(`${backend.name}: the worker takes the first visit's page over; with the server stopped a reload runs the app, the Simulator and a lesson, and the footer says offline`, async () => {
+    // No reload needed after the first visit: the first build's worker
+    // takes over the page that installed it.
+    await page.waitForFunction(() => navigator.serviceWorker.controller !== null, null, { timeout: 60_000 });
+    assert(await workerVersion(page) === versionA, `the worker serves ${await workerVersion(page)}`);
+    await server.stop();
+    await page.reload();
+    await page.waitForFunction(() => /offline: running from this browser's copy/.test(document.getElementById('status-offline')?.textContent ?? ''), null, { timeout: 30_000 });
+    assert(await workerVersion(page) === versionA, 'the page is not served by the first build\'s worker');
+    assert(await pageVersion(page) === versionA, `page version ${await pageVersion(page)}`);
+    await simRuns(page);
+    // The Lessons module was not loaded in this page yet: from the worker too.
+    await openLesson(page, 'tilt-and-thrust');
+    assert((await lessonText(page)).includes('vertical share of the thrust'), 'offline lesson text');
+    // The printable pages, opened offline in another tab.
+    const printable = await context.newPage();
+    await printable.goto(`${base}lessons/index.html`);
+    assert((await printable.textContent('body')).includes('Tilt and thrust'), 'offline printable index');
+    await printable.close();
+    // The page's look at the server's sw.js fails offline, as it should.
+    const unexpected = problems.filter((p) => !/\/course\/sw\.js \(net::ERR_CONNECTION_REFUSED\)$/.test(p)
+      && p !== 'console error: Failed to load resource: net::ERR_CONNECTION_REFUSED');
+    problems.length = 0;
+    assert(unexpected.length === 0, unexpected.join('; '));
   });
   await context.close();
   await browser.close();

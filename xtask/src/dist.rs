@@ -264,7 +264,7 @@ fn version_of(dir: &Path, files: &[String]) -> Result<String> {
         hash.update(&bytes);
     }
     let digest = hash.finalize();
-    Ok(digest.iter().take(6).map(|b| format!("{b:02x}")).collect())
+    Ok(hex(&digest[..6]))
 }
 
 /// Write `sw-register.js` and `sw.js` into the built `site`, and the
@@ -279,9 +279,22 @@ pub fn add_service_worker(site: &Path) -> Result<String> {
     let index_path = site.join("index.html");
     let index = std::fs::read_to_string(&index_path).context("reading the built index.html")?;
     std::fs::write(&index_path, with_version(&index, &version)?).context("writing index.html")?;
-    std::fs::write(site.join("sw.js"), service_worker(&version, &listed))
+    // Each file's SHA-256 as the site now holds it (index.html with its
+    // version): the worker installs only these bytes.
+    let hashed = listed
+        .into_iter()
+        .map(|f| {
+            let bytes = std::fs::read(site.join(&f)).with_context(|| format!("reading {f}"))?;
+            Ok((f, hex(&Sha256::digest(&bytes))))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    std::fs::write(site.join("sw.js"), service_worker(&version, &hashed))
         .context("writing sw.js")?;
     Ok(version)
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// `index.html` with the version meta element and the registration
@@ -299,16 +312,17 @@ fn with_version(index: &str, version: &str) -> Result<String> {
     Ok(out)
 }
 
-/// The service worker for `version`, precaching `files` (relative to the
-/// site's folder).
-fn service_worker(version: &str, files: &[String]) -> String {
+/// The service worker for `version`, precaching `files` (paths relative
+/// to the site's folder, each with its SHA-256 in hex).
+fn service_worker(version: &str, files: &[(String, String)]) -> String {
     let list: Vec<String> = files
         .iter()
-        .map(|f| serde_json::Value::String(format!("./{f}")).to_string())
+        .map(|(f, sha)| serde_json::json!([format!("./{f}"), sha]).to_string())
         .collect();
-    SW_TEMPLATE
-        .replace("__QUADLAB_VERSION__", version)
-        .replace("__QUADLAB_FILES__", &format!("[{}]", list.join(", ")))
+    SW_TEMPLATE.replace("__QUADLAB_VERSION__", version).replace(
+        "__QUADLAB_FILES__",
+        &format!("[\n  {},\n]", list.join(",\n  ")),
+    )
 }
 
 /// The site's `README.txt`.
@@ -405,6 +419,13 @@ mod tests {
         let index = std::fs::read_to_string(site.join("index.html")).unwrap();
         assert!(index.contains(&format!("{VERSION_META}{v1}\">")), "{index}");
         assert!(index.contains("<script src=\"sw-register.js\" defer></script></head>"));
+        // Each file with the SHA-256 of the bytes the site holds (index.html
+        // with its version in), which the worker checks before keeping it.
+        for f in ["index.html", "lessons/a.html", "sw-register.js"] {
+            let sha = hex(&Sha256::digest(std::fs::read(site.join(f)).unwrap()));
+            assert!(sw.contains(&format!("[\"./{f}\",\"{sha}\"]")), "{f}: {sw}");
+        }
+        assert!(!sw.contains("\"./sw.js\""), "the worker lists itself");
 
         // The same content gives the same version; a changed lesson another.
         let again = temp("sw2");
