@@ -77,6 +77,21 @@ pub struct Marker2d {
     pub ccw: Option<bool>,
 }
 
+/// The coordinate axes a 2D diagram draws from its origin, coloured as in
+/// the 3D view (x red, y green, z blue) and named.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiagramAxes {
+    /// No axes.
+    None,
+    /// The body frame seen from above: x forward (drawn right), y left
+    /// (drawn up). For motor layouts.
+    BodyFromAbove,
+    /// The world frame seen from above: x drawn right, y drawn up.
+    WorldFromAbove,
+    /// The world x–z plane: x drawn right, z drawn up.
+    WorldXz,
+}
+
 /// One coordinate frame of a 3D scene: `world_from_frame` as a rotation
 /// (row-major 3×3) and an origin [m].
 #[derive(Clone, Debug, PartialEq)]
@@ -151,6 +166,8 @@ pub enum ViewItem {
         arrows: Vec<Arrow2d>,
         /// Markers.
         markers: Vec<Marker2d>,
+        /// The axes drawn from the origin.
+        axes: DiagramAxes,
     },
     /// A 3D scene: the vehicle at an attitude, and extra frames (drawn by the
     /// shared wgpu renderer).

@@ -4,10 +4,12 @@
 //! part of the simulator's first load.
 //!
 //! The pure parts (the built-in lessons, progress, number formatting, the
-//! hash of a lessons page) compile everywhere and are tested natively; the
-//! DOM side is in `app` (wasm32 only), which exports `lessons_mount` and the
-//! test hook `lessons_exercise_answer` to JavaScript.
+//! hash of a lessons page, the diagrams' label layout) compile everywhere
+//! and are tested natively; the DOM side is in `app` (wasm32 only), which
+//! exports `lessons_mount` and the test hook `lessons_exercise_answer` to
+//! JavaScript.
 
+pub mod diagram_layout;
 pub mod lessons_data;
 pub mod page;
 pub mod progress;

@@ -14,7 +14,7 @@ use super::helpers::{
     series, text, value, view_ending_with,
 };
 use crate::lessons::error::ComputeError;
-use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
+use crate::lessons::view::{DiagramAxes, ViewItem, WidgetInputs, WidgetView};
 
 // Lesson 4: translational dynamics.
 
@@ -62,6 +62,7 @@ pub(super) fn tilted_hover(i: &WidgetInputs) -> Result<WidgetView, ComputeError>
                 arrow("weight −m g", [0.0, 0.0], [0.0, -weight]),
             ],
             markers: vec![],
+            axes: DiagramAxes::WorldXz,
         },
         value("thrust in the world, x", thrust_world.x, "N"),
         value("thrust in the world, y", thrust_world.y, "N"),

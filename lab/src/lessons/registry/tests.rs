@@ -1,7 +1,7 @@
 //! Unit tests of the registries.
 
 use super::*;
-use crate::lessons::view::{ParamValue, ViewItem, WidgetView};
+use crate::lessons::view::{DiagramAxes, ParamValue, ViewItem, WidgetView};
 
 #[test]
 fn every_exercise_function_is_a_listed_core_function() {
@@ -118,6 +118,29 @@ fn every_widget_computes_a_finite_view_from_its_defaults() {
             w.name
         );
     }
+}
+
+/// Issue 16: the motor-layout diagrams said "x forward, y left" only in
+/// their caption. Every diagram of motors (markers with a spin) draws the
+/// body axes.
+#[test]
+fn every_motor_layout_diagram_draws_the_body_axes() {
+    let mut layouts = 0;
+    for w in WIDGETS {
+        let view = w
+            .compute_defaults()
+            .unwrap_or_else(|e| panic!("{}: {e}", w.name));
+        for item in &view.items {
+            if let ViewItem::Diagram { markers, axes, .. } = item
+                && markers.iter().any(|m| m.ccw.is_some())
+            {
+                layouts += 1;
+                assert_eq!(*axes, DiagramAxes::BodyFromAbove, "{}", w.name);
+            }
+        }
+    }
+    // rotor-torques and mixer today.
+    assert!(layouts >= 2, "only {layouts} layout diagrams");
 }
 
 #[test]

@@ -16,7 +16,7 @@ use super::helpers::{
     vehicle_params, view_ending_with,
 };
 use crate::lessons::error::ComputeError;
-use crate::lessons::view::{Marker2d, ViewItem, WidgetInputs, WidgetView};
+use crate::lessons::view::{DiagramAxes, Marker2d, ViewItem, WidgetInputs, WidgetView};
 
 pub(super) fn rotor_thrust(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let p = vehicle_params(i.choice("vehicle")?)?;
@@ -103,6 +103,7 @@ pub(super) fn linear_drag(i: &WidgetInputs) -> Result<WidgetView, ComputeError> 
                     arrow("drag F_D = −k_d v", [0.0, 0.0], [f.x, f.y]),
                 ],
                 markers: vec![],
+                axes: DiagramAxes::WorldFromAbove,
             },
             value("drag force F_x", f.x, "N"),
             value("drag force F_y", f.y, "N"),
@@ -168,6 +169,7 @@ pub(super) fn rotor_torques(i: &WidgetInputs) -> Result<WidgetView, ComputeError
                 ),
             ],
             markers,
+            axes: DiagramAxes::BodyFromAbove,
         },
         column(
             "τ = Σ rᵢ × Fᵢ + reaction torques (τx, τy, τz)",
@@ -344,6 +346,7 @@ pub(super) fn mixer(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
                 ccw: Some(m.spin == quadlab_core::model::params::Spin::Ccw),
             })
             .collect(),
+        axes: DiagramAxes::BodyFromAbove,
     });
     Ok(WidgetView { items })
 }

@@ -6,6 +6,7 @@
 use super::dom;
 use super::dom::el;
 use super::lessons::append;
+use crate::diagram_layout::estimated_text_width;
 use crate::widget_format::{
     format_number, parse_number, position_of, slider_steps, value_at, with_unit,
 };
@@ -14,7 +15,9 @@ use quadlab_lab::lessons::render::parse_pairs;
 use quadlab_lab::lessons::view::{ParamValue, ViewItem};
 use std::rc::Rc;
 use wasm_bindgen::JsCast;
-use web_sys::{Document, Element, Event, HtmlInputElement, HtmlSelectElement};
+use web_sys::{
+    Document, Element, Event, HtmlInputElement, HtmlSelectElement, SvgTextContentElement,
+};
 
 mod diagram;
 mod plot;
@@ -303,7 +306,8 @@ fn draw_item(document: &Document, out: &Element, item: &ViewItem, scenes: &mut V
             unit,
             arrows,
             markers,
-        } => draw_diagram(document, out, label, unit, arrows, markers),
+            axes,
+        } => draw_diagram(document, out, label, unit, arrows, markers, *axes),
         ViewItem::Scene3d {
             label,
             euler_rad,
@@ -322,8 +326,54 @@ pub(super) fn append_label(document: &Document, row: &Element, text: &str, for_i
     append(row, &label);
 }
 
+/// A text element of `font_size` with `content` (placed by the caller),
+/// appended to `parent`.
+pub(super) fn svg_text(
+    document: &Document,
+    parent: &Element,
+    font_size: f64,
+    content: &str,
+    colour: &str,
+) -> Option<Element> {
+    let t = dom::svg(
+        document,
+        "text",
+        &[
+            ("fill", colour.to_owned()),
+            ("font-size", format!("{font_size}")),
+        ],
+    )?;
+    t.set_text_content(Some(content));
+    let _ = parent.append_child(&t);
+    Some(t)
+}
+
+/// The width of text element `t` (of `font_size`) in user units as the page
+/// measures it, plus 2; an estimate if the page cannot measure it yet (e.g.
+/// while hidden). Measure after appending every text, so that the page lays
+/// out once.
+pub(super) fn text_width(t: &Option<Element>, font_size: f64) -> f64 {
+    let content = t
+        .as_ref()
+        .and_then(|t| t.text_content())
+        .unwrap_or_default();
+    let measured = t
+        .as_ref()
+        .and_then(|t| t.dyn_ref::<SvgTextContentElement>())
+        .map_or(0.0, |t| f64::from(t.get_computed_text_length()));
+    let width = if measured.is_finite() && measured > 0.0 {
+        measured
+    } else {
+        estimated_text_width(&content, font_size)
+    };
+    width + 2.0
+}
+
 /// Ink of axes and labels.
 pub(super) const INK: &str = "#e6e9ee";
+/// The axis colours x, y, z: the 3D view's (`web/src/render/mesh.rs`
+/// `colour::X`, `Y`, `Z`, linear RGB there) in sRGB.
+pub(super) const AXIS_COLOURS: [&str; 3] = ["#ff3f3f", "#3fe73f", "#597cff"];
 /// The series colours, in order.
 pub(super) const COLOURS: [&str; 4] = ["#f0a030", "#4aa3ff", "#e6e9ee", "#c678dd"];
 /// The series dash patterns, in order (told apart without colour).

@@ -1,7 +1,7 @@
 //! The 3D scene drawer: the wgpu renderer through the main app, with a 2D
 //! projection meanwhile or instead.
 
-use super::INK;
+use super::{AXIS_COLOURS, INK};
 use crate::app::dom;
 use crate::app::dom::el;
 use crate::widget_format::format_number;
@@ -323,7 +323,7 @@ fn draw_projection(canvas: &HtmlCanvasElement, euler_rad: &[f64; 3], frames: &[F
                 segments.push(&(*d).into());
             }
             let _ = ctx.set_line_dash(&segments);
-            ctx.set_stroke_style_str(["#ff6b6b", "#7bd88f", "#4aa3ff"][a]);
+            ctx.set_stroke_style_str(AXIS_COLOURS[a]);
             ctx.set_line_width(if k == 0 { 3.0 } else { 1.5 });
             ctx.begin_path();
             ctx.move_to(x0, y0);

@@ -1,9 +1,16 @@
-//! The matrix drawer: a labelled table, flagged entries marked.
+//! The matrix drawer: a labelled table, flagged entries marked. The label
+//! is the figure's caption above the table (a `<caption>` would be held to
+//! the table's width and squeezed into a narrow column over a column
+//! vector); the table names it through `aria-labelledby`.
 
 use crate::app::dom::el;
 use crate::app::lessons::append;
 use crate::widget_format::format_number;
+use std::sync::atomic::{AtomicU32, Ordering};
 use web_sys::{Document, Element};
+
+/// Numbers the tables' captions, for their ids.
+static CAPTIONS: AtomicU32 = AtomicU32::new(0);
 
 #[allow(clippy::too_many_arguments)]
 pub(super) fn draw_matrix(
@@ -16,7 +23,10 @@ pub(super) fn draw_matrix(
     flagged: &[bool],
     unit: &str,
 ) {
-    let Some(table) = el(document, "table", "view-matrix", "") else {
+    let (Some(figure), Some(table)) = (
+        el(document, "figure", "view-table", ""),
+        el(document, "table", "view-matrix", ""),
+    ) else {
         return;
     };
     let unit_text = if unit == "1" {
@@ -24,10 +34,18 @@ pub(super) fn draw_matrix(
     } else {
         unit.to_owned()
     };
-    append(
-        &table,
-        &el(document, "caption", "", &format!("{label} [{unit_text}]")),
+    let caption = el(
+        document,
+        "figcaption",
+        "",
+        &format!("{label} [{unit_text}]"),
     );
+    if let Some(c) = &caption {
+        let id = format!("view-table-{}", CAPTIONS.fetch_add(1, Ordering::Relaxed));
+        c.set_id(&id);
+        let _ = table.set_attribute("aria-labelledby", &id);
+    }
+    append(&figure, &caption);
     let mut any_flag = false;
     for r in 0..rows {
         let Some(tr) = el(document, "tr", "", "") else {
@@ -52,7 +70,8 @@ pub(super) fn draw_matrix(
         }
         append(&table, &Some(tr));
     }
-    append(out, &Some(table));
+    append(&figure, &Some(table));
+    append(out, &Some(figure));
     if any_flag {
         append(
             out,

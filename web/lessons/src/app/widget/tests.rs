@@ -4,7 +4,7 @@
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
 use super::*;
-use quadlab_lab::lessons::view::{Arrow2d, Frame3d, Marker2d, Series};
+use quadlab_lab::lessons::view::{Arrow2d, DiagramAxes, Frame3d, Marker2d, Series};
 use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
 use web_sys::HtmlElement;
 
@@ -67,6 +67,7 @@ fn every_view_item_is_drawn_with_units_and_text() {
                 at: [0.0, -0.2],
                 ccw: Some(true),
             }],
+            axes: DiagramAxes::BodyFromAbove,
         },
         ViewItem::Scene3d {
             label: "pose".into(),
@@ -87,13 +88,25 @@ fn every_view_item_is_drawn_with_units_and_text() {
     assert!(text.contains("hello <b>"), "text, not HTML: {text}");
     assert!(out.query_selector("b").unwrap().is_none());
     let plot = out
-        .query_selector("canvas[aria-label^='speed']")
+        .query_selector("figure.view-plot svg[aria-label^='speed']")
         .unwrap()
         .unwrap();
     let label = plot.get_attribute("aria-label").unwrap();
     assert!(label.contains("v ends at 1.5 m/s"), "{label}");
-    let svg = out.query_selector("svg[role='img']").unwrap().unwrap();
+    let svg = out
+        .query_selector("figure.view-diagram svg[role='img']")
+        .unwrap()
+        .unwrap();
     assert!(svg.text_content().unwrap().contains("M1 ↺"));
+    // Issue 16: the body axes are drawn, not only named in the caption.
+    assert!(svg.text_content().unwrap().contains("body x (forward)"));
+    // The matrix's caption is the figure's, above the table, and names it.
+    let table = out.query_selector("table.view-matrix").unwrap().unwrap();
+    let caption = doc
+        .get_element_by_id(&table.get_attribute("aria-labelledby").unwrap())
+        .unwrap();
+    assert_eq!(caption.tag_name(), "FIGCAPTION");
+    assert_eq!(caption.text_content().unwrap(), "R [dimensionless]");
     let scene = out
         .query_selector("canvas[aria-label^='pose']")
         .unwrap()
@@ -191,6 +204,71 @@ fn a_mounted_widget_recomputes_on_input_and_reports_bad_values() {
     assert!(error().contains("theta"), "{}", error());
     assert_eq!(output(), after, "the last good output stays");
     holder.remove();
+}
+
+/// Issue 16: lesson 03's labels "τ from Σ r × F" and "τ of eq. (9) as
+/// printed" were drawn over each other (both tips at one point), and the
+/// right motor's label ran off the drawing.
+#[wasm_bindgen_test]
+fn diagram_labels_neither_overlap_nor_leave_the_drawing() {
+    let doc = document();
+    let out = fresh(&doc);
+    let arrow = |label: &str| Arrow2d {
+        label: label.into(),
+        from: [0.0, 0.0],
+        to: [0.01, 0.0],
+    };
+    let marker = |label: &str, at: [f64; 2]| Marker2d {
+        label: label.into(),
+        at,
+        ccw: Some(false),
+    };
+    let item = ViewItem::Diagram {
+        label: "layout".into(),
+        unit: "m",
+        arrows: vec![arrow("τ from Σ r × F"), arrow("τ of eq. (9) as printed")],
+        markers: vec![
+            marker("motor 1: 600 rad/s", [0.25, 0.0]),
+            marker("motor 2: 600 rad/s", [0.0, 0.25]),
+            marker("motor 3: 600 rad/s", [-0.25, 0.0]),
+            marker("motor 4: 600 rad/s", [0.0, -0.25]),
+        ],
+        axes: DiagramAxes::BodyFromAbove,
+    };
+    draw_item(&doc, &out, &item, &mut Vec::new());
+    let svg = out.query_selector("svg").unwrap().unwrap();
+    let frame = svg.get_bounding_client_rect();
+    let texts = svg.query_selector_all("text").unwrap();
+    assert_eq!(texts.length(), 8, "6 labels and 2 axis names");
+    let boxes: Vec<web_sys::DomRect> = (0..texts.length())
+        .map(|k| {
+            texts
+                .item(k)
+                .unwrap()
+                .dyn_into::<Element>()
+                .unwrap()
+                .get_bounding_client_rect()
+        })
+        .collect();
+    // 1 px: the e2e check's tolerance (tests/e2e/layout.mjs).
+    for (i, a) in boxes.iter().enumerate() {
+        assert!(
+            a.left() >= frame.left() - 1.0
+                && a.right() <= frame.right() + 1.0
+                && a.top() >= frame.top() - 1.0
+                && a.bottom() <= frame.bottom() + 1.0,
+            "label {i} leaves the drawing"
+        );
+        for (j, b) in boxes.iter().enumerate().skip(i + 1) {
+            let w = a.right().min(b.right()) - a.left().max(b.left());
+            let h = a.bottom().min(b.bottom()) - a.top().max(b.top());
+            assert!(
+                w <= 1.0 || h <= 1.0,
+                "labels {i} and {j} overlap by {w} × {h}"
+            );
+        }
+    }
+    out.remove();
 }
 
 /// Let the promises and their continuations run.
