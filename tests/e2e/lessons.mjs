@@ -243,6 +243,85 @@ for (const backend of BACKENDS) {
     });
   }
 
+  /** The text boxes of an SVG: every pair apart and every box inside the drawing. */
+  const svgLabelProblems = (svg) => svg.evaluate((root) => {
+    const view = root.viewBox.baseVal;
+    const boxes = [...root.querySelectorAll('text')].map((t) => ({ text: t.textContent, b: t.getBBox() }));
+    const problems = [];
+    for (const { text, b } of boxes) {
+      if (b.x < view.x - 0.5 || b.y < view.y - 0.5 || b.x + b.width > view.x + view.width + 0.5 || b.y + b.height > view.y + view.height + 0.5) {
+        problems.push(`'${text}' leaves the drawing`);
+      }
+    }
+    for (let i = 0; i < boxes.length; i++) {
+      for (let j = i + 1; j < boxes.length; j++) {
+        const a = boxes[i].b, c = boxes[j].b;
+        if (a.x < c.x + c.width && c.x < a.x + a.width && a.y < c.y + c.height && c.y < a.y + a.height) {
+          problems.push(`'${boxes[i].text}' overlaps '${boxes[j].text}'`);
+        }
+      }
+    }
+    return problems;
+  });
+
+  await check('the Bode plot marks its margins with units, apart, and they follow the gain', async () => {
+    await page.goto(`${base}/#/lessons/loop-analysis`);
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
+    const w = page.locator('#lesson-view .widget[data-widget="bode"]').first();
+    await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
+    const read = async () => ({
+      wc: await w.locator('.bode-wc').textContent(),
+      pm: await w.locator('.bode-pm').textContent(),
+      gm: await w.locator('.bode-gm').textContent(),
+      w180: await w.locator('.bode-w180').textContent(),
+    });
+    const before = await read();
+    assert(/^ωc = [\d.]+ rad\/s$/.test(before.wc) && /^PM = [\d.]+°$/.test(before.pm), JSON.stringify(before));
+    assert(/^GM = [\d.]+ dB$/.test(before.gm) && /^ω180 = [\d.]+ rad\/s$/.test(before.w180), JSON.stringify(before));
+    const svg = w.locator('figure.view-bode svg');
+    let problems = await svgLabelProblems(svg);
+    assert(problems.length === 0, problems.join('; '));
+    const id = await w.getAttribute('id');
+    await page.locator(`#${id}-kp`).fill('0.2');
+    await page.waitForFunction(([el, pm]) => el.querySelector('.bode-pm')?.textContent !== pm,
+      [await w.elementHandle(), before.pm], { timeout: 10_000 });
+    const after = await read();
+    const num = (t) => Number(t.replace(/[^\d.]/g, ''));
+    assert(num(after.pm) < num(before.pm) - 3, `PM ${before.pm} → ${after.pm}`);
+    assert(num(after.wc) > num(before.wc), `ωc ${before.wc} → ${after.wc}`);
+    assert(num(after.gm) < num(before.gm), `GM ${before.gm} → ${after.gm}`);
+    assert((await w.locator('.widget-output').textContent()).includes(after.pm.replace('PM = ', '')), 'the margin values below the plot did not follow');
+    problems = await svgLabelProblems(svg);
+    assert(problems.length === 0, `after the change: ${problems.join('; ')}`);
+    // No hold: no phase crossover, so no gain margin is drawn.
+    await page.locator(`#${id}-period`).fill('0');
+    await page.waitForFunction((el) => el.querySelector('.bode-gm') === null, await w.elementHandle(), { timeout: 10_000 });
+  });
+
+  await check('the linearisation table has its caption above, units per entry, and is not squeezed', async () => {
+    await page.goto(`${base}/#/lessons/linearisation-and-underactuation`);
+    await page.waitForFunction(() => !document.getElementById('lesson-view').hidden, null, { timeout: 30_000 });
+    const w = page.locator('#lesson-view .widget[data-widget="linearisation"]').first();
+    await page.waitForFunction((el) => el.classList.contains('mounted'), await w.elementHandle(), { timeout: 10_000 });
+    const r = await w.evaluate((el) => {
+      const table = el.querySelector('table.view-unit-matrix');
+      const caption = table.querySelector('caption').getBoundingClientRect();
+      const firstRow = table.querySelector('tr').getBoundingClientRect();
+      const cell = [...table.querySelectorAll('td')].find((td) => /rad\/\(kg m²\)/.test(td.textContent));
+      const lineHeight = parseFloat(getComputedStyle(table).lineHeight) || 20;
+      const heads = [...table.querySelectorAll('th')].map((th) => th.getBoundingClientRect().height);
+      return { captionAbove: caption.bottom <= firstRow.top + 1, captionHeight: caption.height, lineHeight,
+        cell: cell?.textContent, tallestHead: Math.max(...heads) };
+    });
+    assert(r.captionAbove, 'the caption is not above the table');
+    assert(r.captionHeight < 2 * r.lineHeight, `the caption is squeezed: ${r.captionHeight} px for a ${r.lineHeight} px line`);
+    assert(r.tallestHead < 2 * r.lineHeight, `a header wraps: ${r.tallestHead} px`);
+    assert(/^205\.9/.test(r.cell ?? ''), `the ṗ/τx entry: ${r.cell}`);
+    const id = await w.getAttribute('id');
+    await page.locator(`#${id}-ixx`).fill('0.008');
+    await page.waitForFunction((el) => [...el.querySelectorAll('td')].some((td) => /^125rad/.test(td.textContent)), await w.elementHandle(), { timeout: 10_000 });
+  });
+
   await check('every 3D scene widget is drawn by the wgpu renderer and follows its input', async () => {
     // Five in the lessons today: rotation-matrix (twice), tilted-hover, euler-rates, dh-chain.
     assert(scenesChecked >= 5, `only ${scenesChecked} scene widgets checked`);

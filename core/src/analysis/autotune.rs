@@ -26,8 +26,9 @@
 //!
 //! Pure, allocation-free and fast (a few milliseconds natively).
 
-use nalgebra::{Complex, SMatrix, SVector, Vector4};
+use nalgebra::{SMatrix, SVector, Vector4};
 
+use crate::analysis::loops::{C64, cabs, loop_margins, pid_response};
 use crate::analysis::metrics::{StepMetrics, StepMetricsBuilder};
 use crate::flight::commander::Axis;
 use crate::flight::controller::pid::PidGains;
@@ -228,18 +229,6 @@ pub struct TuneSetup {
     pub base: ControllerConfig,
 }
 
-type C64 = Complex<f64>;
-
-/// |z| (num-complex's `norm` needs `std`).
-fn cabs(z: C64) -> f64 {
-    libm::hypot(z.re, z.im)
-}
-
-/// arg z in (−π, π].
-fn carg(z: C64) -> f64 {
-    libm::atan2(z.im, z.re)
-}
-
 impl TuneSetup {
     /// P(jω) from `input` to `output`, with actuator lag and hold delay.
     pub fn plant_response(&self, input: usize, output: usize, w_rad_s: f64) -> C64 {
@@ -261,13 +250,6 @@ impl TuneSetup {
     }
 }
 
-fn pid_response(g: &PidGains, w: f64) -> C64 {
-    let jw = C64::new(0.0, w);
-    C64::new(g.kp, 0.0)
-        + C64::new(g.ki, 0.0) / jw
-        + jw * g.kd / (C64::new(1.0, 0.0) + jw * g.derivative_filter_s)
-}
-
 fn check(
     field: &'static str,
     v: f64,
@@ -286,69 +268,21 @@ fn check(
     }
 }
 
-/// Number of frequencies of the margin scan.
-const N_SCAN: usize = 300;
-
-/// Loop margins of `l(ω)`: (crossover, PM deg, GM dB, bandwidth). With
-/// several gain crossovers (a stiff plant such as the rig's pendulum can dip
-/// |L| below 1 at low frequency) the one nearest `w_target` counts.
+/// [`loop_margins`] as (crossover, PM deg, GM dB, bandwidth), NaN for a
+/// missing crossover.
 fn margins(
     l: impl Fn(f64) -> C64,
     w_lo: f64,
     w_hi: f64,
     w_target: f64,
 ) -> (f64, f64, Option<f64>, Option<f64>) {
-    let ratio = libm::pow(w_hi / w_lo, 1.0 / (N_SCAN - 1) as f64);
-    let mut w_prev = w_lo;
-    let mut l_prev = l(w_lo);
-    let mut crossover: Option<f64> = None;
-    let mut bandwidth = None;
-    let closed = |x: C64| cabs(x / (C64::new(1.0, 0.0) + x));
-    let mut cl_prev = closed(l_prev);
-    let log_dist = |w: f64| libm::fabs(libm::log(w / w_target));
-    for k in 1..N_SCAN {
-        let w = w_lo * libm::pow(ratio, k as f64);
-        let lw = l(w);
-        if cabs(l_prev) >= 1.0 && cabs(lw) < 1.0 {
-            // Bisection on log ω for |L| = 1.
-            let (mut a, mut b) = (w_prev, w);
-            for _ in 0..50 {
-                let m = libm::sqrt(a * b);
-                if cabs(l(m)) >= 1.0 { a = m } else { b = m }
-            }
-            let wc = libm::sqrt(a * b);
-            if crossover.is_none_or(|c| log_dist(wc) < log_dist(c)) {
-                crossover = Some(wc);
-            }
-        }
-        let cl = closed(lw);
-        if bandwidth.is_none()
-            && cl_prev >= core::f64::consts::FRAC_1_SQRT_2
-            && cl < core::f64::consts::FRAC_1_SQRT_2
-        {
-            bandwidth = Some(w);
-        }
-        cl_prev = cl;
-        w_prev = w;
-        l_prev = lw;
-    }
-    let wc = crossover.unwrap_or(f64::NAN);
-    // Gain margin: phase crossings of −180° above the crossover.
-    let mut gm: Option<f64> = None;
-    let mut l_prev = l(w_lo);
-    for k in 1..N_SCAN {
-        let w = w_lo * libm::pow(ratio, k as f64);
-        let lw = l(w);
-        if w > wc && l_prev.im.signum() != lw.im.signum() && lw.re < 0.0 {
-            let g = -20.0 * libm::log10(cabs(lw));
-            gm = Some(gm.map_or(g, |x: f64| x.min(g)));
-        }
-        l_prev = lw;
-    }
-    let phase = carg(l(wc)).to_degrees();
-    let pm = 180.0 + phase;
-    let pm = if pm > 180.0 { pm - 360.0 } else { pm };
-    (wc, pm, gm, bandwidth)
+    let m = loop_margins(l, w_lo, w_hi, w_target);
+    (
+        m.crossover_rad_s.unwrap_or(f64::NAN),
+        m.phase_margin_deg.unwrap_or(f64::NAN),
+        m.gain_margin_db,
+        m.bandwidth_rad_s,
+    )
 }
 
 /// Second-order settling rule from the bandwidth and phase margin.
@@ -468,6 +402,23 @@ pub fn predicted_step(
     metrics.finish()
 }
 
+/// Step 2 of the tuning: the controller response C(jωc) = e^{j(−π + PM)} /
+/// P(jωc) that makes the loop L = C P cross |L| = 1 at ωc with the phase
+/// margin `phase_margin_deg` \[deg\], given the plant's response there.
+pub fn controller_at_crossover(plant_at_crossover: C64, phase_margin_deg: f64) -> C64 {
+    let (s, c) = libm::sincos(-core::f64::consts::PI + phase_margin_deg.to_radians());
+    C64::new(c, s) / plant_at_crossover
+}
+
+impl TuneSetup {
+    /// The angle loop L(jω) = C(jω) P(jω) of `axis` with the PID `gains`
+    /// on the linearised plant (with its lag and hold), at `w_rad_s` > 0.
+    pub fn loop_response(&self, axis: Axis, gains: &PidGains, w_rad_s: f64) -> C64 {
+        let (input, output, _) = axis_indices(axis);
+        pid_response(gains, w_rad_s) * self.plant_response(input, output, w_rad_s)
+    }
+}
+
 /// Tunes `axis` of `setup` for `spec`, in the mode of `setup.base`.
 /// Returns the result and the controller settings with the new gains.
 pub fn tune_axis(
@@ -520,10 +471,7 @@ pub fn tune_axis(
     let inner_out = if cascaded { rate_output } else { output };
     let plant = |w: f64| setup.plant_response(input, inner_out, w);
     let wc = inner_wc;
-    let p = plant(wc);
-    let pm = spec.phase_margin_deg.to_radians();
-    let (s, c) = libm::sincos(-core::f64::consts::PI + pm);
-    let target = C64::new(c, s) / p;
+    let target = controller_at_crossover(plant(wc), spec.phase_margin_deg);
     let tf = 1.0 / (spec.derivative_filter_ratio * wc);
     let jw = C64::new(0.0, wc);
     let g = jw / (C64::new(1.0, 0.0) + jw * tf);

@@ -508,7 +508,6 @@ fn item_10_numbers_say_where_they_come_from() {
 #[test]
 fn lessons_link_their_scenarios() {
     // (scenario, lesson): which lesson each example scenario belongs to.
-    // `altitude-step` has no lesson yet (no lesson teaches the altitude loop).
     const MATCHING: &[(&str, &str)] = &[
         ("hover-open-loop", "02-"),
         ("custom-motors", "03-"),
@@ -520,6 +519,7 @@ fn lessons_link_their_scenarios() {
         ("rig-single-axis", "15-"),
         ("square-wave-identification", "16-"),
         ("rig-single-axis", "17-"),
+        ("altitude-step", "20-"),
     ];
     for (scenario, prefix) in MATCHING {
         let text = lesson(prefix);
@@ -528,7 +528,7 @@ fn lessons_link_their_scenarios() {
     }
     for (name, _) in crate::setup::BUILTIN_SCENARIOS {
         assert!(
-            *name == "altitude-step" || MATCHING.iter().any(|(s, _)| s == name),
+            MATCHING.iter().any(|(s, _)| s == name),
             "scenario {name} is not matched to a lesson"
         );
     }

@@ -770,6 +770,8 @@ pub(crate) fn read_error(path: &Path, source: std::io::Error) -> LessonsError {
 }
 
 #[cfg(test)]
+mod control_tests;
+#[cfg(test)]
 mod hostile_tests;
 #[cfg(test)]
 mod issue16_tests;

@@ -143,7 +143,8 @@ fn the_real_lessons_cover_every_equation() {
     let absent: Vec<&str> = topics.into_iter().filter(|t| !bodies.contains(t)).collect();
     assert!(absent.is_empty(), "no lesson covers {absent:?}");
     orders.sort_unstable();
-    assert_eq!(orders, (1..=17).collect::<Vec<u32>>());
+    // Lessons 1–17 of issue 6, then the later ones: no gaps in `order`.
+    assert_eq!(orders, (1..=orders.len() as u32).collect::<Vec<u32>>());
 }
 
 /// The shape of `shared/LESSONS.md` in every real lesson: a question first,

@@ -164,6 +164,48 @@ pub enum ViewItem {
     },
     /// A sentence of explanation computed from the inputs.
     Text(String),
+    /// A matrix with named rows and columns and a unit per entry (a linear
+    /// model's A or B: entry (i, j) is ∂(row i)/∂(column j)).
+    UnitMatrix(UnitMatrix),
+    /// A Bode plot of a loop transfer function L(jω), margins marked.
+    Bode(Bode),
+}
+
+/// A matrix whose entries have different units (see [`ViewItem::UnitMatrix`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnitMatrix {
+    /// Title.
+    pub label: String,
+    /// Row names with their units, e.g. `ṗ [rad/s²]`.
+    pub row_labels: Vec<String>,
+    /// Column names with their units, e.g. `τx [N m]`.
+    pub col_labels: Vec<String>,
+    /// Entries, row-major (`rows × cols`).
+    pub values: Vec<f64>,
+    /// The unit of each entry, row-major (`1` for a pure number).
+    pub units: Vec<String>,
+}
+
+/// A Bode plot (see [`ViewItem::Bode`]): magnitude and phase of L(jω)
+/// against ω on a log axis, and the loop's margins.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bode {
+    /// Title.
+    pub label: String,
+    /// Frequencies ω [rad/s], increasing and > 0.
+    pub w_rad_s: Vec<f64>,
+    /// |L(jω)| \[dB\], one per ω.
+    pub magnitude_db: Vec<f64>,
+    /// arg L(jω) \[deg\], unwrapped, one per ω.
+    pub phase_deg: Vec<f64>,
+    /// Gain crossover ωc [rad/s] (|L| = 0 dB), if any.
+    pub crossover_rad_s: Option<f64>,
+    /// Phase margin \[deg\] at ωc.
+    pub phase_margin_deg: Option<f64>,
+    /// Phase crossover ω180 [rad/s] (arg L = −180°), if any.
+    pub phase_crossover_rad_s: Option<f64>,
+    /// Gain margin \[dB\] at ω180.
+    pub gain_margin_db: Option<f64>,
 }
 
 /// Everything a widget shows for one set of inputs.

@@ -22,6 +22,8 @@ use super::dynamics::integrator_error;
 use super::estimation::{identify, rig_params, rig_record};
 use super::helpers::{default_params, layout_params, rad_vec_to_deg, row_major};
 use super::lagrange::min_eigenvalue_of_symmetric_part;
+use super::linear::linear_model_outputs;
+use super::loops::{cascaded_tune, lagged_roll_step, pd_figures, roll_margins, sonar_range};
 use super::thrust::points_csv;
 use super::types::{ExerciseFn, Quantity};
 use crate::lessons::error::ComputeError;
@@ -780,6 +782,92 @@ pub const EXERCISE_FUNCTIONS: &[ExerciseFn] = &[
             [loss, timeout, period] => Ok(vec![supervisor_cut_time(*loss, *timeout, *period)?]),
             _ => Err(arity(3, x.len())),
         },
+    },
+    ExerciseFn {
+        name: "analysis::linear::controllability_rank",
+        doc: "the default vehicle with this mass and inertia linearised about hover: \
+              ∂ṗ/∂τx, ∂v̇x/∂θ, ∂v̇y/∂φ, ∂v̇z/∂T, the rank of B, of [B AB … A¹¹B] and the \
+              dimension of the trim family",
+        inputs: &[
+            q("mass", "kg"),
+            q("ixx", "kg m²"),
+            q("iyy", "kg m²"),
+            q("izz", "kg m²"),
+        ],
+        outputs: &[
+            q("b_roll", "rad/(kg m²)"),
+            q("a_vx_theta", "m/(s² rad)"),
+            q("a_vy_phi", "m/(s² rad)"),
+            q("b_vz_thrust", "1/kg"),
+            q("input_rank", "1"),
+            q("controllability_rank", "1"),
+            q("trim_dimension", "1"),
+        ],
+        eval: linear_model_outputs,
+    },
+    ExerciseFn {
+        name: "analysis::loops::pd_damping_ratio",
+        doc: "the PD loop's damping ratio ζ = Kd / (2√(Kp Ixx)) and natural frequency \
+              ωn = √(Kp / Ixx)",
+        inputs: &[q("kp", "N m/rad"), q("kd", "N m s/rad"), q("ixx", "kg m²")],
+        outputs: &[q("zeta", "1"), q("natural_frequency", "rad/s")],
+        eval: pd_figures,
+    },
+    ExerciseFn {
+        name: "analysis::loops::AxisLoop::margins",
+        doc: "the default vehicle's roll loop with this PID (no derivative filter), the hold \
+              of period T as a delay T/2 and a motor lag τ (0: none): crossover, phase \
+              margin, phase crossover and gain margin between 0.3 and 300 rad/s",
+        inputs: &[
+            q("kp", "N m/rad"),
+            q("ki", "N m/(rad s)"),
+            q("kd", "N m s/rad"),
+            q("period", "s"),
+            q("lag", "s"),
+        ],
+        outputs: &[
+            q("crossover", "rad/s"),
+            q("phase_margin", "deg"),
+            q("phase_crossover", "rad/s"),
+            q("gain_margin", "dB"),
+        ],
+        eval: roll_margins,
+    },
+    ExerciseFn {
+        name: "analysis::autotune::tune_axes",
+        doc: "every axis of the default vehicle auto-tuned in cascaded mode, roll for this \
+              crossover: the outer angle gain, the inner rate Kp and Ki, the outer loop's \
+              phase margin and the predicted overshoot",
+        inputs: &[q("crossover", "rad/s")],
+        outputs: &[
+            q("angle_kp", "1/s"),
+            q("rate_kp", "N m s/rad"),
+            q("rate_ki", "N m/rad"),
+            q("outer_phase_margin", "deg"),
+            q("predicted_overshoot", "%"),
+        ],
+        eval: cascaded_tune,
+    },
+    ExerciseFn {
+        name: "sim::sensors::sonar::Sonar::sample",
+        doc: "the noise-free HC-SR04 reading (quantized to 3 mm) at this height over flat \
+              ground and this roll and pitch",
+        inputs: &[q("altitude", "m"), q("phi", "deg"), q("theta", "deg")],
+        outputs: &[q("range", "m")],
+        eval: sonar_range,
+    },
+    ExerciseFn {
+        name: "sim::closed_loop::ClosedLoop::set_motor_lag",
+        doc: "the auto-tuned (lag-free) roll gains flown for a roll step at t = 0.5 s with a \
+              first-order motor lag: overshoot, the phase margin with the lag and the \
+              phase margin lost to it",
+        inputs: &[q("lag", "s"), q("step", "deg")],
+        outputs: &[
+            q("overshoot", "%"),
+            q("phase_margin", "deg"),
+            q("phase_margin_lost", "deg"),
+        ],
+        eval: lagged_roll_step,
     },
 ];
 

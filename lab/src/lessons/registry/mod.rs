@@ -18,6 +18,8 @@ mod exercises;
 mod frames;
 mod helpers;
 mod lagrange;
+mod linear;
+mod loops;
 #[cfg(test)]
 mod tests;
 mod thrust;

@@ -91,6 +91,27 @@ fn numbers(view: &WidgetView) -> Vec<f64> {
                 }
             }
             ViewItem::Check { .. } | ViewItem::Text(_) => {}
+            ViewItem::UnitMatrix(m) => {
+                assert_eq!(m.values.len(), m.row_labels.len() * m.col_labels.len());
+                assert_eq!(m.units.len(), m.values.len());
+                out.extend(&m.values);
+            }
+            ViewItem::Bode(b) => {
+                assert!(!b.w_rad_s.is_empty(), "an empty Bode plot");
+                assert_eq!(b.magnitude_db.len(), b.w_rad_s.len());
+                assert_eq!(b.phase_deg.len(), b.w_rad_s.len());
+                out.extend(b.w_rad_s.iter().chain(&b.magnitude_db).chain(&b.phase_deg));
+                out.extend(
+                    [
+                        b.crossover_rad_s,
+                        b.phase_margin_deg,
+                        b.phase_crossover_rad_s,
+                        b.gain_margin_db,
+                    ]
+                    .into_iter()
+                    .flatten(),
+                );
+            }
         }
     }
     out

@@ -7,6 +7,8 @@ use super::dynamics::{gyroscopic_coupling, integrator_accuracy, tilted_hover, ya
 use super::estimation::{complementary_filter, rig_release, square_wave_id};
 use super::frames::{euler_rates, rotation_matrix};
 use super::lagrange::{energy_trajectory, lagrange_drift, mass_coriolis};
+use super::linear::linearisation;
+use super::loops::{altitude_sonar, autotune_steps, bode, cascade_step, motor_lag};
 use super::thrust::{
     hover_speed, linear_drag, mixer, motor_tilt, rotor_thrust, rotor_torques, throttle_fit,
 };
@@ -444,5 +446,120 @@ pub const WIDGETS: &[Widget] = &[
             num("timeout", 0.2, 2.0, "s", 0.5, "heartbeat timeout"),
         ],
         compute: connection_check,
+    },
+    Widget {
+        name: "linearisation",
+        doc: "the vehicle of this mass and inertia linearised about hover at 1 m: the trim, \
+              A = ∂ẋ/∂x and B = ∂ẋ/∂u with a unit per entry, and the ranks of B, of \
+              [B AB … A¹¹B] and of the trim family (analysis::linear::controllability_rank)",
+        params: &[
+            num("mass", 0.1, 1.2, "kg", 0.468, "vehicle mass m"),
+            num("ixx", 1e-3, 0.05, "kg m²", 4.856e-3, "roll inertia Ixx"),
+            num("iyy", 1e-3, 0.05, "kg m²", 4.856e-3, "pitch inertia Iyy"),
+            num("izz", 1e-3, 0.05, "kg m²", 8.801e-3, "yaw inertia Izz"),
+            choice("show", &["both", "B", "A"], "which matrices to show"),
+        ],
+        compute: linearisation,
+    },
+    Widget {
+        name: "bode",
+        doc: "the roll loop of the default vehicle with a PID, the hold's half-period delay \
+              and an optional motor lag: a Bode plot of L(jω) with crossover, phase and gain \
+              margins marked, and the PD loop's ζ and ωn (analysis::loops::loop_margins)",
+        params: &[
+            num("kp", 0.01, 0.5, "N m/rad", 0.1, "proportional gain Kp"),
+            num("ki", 0.0, 0.5, "N m/(rad s)", 0.0, "integral gain Ki"),
+            num("kd", 0.0, 0.1, "N m s/rad", 0.02, "derivative gain Kd"),
+            num(
+                "tf",
+                0.0,
+                50.0,
+                "ms",
+                20.0,
+                "derivative filter Tf (the flight code's default: 20 ms)",
+            ),
+            num(
+                "period",
+                0.0,
+                50.0,
+                "ms",
+                10.0,
+                "control period T (0: no hold)",
+            ),
+            num(
+                "lag",
+                0.0,
+                80.0,
+                "ms",
+                0.0,
+                "motor time constant τ (0: no lag)",
+            ),
+        ],
+        compute: bode,
+    },
+    Widget {
+        name: "autotune-steps",
+        doc: "the auto-tuner on the default vehicle's roll axis, step by step: the plant at \
+              the target crossover, the controller it needs there, the gains, the margins \
+              of the whole loop (Bode plot) and the reference shaping \
+              (analysis::autotune::tune_axis)",
+        params: &[
+            num("crossover", 2.0, 12.0, "rad/s", 6.0, "target crossover ωc"),
+            num(
+                "phase_margin",
+                30.0,
+                75.0,
+                "deg",
+                60.0,
+                "target phase margin",
+            ),
+        ],
+        compute: autotune_steps,
+    },
+    Widget {
+        name: "cascade-step",
+        doc: "a roll step flown with one angle PID per axis against the cascade (angle P → \
+              rate PID), each auto-tuned (flight::controller::Controller::update)",
+        params: &[
+            num("step", 1.0, 30.0, "deg", 10.0, "roll step size"),
+            num(
+                "crossover",
+                2.0,
+                10.0,
+                "rad/s",
+                6.0,
+                "the roll axis's target crossover ωc",
+            ),
+        ],
+        compute: cascade_step,
+    },
+    Widget {
+        name: "altitude-sonar",
+        doc: "an altitude step flown on the HC-SR04 and the IMU through the complementary \
+              filter, against exact sensing (sim::sensors::sonar::Sonar::sample)",
+        params: &[
+            num("step", 0.1, 1.0, "m", 0.5, "altitude step"),
+            num("noise", 0.0, 20.0, "mm", 3.0, "sonar noise σ"),
+            num("cycle", 60.0, 200.0, "ms", 60.0, "sonar measurement cycle"),
+        ],
+        compute: altitude_sonar,
+    },
+    Widget {
+        name: "motor-lag",
+        doc: "the auto-tuned roll step flown with a first-order motor lag, against no lag and \
+              against gains re-tuned with the lag in the model; the phase margin lost \
+              (model::actuator::Motors::advance)",
+        params: &[
+            num(
+                "lag",
+                0.0,
+                80.0,
+                "ms",
+                30.0,
+                "motor time constant τ (0: no lag)",
+            ),
+            num("step", 1.0, 20.0, "deg", 10.0, "roll step size"),
+        ],
+        compute: motor_lag,
     },
 ];

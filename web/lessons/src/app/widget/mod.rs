@@ -16,17 +16,23 @@ use std::rc::Rc;
 use wasm_bindgen::JsCast;
 use web_sys::{Document, Element, Event, HtmlInputElement, HtmlSelectElement};
 
+mod bode;
 mod diagram;
 mod plot;
 mod scene;
 mod table;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_control;
+mod unit_matrix;
 
+use bode::draw_bode;
 use diagram::draw_diagram;
 use plot::draw_plot;
 use scene::draw_scene;
 use table::draw_matrix;
+use unit_matrix::draw_unit_matrix;
 
 /// One control: the parameter name and how to read its current value.
 enum Control {
@@ -310,6 +316,8 @@ fn draw_item(document: &Document, out: &Element, item: &ViewItem, scenes: &mut V
             frames,
         } => draw_scene(document, out, label, euler_rad, frames, scenes.pop()),
         ViewItem::Text(text) => append(out, &el(document, "p", "view-text", text)),
+        ViewItem::UnitMatrix(m) => draw_unit_matrix(document, out, m),
+        ViewItem::Bode(b) => draw_bode(document, out, b),
     }
 }
 
