@@ -20,6 +20,8 @@ mod frames;
 mod helpers;
 mod lagrange;
 mod lagrange_steps;
+mod linear;
+mod loops;
 mod sampling;
 #[cfg(test)]
 mod tests;
