@@ -190,8 +190,28 @@ fn moving_any_number_or_choice_changes_the_view() {
                 (ParamKind::Number { min, max, .. }, ParamValue::Number(v)) => {
                     let span = max - min;
                     let down = v - 0.02 * span;
-                    let x = if down >= *min { down } else { v + 0.02 * span };
-                    vec![format!("{x}")]
+                    let up = v + 0.02 * span;
+                    // Down if that stays in range and is physical; else up
+                    // (a near-flat body's Ixx cannot go down: the
+                    // principal moments must satisfy the triangle
+                    // inequality, which the widget reports as an error).
+                    let down_ok = down >= *min && {
+                        let inputs = w.inputs(&[(p.name, &format!("{down}"))]).unwrap();
+                        match (w.compute)(&inputs) {
+                            Ok(_) => true,
+                            Err(e) => {
+                                let e = e.to_string();
+                                assert!(
+                                    !e.contains('\n') && e.contains("triangle inequality"),
+                                    "{}.{} = {down}: {e}",
+                                    w.name,
+                                    p.name
+                                );
+                                false
+                            }
+                        }
+                    };
+                    vec![format!("{}", if down_ok { down } else { up })]
                 }
                 (ParamKind::Choice(c), _) => c.iter().skip(1).map(|s| s.to_string()).collect(),
                 _ => unreachable!(),
