@@ -25,12 +25,9 @@ use super::lagrange::min_eigenvalue_of_symmetric_part;
 use super::linear::linear_model_outputs;
 use super::loops::{cascaded_tune, lagged_roll_step, pd_figures, roll_margins, sonar_range};
 use super::thrust::points_csv;
+use super::types::q;
 use super::types::{ExerciseFn, Quantity};
 use crate::lessons::error::ComputeError;
-
-const fn q(name: &'static str, unit: &'static str) -> Quantity {
-    Quantity { name, unit }
-}
 
 const ANGLES: &[Quantity] = &[q("phi", "deg"), q("theta", "deg"), q("psi", "deg")];
 const JOINTS: &[Quantity] = &[q("q1", "deg"), q("q2", "deg"), q("q3", "deg")];

@@ -7,32 +7,13 @@
 use quadlab_core::analysis::metrics::{StepMetrics, StepMetricsBuilder};
 
 use super::helpers::{plot, series, text, value};
-use super::types::{ExerciseFn, ParamKind, Quantity, Widget, WidgetParam};
+use super::types::{ExerciseFn, Widget};
+use super::types::{num, q};
 use crate::lessons::error::ComputeError;
-use crate::lessons::view::{ParamValue, ViewItem, WidgetInputs, WidgetView};
+use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
 use crate::run::Run;
 use crate::scenario::{Scenario, Source};
 use crate::setup::Setup;
-
-const fn num(
-    name: &'static str,
-    min: f64,
-    max: f64,
-    unit: &'static str,
-    default: f64,
-    doc: &'static str,
-) -> WidgetParam {
-    WidgetParam {
-        name,
-        kind: ParamKind::Number { min, max, unit },
-        doc,
-        default: ParamValue::Number(default),
-    }
-}
-
-const fn q(name: &'static str, unit: &'static str) -> Quantity {
-    Quantity { name, unit }
-}
 
 /// The `fig8-fig9` widget.
 pub(super) const FIG8_FIG9: Widget = Widget {

@@ -12,29 +12,10 @@ use quadlab_core::model::lagrange::{
 };
 
 use super::helpers::{check, default_params, text, value};
-use super::types::{ExerciseFn, ParamKind, Quantity, Widget, WidgetParam};
+use super::types::{ExerciseFn, ParamKind, Widget, WidgetParam};
+use super::types::{num, q};
 use crate::lessons::error::ComputeError;
 use crate::lessons::view::{ParamValue, ViewItem, WidgetInputs, WidgetView};
-
-const fn num(
-    name: &'static str,
-    min: f64,
-    max: f64,
-    unit: &'static str,
-    default: f64,
-    doc: &'static str,
-) -> WidgetParam {
-    WidgetParam {
-        name,
-        kind: ParamKind::Number { min, max, unit },
-        doc,
-        default: ParamValue::Number(default),
-    }
-}
-
-const fn q(name: &'static str, unit: &'static str) -> Quantity {
-    Quantity { name, unit }
-}
 
 /// The `euler-lagrange-steps` widget.
 pub(super) const EULER_LAGRANGE_STEPS: Widget = Widget {

@@ -151,3 +151,39 @@ pub struct ExerciseFn {
     /// `outputs` order, or why the inputs are invalid.
     pub eval: fn(&[f64]) -> Result<Vec<f64>, ComputeError>,
 }
+
+/// A number input of a widget: its range and unit, its default, its doc.
+pub(crate) const fn num(
+    name: &'static str,
+    min: f64,
+    max: f64,
+    unit: &'static str,
+    default: f64,
+    doc: &'static str,
+) -> WidgetParam {
+    WidgetParam {
+        name,
+        kind: ParamKind::Number { min, max, unit },
+        doc,
+        default: ParamValue::Number(default),
+    }
+}
+
+/// A choice input of a widget; the first choice is the default.
+pub(crate) const fn choice(
+    name: &'static str,
+    choices: &'static [&'static str],
+    doc: &'static str,
+) -> WidgetParam {
+    WidgetParam {
+        name,
+        kind: ParamKind::Choice(choices),
+        doc,
+        default: ParamValue::Choice(choices[0]),
+    }
+}
+
+/// An exercise input or answer: its name and unit.
+pub(crate) const fn q(name: &'static str, unit: &'static str) -> Quantity {
+    Quantity { name, unit }
+}

@@ -12,37 +12,8 @@ use super::loops::{altitude_sonar, autotune_steps, bode, cascade_step, motor_lag
 use super::thrust::{
     hover_speed, linear_drag, mixer, motor_tilt, rotor_thrust, rotor_torques, throttle_fit,
 };
-use super::types::{ParamKind, Widget, WidgetParam};
-use crate::lessons::view::ParamValue;
-
-const fn num(
-    name: &'static str,
-    min: f64,
-    max: f64,
-    unit: &'static str,
-    default: f64,
-    doc: &'static str,
-) -> WidgetParam {
-    WidgetParam {
-        name,
-        kind: ParamKind::Number { min, max, unit },
-        doc,
-        default: ParamValue::Number(default),
-    }
-}
-
-const fn choice(
-    name: &'static str,
-    choices: &'static [&'static str],
-    doc: &'static str,
-) -> WidgetParam {
-    WidgetParam {
-        name,
-        kind: ParamKind::Choice(choices),
-        doc,
-        default: ParamValue::Choice(choices[0]),
-    }
-}
+use super::types::Widget;
+use super::types::{choice, num};
 
 const DEG: f64 = 180.0;
 const VEHICLES: &[&str] = &["paper-eq9", "plus", "x", "paper-rig"];
