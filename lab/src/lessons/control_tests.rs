@@ -4,24 +4,10 @@
 
 use std::path::Path;
 
-use super::registry::{exercise_fn, widget};
+use super::registry::exercise_fn;
+use super::test_support::{value_of, view};
 use super::view::{Bode, UnitMatrix, ViewItem};
 use super::*;
-
-fn view(name: &str, given: &[(&str, &str)]) -> Vec<ViewItem> {
-    let w = widget(name).unwrap();
-    (w.compute)(&w.inputs(given).unwrap()).unwrap().items
-}
-
-fn value_of(items: &[ViewItem], label_starts: &str) -> f64 {
-    items
-        .iter()
-        .find_map(|i| match i {
-            ViewItem::Value { label, value, .. } if label.starts_with(label_starts) => Some(*value),
-            _ => None,
-        })
-        .unwrap_or_else(|| panic!("no value `{label_starts}` in {items:?}"))
-}
 
 fn bode_of(items: &[ViewItem]) -> Bode {
     items

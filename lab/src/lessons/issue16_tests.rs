@@ -4,35 +4,9 @@
 use std::path::Path;
 
 use super::registry::{exercise_fn, widget};
+use super::test_support::{lesson, lessons, value_of, view};
 use super::view::ViewItem;
 use super::*;
-
-fn lessons_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons")
-}
-
-/// Every real lesson: (file name, text), in name order.
-fn lessons() -> Vec<(String, String)> {
-    let mut out: Vec<(String, String)> = std::fs::read_dir(lessons_dir())
-        .unwrap()
-        .filter_map(|e| {
-            let path = e.ok()?.path();
-            let name = path.file_name()?.to_str()?.to_owned();
-            slug_of(&name)?;
-            Some((name, std::fs::read_to_string(&path).ok()?))
-        })
-        .collect();
-    out.sort();
-    out
-}
-
-fn lesson(prefix: &str) -> String {
-    lessons()
-        .into_iter()
-        .find(|(n, _)| n.starts_with(prefix))
-        .map(|(_, t)| t)
-        .unwrap_or_else(|| panic!("no lesson {prefix}"))
-}
 
 /// The fenced blocks of `text` whose info string starts with `info`:
 /// (info, body, offset).
@@ -122,22 +96,6 @@ fn exercises(text: &str) -> Vec<Exercise> {
             }
         })
         .collect()
-}
-
-/// The view of widget `name` with `given` parameters.
-fn view(name: &str, given: &[(&str, &str)]) -> Vec<ViewItem> {
-    let w = widget(name).unwrap();
-    (w.compute)(&w.inputs(given).unwrap()).unwrap().items
-}
-
-fn value_of(items: &[ViewItem], label_starts: &str) -> f64 {
-    items
-        .iter()
-        .find_map(|i| match i {
-            ViewItem::Value { label, value, .. } if label.starts_with(label_starts) => Some(*value),
-            _ => None,
-        })
-        .unwrap_or_else(|| panic!("no value `{label_starts}` in {items:?}"))
 }
 
 fn texts(items: &[ViewItem]) -> String {

@@ -778,4 +778,6 @@ mod issue16_tests;
 #[cfg(test)]
 mod teach_tests;
 #[cfg(test)]
+mod test_support;
+#[cfg(test)]
 mod tests;

@@ -3,43 +3,10 @@
 //! that what a lesson claims is what its widget and the core compute, and
 //! that its quotations are the paper's words.
 
-use std::path::{Path, PathBuf};
-
-use super::registry::{exercise_fn, widget};
+use super::registry::exercise_fn;
+use super::test_support::{lesson, lessons_dir, value_of, view};
 use super::view::ViewItem;
 use super::*;
-
-fn lessons_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../lessons")
-}
-
-fn lesson(prefix: &str) -> String {
-    std::fs::read_dir(lessons_dir())
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with(prefix))
-        })
-        .map(|p| std::fs::read_to_string(p).unwrap())
-        .unwrap_or_else(|| panic!("no lesson {prefix}"))
-}
-
-fn view(name: &str, given: &[(&str, &str)]) -> Vec<ViewItem> {
-    let w = widget(name).unwrap();
-    (w.compute)(&w.inputs(given).unwrap()).unwrap().items
-}
-
-fn value_of(items: &[ViewItem], label_starts: &str) -> f64 {
-    items
-        .iter()
-        .find_map(|i| match i {
-            ViewItem::Value { label, value, .. } if label.starts_with(label_starts) => Some(*value),
-            _ => None,
-        })
-        .unwrap_or_else(|| panic!("no value `{label_starts}` in {items:?}"))
-}
 
 fn check_ok(items: &[ViewItem], label_starts: &str) -> bool {
     items
