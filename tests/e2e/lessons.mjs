@@ -246,7 +246,19 @@ for (const backend of BACKENDS) {
   /** The text boxes of an SVG: every pair apart and every box inside the drawing. */
   const svgLabelProblems = (svg) => svg.evaluate((root) => {
     const view = root.viewBox.baseVal;
-    const boxes = [...root.querySelectorAll('text')].map((t) => ({ text: t.textContent, b: t.getBBox() }));
+    // Each label's box in the drawing's own units, after its transform (the
+    // Bode plot's axis names are rotated): getBBox is in the label's units.
+    const toRoot = root.getScreenCTM().inverse();
+    const boxOf = (t) => {
+      const b = t.getBBox();
+      const m = toRoot.multiply(t.getScreenCTM());
+      const corners = [[b.x, b.y], [b.x + b.width, b.y], [b.x, b.y + b.height], [b.x + b.width, b.y + b.height]]
+        .map(([x, y]) => new DOMPoint(x, y).matrixTransform(m));
+      const xs = corners.map((p) => p.x), ys = corners.map((p) => p.y);
+      const x = Math.min(...xs), y = Math.min(...ys);
+      return { x, y, width: Math.max(...xs) - x, height: Math.max(...ys) - y };
+    };
+    const boxes = [...root.querySelectorAll('text')].map((t) => ({ text: t.textContent, b: boxOf(t) }));
     const problems = [];
     for (const { text, b } of boxes) {
       if (b.x < view.x - 0.5 || b.y < view.y - 0.5 || b.x + b.width > view.x + view.width + 0.5 || b.y + b.height > view.y + view.height + 0.5) {
@@ -309,7 +321,9 @@ for (const backend of BACKENDS) {
       const firstRow = table.querySelector('tr').getBoundingClientRect();
       const cell = [...table.querySelectorAll('td')].find((td) => /rad\/\(kg m²\)/.test(td.textContent));
       const lineHeight = parseFloat(getComputedStyle(table).lineHeight) || 20;
-      const heads = [...table.querySelectorAll('th')].map((th) => th.getBoundingClientRect().height);
+      // The column headers (a row header is as tall as its row, whose
+      // entries carry their unit on a second line).
+      const heads = [...table.querySelector('tr').querySelectorAll('th')].map((th) => th.getBoundingClientRect().height);
       return { captionAbove: caption.bottom <= firstRow.top + 1, captionHeight: caption.height, lineHeight,
         cell: cell?.textContent, tallestHead: Math.max(...heads) };
     });
