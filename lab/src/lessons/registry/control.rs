@@ -21,9 +21,11 @@ use quadlab_core::sim::closed_loop::{ClosedLoop, ClosedLoopConfig, Plant};
 use quadlab_core::sim::disturbance::{Disturbance, Disturbances, Profile};
 use quadlab_core::sim::{ModelKind, hover_state};
 
-use super::helpers::{Stopped, default_params, plot, series, text, value, view_ending_with};
+use super::helpers::{
+    Stopped, default_params, plot, series, step_metric_items, text, value, view_ending_with,
+};
 use crate::lessons::error::ComputeError;
-use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
+use crate::lessons::view::{WidgetInputs, WidgetView};
 
 // Lessons 13–17: the flight stack.
 
@@ -168,19 +170,6 @@ pub(super) fn with_roll_gains(
     c
 }
 
-fn metric_items(name: &str, m: &StepMetrics) -> Vec<ViewItem> {
-    let mut items = vec![value(format!("{name}: overshoot"), m.overshoot_pct, "%")];
-    match m.rise_time_s {
-        Some(t) => items.push(value(format!("{name}: rise time 10 → 90 %"), t, "s")),
-        None => items.push(text(format!("{name}: never reached 90 % of the step"))),
-    }
-    match m.settling_time_s {
-        Some(t) => items.push(value(format!("{name}: 2 % settling time"), t, "s")),
-        None => items.push(text(format!("{name}: not settled within 2 % after 2.5 s"))),
-    }
-    items
-}
-
 pub(super) fn pid_step(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let f = flight()?;
     let step = i.number("step")?.to_radians();
@@ -209,8 +198,16 @@ pub(super) fn pid_step(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
             series("reference", reference),
         ],
     )];
-    items.extend(metric_items("your gains", &m_mine));
-    items.extend(metric_items("auto-tuned", &m_tuned));
+    items.extend(step_metric_items(
+        "your gains",
+        &m_mine,
+        "not settled within 2 % after 2.5 s",
+    ));
+    items.extend(step_metric_items(
+        "auto-tuned",
+        &m_tuned,
+        "not settled within 2 % after 2.5 s",
+    ));
     items.extend([
         value("auto-tuned Kp", g.kp, "N m/rad"),
         value("auto-tuned Ki", g.ki, "N m/(rad s)"),

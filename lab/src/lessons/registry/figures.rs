@@ -6,11 +6,11 @@
 
 use quadlab_core::analysis::metrics::{StepMetrics, StepMetricsBuilder};
 
-use super::helpers::{plot, series, text, value};
+use super::helpers::{plot, series, step_metric_items, text, value};
 use super::types::{ExerciseFn, Widget};
 use super::types::{num, q};
 use crate::lessons::error::ComputeError;
-use crate::lessons::view::{ViewItem, WidgetInputs, WidgetView};
+use crate::lessons::view::{WidgetInputs, WidgetView};
 use crate::run::Run;
 use crate::scenario::{Scenario, Source};
 use crate::setup::Setup;
@@ -110,28 +110,6 @@ fn run_figure(
     })
 }
 
-fn metric_items(name: &str, m: &StepMetrics) -> Vec<ViewItem> {
-    let mut items = vec![value(format!("{name}: overshoot"), m.overshoot_pct, "%")];
-    match m.rise_time_s {
-        Some(t) => items.push(value(format!("{name}: rise time 10 → 90 %"), t, "s")),
-        None => items.push(text(format!("{name}: never reached 90 % of the step"))),
-    }
-    match m.settling_time_s {
-        Some(t) => items.push(value(
-            format!("{name}: 2 % settling time (last exit from the band)"),
-            t,
-            "s",
-        )),
-        None => items.push(text(format!("{name}: outside the 2 % band at the end"))),
-    }
-    items.push(value(
-        format!("{name}: error at the end"),
-        m.steady_state_error_pct,
-        "%",
-    ));
-    items
-}
-
 fn fig8_fig9(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
     let wc = i.number("crossover")?;
     let pm = i.number("phase_margin")?;
@@ -165,8 +143,16 @@ fn fig8_fig9(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
             series("reference", reference),
         ],
     )];
-    items.extend(metric_items("Fig. 8", &fig8.metrics));
-    items.extend(metric_items("Fig. 9", &fig9.metrics));
+    items.extend(step_metric_items(
+        "Fig. 8",
+        &fig8.metrics,
+        "outside the 2 % band at the end",
+    ));
+    items.extend(step_metric_items(
+        "Fig. 9",
+        &fig9.metrics,
+        "outside the 2 % band at the end",
+    ));
     items.push(value(
         "Fig. 9: largest deviation from 10° after the kick at 3 s",
         worst_after_kick,

@@ -2,6 +2,7 @@
 //! display (no physics here), and the short-run driver.
 
 use nalgebra::{Matrix3, Vector3};
+use quadlab_core::analysis::metrics::StepMetrics;
 use quadlab_core::model::params::{LayoutPreset, VehicleParams, VehiclePreset, VehicleSpec};
 use quadlab_core::sim::Simulator;
 
@@ -218,4 +219,24 @@ pub(super) fn run_sim(
         }
     }
     None
+}
+
+/// A step response's overshoot, rise time and 2 % settling time as view
+/// items, each labelled `name: …`; `unsettled` is shown when the run ends
+/// outside the band (e.g. "not settled within 2 % after 2.5 s").
+pub(super) fn step_metric_items(name: &str, m: &StepMetrics, unsettled: &str) -> Vec<ViewItem> {
+    let mut items = vec![value(format!("{name}: overshoot"), m.overshoot_pct, "%")];
+    match m.rise_time_s {
+        Some(t) => items.push(value(format!("{name}: rise time 10 → 90 %"), t, "s")),
+        None => items.push(text(format!("{name}: never reached 90 % of the step"))),
+    }
+    match m.settling_time_s {
+        Some(t) => items.push(value(
+            format!("{name}: 2 % settling time (last exit from the band)"),
+            t,
+            "s",
+        )),
+        None => items.push(text(format!("{name}: {unsettled}"))),
+    }
+    items
 }

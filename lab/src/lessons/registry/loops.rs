@@ -29,7 +29,9 @@ use quadlab_core::sim::sensors::sonar::{Sonar, SonarConfig};
 use quadlab_core::sim::{ModelKind, hover_state};
 
 use super::control::{flight, fly};
-use super::helpers::{Stopped, default_params, named, plot, series, text, value, view_ending_with};
+use super::helpers::{
+    Stopped, default_params, named, plot, series, step_metric_items, text, value, view_ending_with,
+};
 use crate::lessons::error::ComputeError;
 use crate::lessons::view::{Bode, ViewItem, WidgetInputs, WidgetView};
 
@@ -345,19 +347,6 @@ fn roll_run(
     Ok((t, roll, rate, metrics.finish(), stopped))
 }
 
-fn metric_values(name: &str, m: &StepMetrics) -> Vec<ViewItem> {
-    let mut items = vec![value(format!("{name}: overshoot"), m.overshoot_pct, "%")];
-    match m.rise_time_s {
-        Some(t) => items.push(value(format!("{name}: rise time 10 → 90 %"), t, "s")),
-        None => items.push(text(format!("{name}: never reached 90 % of the step"))),
-    }
-    match m.settling_time_s {
-        Some(t) => items.push(value(format!("{name}: 2 % settling time"), t, "s")),
-        None => items.push(text(format!("{name}: not settled within 2 %"))),
-    }
-    items
-}
-
 /// Every axis of the default vehicle tuned in `mode`, the roll axis for
 /// crossover `wc` [rad/s]; the roll report too.
 fn tuned_in(
@@ -416,8 +405,12 @@ pub(super) fn cascade_step(i: &WidgetInputs) -> Result<WidgetView, ComputeError>
             vec![series("single loop", rate_a), series("cascade", rate_c)],
         ),
     ];
-    items.extend(metric_values("single loop", &m_a));
-    items.extend(metric_values("cascade", &m_c));
+    items.extend(step_metric_items(
+        "single loop",
+        &m_a,
+        "not settled within 2 %",
+    ));
+    items.extend(step_metric_items("cascade", &m_c, "not settled within 2 %"));
     items.extend([
         value("single loop: angle Kp", g.kp, "N m/rad"),
         value("single loop: angle Kd", g.kd, "N m s/rad"),
@@ -512,8 +505,16 @@ pub(super) fn altitude_sonar(i: &WidgetInputs) -> Result<WidgetView, ComputeErro
             series("reference", reference),
         ],
     )];
-    items.extend(metric_values("sonar-fed", &m_sonar.finish()));
-    items.extend(metric_values("exact sensing", &m_ideal.finish()));
+    items.extend(step_metric_items(
+        "sonar-fed",
+        &m_sonar.finish(),
+        "not settled within 2 %",
+    ));
+    items.extend(step_metric_items(
+        "exact sensing",
+        &m_ideal.finish(),
+        "not settled within 2 %",
+    ));
     items.extend([
         value("altitude Kp", g.kp, "N/m"),
         value("altitude Ki", g.ki, "N/(m s)"),
@@ -581,8 +582,16 @@ pub(super) fn motor_lag(i: &WidgetInputs) -> Result<WidgetView, ComputeError> {
             series("reference", reference),
         ],
     )];
-    items.extend(metric_values("instant motors", &m_0));
-    items.extend(metric_values("motors lagging", &m_l));
+    items.extend(step_metric_items(
+        "instant motors",
+        &m_0,
+        "not settled within 2 %",
+    ));
+    items.extend(step_metric_items(
+        "motors lagging",
+        &m_l,
+        "not settled within 2 %",
+    ));
     items.extend(margin_items("instant motors: ", &before));
     items.extend(margin_items("motors lagging: ", &after));
     if let (Some(a), Some(b)) = (before.phase_margin_deg, after.phase_margin_deg) {
