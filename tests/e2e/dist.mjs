@@ -4,12 +4,10 @@
 // Simulator runs; the first visit's page is taken over by the service
 // worker, and with the server stopped a reload still runs the app, the
 // Simulator, a lesson and the printable pages from the worker while the
-// footer says offline. Not checked yet: a second build offered as "A new
-// version is available — reload" (on its last run, 2026-12-18, the offer
-// did not come within 60 s on WebGL2: Chromium left the page's
-// registration.update() pending; on WebGPU it came and the reload showed
-// the new text, but reading the responses' bytes after the navigation
-// failed in the test itself).
+// footer says offline. Then the server comes back with a second build (one
+// lesson changed): the open page offers "A new version is available —
+// reload", and after the reload every file the page loaded is the second
+// build's, byte for byte, and the lesson shows the new text.
 // The `dist` test stage builds both sites (xtask/src/test.rs); not part of
 // the e2e stage. Usage: node dist.mjs SITE_A SITE_B
 import http from 'node:http';
@@ -153,6 +151,60 @@ for (const backend of BACKENDS) {
       && p !== 'console error: Failed to load resource: net::ERR_CONNECTION_REFUSED');
     problems.length = 0;
     assert(unexpected.length === 0, unexpected.join('; '));
+  });
+  await check(`${backend.name}: a second build published: the open page offers the reload, and after it every file is the second build's and the lesson shows the new text`, async () => {
+    server = await serve(siteB, port);
+    // The network is back: the browser tells the page, which looks at the
+    // server's sw.js at once (and every minute anyway).
+    await page.evaluate(() => window.dispatchEvent(new Event('online')));
+    await page.waitForSelector('#app-update-reload', { timeout: 120_000 });
+    const text = await page.locator('#app-update').textContent();
+    assert(/A new version is available/.test(text), `the bar says '${text}'`);
+    const bodies = [];
+    page.on('response', (r) => bodies.push(r.body().then(
+      (body) => ({ url: r.url(), status: r.status(), body }),
+      (e) => ({ url: r.url(), status: r.status(), error: String(e) }))));
+    await Promise.all([
+      page.waitForEvent('load', { timeout: 60_000 }),
+      page.locator('#app-update-reload').click(),
+    ]);
+    // The page was on a lesson (the offline check's last), and comes back there.
+    await page.waitForFunction(() => window.wasmBindings !== undefined, null, { timeout: 60_000 });
+    assert(await pageVersion(page) === versionB, `page version ${await pageVersion(page)} after the reload`);
+    assert(await workerVersion(page) === versionB, `the worker serves ${await workerVersion(page)}`);
+    await openLesson(page, 'hover-by-hand');
+    assert((await lessonText(page)).includes('Second build of the fixture course'), 'the new lesson text is not shown');
+    await page.evaluate(() => { window.location.hash = '#/sim?v=1&scenario=hover'; });
+    await simRuns(page);
+    const caches = await page.evaluate(() => caches.keys());
+    assert(caches.length === 1 && caches[0].endsWith(versionB), `caches: ${caches.join(', ')}`);
+    // Every file the page loaded after the reload: the second build's bytes.
+    const loaded = await Promise.all(bodies);
+    const mixed = [];
+    let compared = 0;
+    for (const r of loaded) {
+      const url = new URL(r.url);
+      if (!url.pathname.startsWith('/course/')) continue;
+      let rel = url.pathname.slice('/course/'.length);
+      if (rel === '' || rel.endsWith('/')) rel += 'index.html';
+      if (r.error) {
+        mixed.push(`${rel}: ${r.error}`);
+        continue;
+      }
+      let want = null;
+      try {
+        want = readFileSync(path.join(siteB, rel));
+      } catch {
+        mixed.push(`${rel}: not a file of the second build (HTTP ${r.status})`);
+        continue;
+      }
+      if (!want.equals(r.body)) mixed.push(`${rel}: not the second build's bytes (HTTP ${r.status})`);
+      else compared += 1;
+    }
+    assert(mixed.length === 0, mixed.join('; '));
+    assert(compared >= 4, `only ${compared} files compared: ${loaded.map((r) => r.url).join(', ')}`);
+    console.log(`  (${compared} files after the reload, all the second build's)`);
+    assert(problems.length === 0, problems.join('; '));
   });
   await context.close();
   await browser.close();

@@ -231,12 +231,13 @@ fn cargo_tools() -> Result<Vec<CargoTool>> {
     ])
 }
 
-/// Measured install times (README, "What the set-up installs"): 7–16 min
-/// on a quiet to busy machine with the full profile; the cheaper profile
-/// is not yet measured on a quiet one.
-const TRUNK_ESTIMATE: &str = "about 7–16 minutes (far longer on a loaded machine)";
+/// Measured install times (README, "What the set-up installs"): on a
+/// fresh, quiet machine on 2026-12-23 with [`INSTALL_PROFILE`], trunk took
+/// 4 min 50 s and wasm-bindgen-cli 2 min 28 s; a machine shared with other
+/// builds takes several times longer.
+const TRUNK_ESTIMATE: &str = "about 5 minutes (far longer on a loaded machine)";
 /// See [`TRUNK_ESTIMATE`].
-const WASM_BINDGEN_ESTIMATE: &str = "about 3–6 minutes";
+const WASM_BINDGEN_ESTIMATE: &str = "about 2½ minutes";
 
 /// The cheaper profile the tools are built with: they need no full release
 /// optimisation, and this roughly halves their build (README).

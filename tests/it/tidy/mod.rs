@@ -9,13 +9,16 @@
 //!   function;
 //! - [`imports`]: there are no import circles between the modules of the
 //!   core or of the lab;
-//! - [`docs`]: ARCHITECTURE.md is short and every path it names exists.
+//! - [`docs`]: ARCHITECTURE.md is short and every path it names exists;
+//! - [`wasm_builds`]: the three wasm modules' builds share one compile of
+//!   the lab, the core and what lies below them.
 
 mod boundaries;
 mod docs;
 mod equations;
 mod imports;
 mod no_alloc;
+mod wasm_builds;
 
 use std::path::Path;
 

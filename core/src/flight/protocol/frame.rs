@@ -238,15 +238,51 @@ impl FrameDecoder {
     pub fn push_byte<M: Message>(&mut self, byte: u8) -> Option<Result<M, FrameError>> {
         self.stats.bytes += 1;
         if byte != 0 {
-            match self.buf.get_mut(self.len) {
-                Some(slot) if !self.overflow => {
-                    *slot = byte;
-                    self.len += 1;
-                }
-                _ => self.overflow = true,
-            }
+            self.take(&[byte]);
             return None;
         }
+        self.end_frame()
+    }
+
+    /// Takes `bytes` and calls `on_frame` with every frame they complete.
+    /// Same results as [`FrameDecoder::push_byte`] byte by byte, but the
+    /// bytes between delimiters are found and copied a run at a time.
+    pub fn push<M: Message>(
+        &mut self,
+        bytes: &[u8],
+        mut on_frame: impl FnMut(Result<M, FrameError>),
+    ) {
+        self.stats.bytes += bytes.len() as u64;
+        let mut rest = bytes;
+        while let Some(end) = rest.iter().position(|&b| b == 0) {
+            let (run, after) = rest.split_at(end);
+            self.take(run);
+            if let Some(r) = self.end_frame() {
+                on_frame(r);
+            }
+            rest = after.get(1..).unwrap_or(&[]);
+        }
+        self.take(rest);
+    }
+
+    /// Appends non-delimiter bytes to the frame being received, or marks it
+    /// oversized if they do not fit.
+    fn take(&mut self, run: &[u8]) {
+        if run.is_empty() || self.overflow {
+            return;
+        }
+        match self.buf.get_mut(self.len..self.len + run.len()) {
+            Some(dst) => {
+                dst.copy_from_slice(run);
+                self.len += run.len();
+            }
+            None => self.overflow = true,
+        }
+    }
+
+    /// Ends the frame being received at a delimiter: its message or error,
+    /// counted, or `None` for an empty frame.
+    fn end_frame<M: Message>(&mut self) -> Option<Result<M, FrameError>> {
         let result = if self.overflow {
             Some(Err(FrameError::Oversized))
         } else if self.len == 0 {
@@ -262,19 +298,6 @@ impl FrameDecoder {
             None => {}
         }
         result
-    }
-
-    /// Takes `bytes` and calls `on_frame` with every frame they complete.
-    pub fn push<M: Message>(
-        &mut self,
-        bytes: &[u8],
-        mut on_frame: impl FnMut(Result<M, FrameError>),
-    ) {
-        for &b in bytes {
-            if let Some(r) = self.push_byte(b) {
-                on_frame(r);
-            }
-        }
     }
 }
 
@@ -396,5 +419,51 @@ mod tests {
         assert_eq!(got, Some(Ok(Command::Disarm { seq: 9 })));
         assert_eq!(errors, 0);
         assert_eq!(d.stats().oversized, 1);
+    }
+
+    #[test]
+    fn push_in_any_chunks_gives_what_push_byte_gives() {
+        use crate::sim::rng::Rng;
+        let mut rng = Rng::new(7);
+        // A stream of good frames, garbage, runs of zeros and an oversized run.
+        let mut stream = std::vec::Vec::new();
+        for k in 0..200u16 {
+            let mut out = [0u8; MAX_WIRE_LEN];
+            let Ok(n) = encode_frame(&Command::Disarm { seq: k }, &mut out) else {
+                panic!("encode")
+            };
+            stream.extend_from_slice(&out[..n]);
+            match k % 7 {
+                0 => stream.extend(core::iter::repeat_n(0x33, MAX_FRAME_LEN + 5)),
+                1 => stream.extend_from_slice(&[0, 0, 0]),
+                2 => stream.extend_from_slice(&[5, 1, 2, 0]),
+                _ => {}
+            }
+        }
+        // Corrupt 1 % of the bytes.
+        for b in stream.iter_mut() {
+            if rng.uniform() < 0.01 {
+                *b = (rng.uniform() * 256.0) as u8;
+            }
+        }
+        let mut one = FrameDecoder::new();
+        let mut want = std::vec::Vec::new();
+        for &b in &stream {
+            if let Some(r) = one.push_byte::<Command>(b) {
+                want.push(r);
+            }
+        }
+        let mut chunked = FrameDecoder::new();
+        let mut got = std::vec::Vec::new();
+        let mut rest = &stream[..];
+        while !rest.is_empty() {
+            let n = ((rng.uniform() * 300.0) as usize).max(1).min(rest.len());
+            let (chunk, after) = rest.split_at(n);
+            chunked.push::<Command>(chunk, |r| got.push(r));
+            rest = after;
+        }
+        assert!(want.len() > 150, "{} frames", want.len());
+        assert_eq!(got, want);
+        assert_eq!(chunked.stats(), one.stats());
     }
 }
