@@ -10,6 +10,12 @@ import { Sitl, fakeSerial, quadlabBin } from './lib_serial.mjs';
 
 const base = process.argv[2];
 const part = process.argv[3];
+
+/** The page's clock resolution, as the frame-interval figures carry it:
+ * `cargo xtask bench` serves the site cross-origin isolated, where
+ * Chromium's frame times have 5 µs steps; without it they have 100 µs
+ * steps, and a 16.67 ms vsync interval reads as 16.6–16.8 ms. */
+const timerResolution = (page) => page.evaluate(() => (window.crossOriginIsolated ? 'isolated: 5 µs' : 'not isolated: 100 µs'));
 if (!base || (part && !['load', 'wasm', 'sim', 'device'].includes(part))) {
   console.error('usage: node bench.mjs BASE_URL [load|wasm|sim|device]');
   process.exit(2);
@@ -117,7 +123,7 @@ if (want('sim')) for (const backend of BACKENDS) {
   }));
   console.log(JSON.stringify({
     name: `sim-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
-    frames: r.frames, plots: r.plots,
+    frames: r.frames, plots: r.plots, timer: await timerResolution(page),
   }));
   console.log(JSON.stringify({
     name: `sim-frames-missed-${backend.name}`, value: r.missed, unit: 'frames', of: r.frames,
@@ -242,7 +248,7 @@ if (want('device')) {
       }));
       console.log(JSON.stringify({
         name: `${name}-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
-        intervals: r.intervals, missed: r.missed,
+        intervals: r.intervals, missed: r.missed, timer: await timerResolution(page),
       }));
       sitl.unplug('end');
       await context.close();

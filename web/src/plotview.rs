@@ -48,6 +48,99 @@ impl TimeWindow {
     }
 }
 
+/// A [`TimeWindow`] snapped to whole pixel columns: absolute column `k`
+/// covers `[k·dt, (k+1)·dt)`, so a sample stays in the same column from
+/// frame to frame and the plot can scroll its pixels instead of drawing
+/// every column again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColumnWindow {
+    /// One past the newest column shown (absolute index).
+    pub end_col: i64,
+    /// The time of one column [s].
+    pub dt_s: f64,
+    /// The shown interval [s]: `(end_col − width)·dt` to `end_col·dt`.
+    pub t0_s: f64,
+    /// See [`ColumnWindow::t0_s`].
+    pub t1_s: f64,
+}
+
+impl TimeWindow {
+    /// The window of [`TimeWindow::range`] over `width` pixel columns,
+    /// its end moved up to the next column boundary.
+    pub fn columns(&self, newest_s: f64, width: usize) -> ColumnWindow {
+        let width = width.max(1);
+        let (_, t1) = self.range(newest_s);
+        let dt_s = self.span_s / width as f64;
+        // The relative tolerance keeps a newest sample that sits on a
+        // boundary (t = k·dt, up to rounding) in column k − 1.
+        let end = (t1 / dt_s - 1e-9).ceil();
+        let end_col = if end.is_finite() {
+            (end as i64).max(width as i64)
+        } else {
+            width as i64
+        };
+        let t1_s = end_col as f64 * dt_s;
+        ColumnWindow {
+            end_col,
+            dt_s,
+            t0_s: t1_s - self.span_s,
+            t1_s,
+        }
+    }
+}
+
+/// How a plot brings its canvas up to date at a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Redraw {
+    /// Nothing new to show.
+    Nothing,
+    /// Move the drawn columns left by this many and draw only the newest
+    /// ones (0: the newest columns got more samples).
+    Scroll(usize),
+    /// Draw everything.
+    Full,
+}
+
+/// What the plot draws now: `last_end_col` is the last drawing's
+/// [`ColumnWindow::end_col`] if that drawing can be reused (same size, axes,
+/// traces and no cursor), `end_col` this frame's, `new_data` whether samples
+/// arrived since. Scrolling by half the width or more is not worth it.
+pub fn redraw(last_end_col: Option<i64>, end_col: i64, width: usize, new_data: bool) -> Redraw {
+    let Some(last) = last_end_col else {
+        return Redraw::Full;
+    };
+    let moved = end_col - last;
+    match usize::try_from(moved) {
+        Ok(0) if !new_data => Redraw::Nothing,
+        Ok(d) if d < width / 2 => Redraw::Scroll(d),
+        _ => Redraw::Full,
+    }
+}
+
+/// The value axis to draw: `shown` (the last drawing's) while `wanted`
+/// (this frame's [`value_range`]) fits inside it and fills at least half
+/// of it, so that the axis does not change, and the whole plot need not be
+/// drawn again, at every frame; otherwise `wanted` widened by
+/// [`RANGE_HEADROOM`] of its span on each side, so that a trace that keeps
+/// growing (a drift, a climb) moves the axis now and then, not at every
+/// frame.
+pub fn steady_range(shown: Option<(f64, f64)>, wanted: (f64, f64)) -> (f64, f64) {
+    match shown {
+        Some((lo, hi))
+            if wanted.0 >= lo && wanted.1 <= hi && (wanted.1 - wanted.0) >= 0.5 * (hi - lo) =>
+        {
+            (lo, hi)
+        }
+        _ => {
+            let extra = RANGE_HEADROOM * (wanted.1 - wanted.0);
+            (wanted.0 - extra, wanted.1 + extra)
+        }
+    }
+}
+
+/// See [`steady_range`].
+pub const RANGE_HEADROOM: f64 = 0.1;
+
 /// Ticks at 1, 2 or 5 × 10^k covering `[lo, hi]`, at most about `max_ticks`.
 /// Empty for a non-finite or empty range.
 pub fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> Vec<f64> {
@@ -249,6 +342,65 @@ mod tests {
         let mut s = String::new();
         push_fixed1(&mut s, f64::NAN);
         assert_eq!(s, "0.0");
+    }
+
+    #[test]
+    fn column_windows_keep_a_sample_in_its_column_and_move_by_whole_columns() {
+        let w = TimeWindow::default(); // 5 s
+        let a = w.columns(1.0, 500); // before the window fills: 0–5 s
+        assert_eq!(a.end_col, 500);
+        assert!(a.t0_s.abs() < 1e-12 && (a.t1_s - 5.0).abs() < 1e-12);
+        let b = w.columns(7.0049, 500); // dt = 10 ms
+        assert_eq!(b.end_col, 701);
+        assert!((b.t1_s - 7.01).abs() < 1e-9 && (b.t0_s - 2.01).abs() < 1e-9);
+        // A sample on a boundary stays in the column before it.
+        assert_eq!(w.columns(7.01, 500).end_col, 701);
+        assert_eq!(w.columns(7.0101, 500).end_col, 702);
+        // The same sample's column, counted from each window's start, moves
+        // by exactly the columns the window moved.
+        let t = 6.123;
+        let col = |cw: ColumnWindow| ((t - cw.t0_s) / cw.dt_s).floor() as i64;
+        let c = w.columns(7.4, 500);
+        assert_eq!(col(b) - col(c), c.end_col - b.end_col);
+        assert_eq!(w.columns(f64::NAN, 500).end_col, 500);
+    }
+
+    #[test]
+    fn redraw_scrolls_small_moves_and_draws_everything_otherwise() {
+        assert_eq!(redraw(None, 10, 400, true), Redraw::Full);
+        assert_eq!(redraw(Some(10), 10, 400, false), Redraw::Nothing);
+        assert_eq!(redraw(Some(10), 10, 400, true), Redraw::Scroll(0));
+        assert_eq!(redraw(Some(10), 13, 400, true), Redraw::Scroll(3));
+        assert_eq!(redraw(Some(10), 210, 400, true), Redraw::Full);
+        // Time went back (a new run): everything.
+        assert_eq!(redraw(Some(10), 9, 400, true), Redraw::Full);
+    }
+
+    #[test]
+    fn the_value_axis_holds_while_the_data_fit_and_fill_half_of_it() {
+        let near =
+            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        assert!(near(steady_range(None, (0.0, 1.0)), (-0.1, 1.1)));
+        assert_eq!(steady_range(Some((-1.0, 2.0)), (0.0, 1.6)), (-1.0, 2.0));
+        // Outside it: the new range, with headroom.
+        assert!(near(
+            steady_range(Some((-1.0, 2.0)), (0.0, 2.5)),
+            (-0.25, 2.75)
+        ));
+        // Far smaller: the new range.
+        assert!(near(
+            steady_range(Some((-1.0, 2.0)), (0.0, 1.0)),
+            (-0.1, 1.1)
+        ));
+        // A trace growing a little at every frame moves the axis once.
+        let mut shown = steady_range(None, (0.0, 1.0));
+        let mut changes = 0;
+        for k in 1..=10 {
+            let next = steady_range(Some(shown), (0.0, 1.0 + 0.01 * f64::from(k)));
+            changes += usize::from(next != shown);
+            shown = next;
+        }
+        assert_eq!(changes, 0);
     }
 
     #[test]

@@ -22,7 +22,8 @@ pub fn main() -> Result<()> {
     firmware_size()?;
     let native = core_benches()?;
     sweep_times(SWEEP_RUNS)?;
-    let base = crate::serve::spawn_static(dist)?;
+    // Cross-origin isolated: 5 µs frame times instead of 100 µs.
+    let base = crate::serve::spawn_static_with(dist, crate::serve::Isolation::CrossOrigin)?;
     // The Device part feeds the page from `quadlab sitl --stdio`: the
     // release CLI that `core_benches` ran.
     let target = std::env::var_os("CARGO_TARGET_DIR")

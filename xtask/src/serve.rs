@@ -245,6 +245,25 @@ fn contains(haystack: &[u8], needle: &[u8]) -> bool {
 /// A static file server of `dist/` on a free loopback port, in a thread.
 /// Returns the base URL; the server lives until the process exits.
 pub fn spawn_static(dir: PathBuf) -> Result<String> {
+    spawn_static_with(dir, Isolation::None)
+}
+
+/// Whether the static server asks the browser for cross-origin isolation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isolation {
+    /// Plain headers, as a student's static host sends them.
+    None,
+    /// `Cross-Origin-Opener-Policy: same-origin` and
+    /// `Cross-Origin-Embedder-Policy: require-corp`: the page is
+    /// `crossOriginIsolated`, so Chromium's `performance.now()` and
+    /// animation-frame times have 5 µs resolution instead of 100 µs (the
+    /// benchmarks' frame intervals; a 16.67 ms vsync interval no longer
+    /// reads as 16.8 ms).
+    CrossOrigin,
+}
+
+/// [`spawn_static`] with the given [`Isolation`] headers.
+pub fn spawn_static_with(dir: PathBuf, isolation: Isolation) -> Result<String> {
     let listener = TcpListener::bind((ADDRESS, 0)).context("binding a loopback port")?;
     let port = listener.local_addr()?.port();
     std::thread::spawn(move || {
@@ -252,14 +271,14 @@ pub fn spawn_static(dir: PathBuf) -> Result<String> {
             let dir = dir.clone();
             std::thread::spawn(move || {
                 // A failed request only affects that client.
-                let _ = handle(stream, &dir);
+                let _ = handle(stream, &dir, isolation);
             });
         }
     });
     Ok(format!("http://{ADDRESS}:{port}"))
 }
 
-fn handle(mut stream: TcpStream, dir: &Path) -> std::io::Result<()> {
+fn handle(mut stream: TcpStream, dir: &Path, isolation: Isolation) -> std::io::Result<()> {
     let mut reader = BufReader::new(stream.try_clone()?);
     let mut request_line = String::new();
     reader.read_line(&mut request_line)?;
@@ -276,20 +295,44 @@ fn handle(mut stream: TcpStream, dir: &Path) -> std::io::Result<()> {
     let file = if rel.is_empty() {
         dir.join("index.html")
     } else if rel.split('/').any(|part| part == "..") {
-        return respond(&mut stream, "403 Forbidden", "text/plain", b"forbidden");
+        return respond(
+            &mut stream,
+            "403 Forbidden",
+            "text/plain",
+            b"forbidden",
+            isolation,
+        );
     } else {
         dir.join(rel)
     };
     match std::fs::read(&file) {
-        Ok(body) => respond(&mut stream, "200 OK", mime(&file), &body),
-        Err(_) => respond(&mut stream, "404 Not Found", "text/plain", b"not found"),
+        Ok(body) => respond(&mut stream, "200 OK", mime(&file), &body, isolation),
+        Err(_) => respond(
+            &mut stream,
+            "404 Not Found",
+            "text/plain",
+            b"not found",
+            isolation,
+        ),
     }
 }
 
-fn respond(stream: &mut TcpStream, status: &str, mime: &str, body: &[u8]) -> std::io::Result<()> {
+fn respond(
+    stream: &mut TcpStream,
+    status: &str,
+    mime: &str,
+    body: &[u8],
+    isolation: Isolation,
+) -> std::io::Result<()> {
+    let isolation = match isolation {
+        Isolation::None => "",
+        Isolation::CrossOrigin => {
+            "Cross-Origin-Opener-Policy: same-origin\r\nCross-Origin-Embedder-Policy: require-corp\r\n"
+        }
+    };
     write!(
         stream,
-        "HTTP/1.1 {status}\r\nContent-Type: {mime}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+        "HTTP/1.1 {status}\r\nContent-Type: {mime}\r\nContent-Length: {}\r\nCache-Control: no-store\r\n{isolation}Connection: close\r\n\r\n",
         body.len()
     )?;
     stream.write_all(body)?;
@@ -343,7 +386,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(dir.join("index.html"), "<p>hi</p>").unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(dir.join("a.wasm"), [0u8, 97, 115, 109]).unwrap_or_else(|e| panic!("{e}"));
-        let base = spawn_static(dir).unwrap_or_else(|e| panic!("{e}"));
+        let base = spawn_static(dir.clone()).unwrap_or_else(|e| panic!("{e}"));
         let index = get(&base, "/#/sim");
         assert!(index.starts_with("HTTP/1.1 200"), "{index}");
         assert!(
@@ -353,5 +396,15 @@ mod tests {
         assert!(get(&base, "/a.wasm").contains("Content-Type: application/wasm"));
         assert!(get(&base, "/missing.js").starts_with("HTTP/1.1 404"));
         assert!(get(&base, "/../Cargo.toml").starts_with("HTTP/1.1 403"));
+        assert!(!index.contains("Cross-Origin"), "{index}");
+        let isolated =
+            spawn_static_with(dir, Isolation::CrossOrigin).unwrap_or_else(|e| panic!("{e}"));
+        let index = get(&isolated, "/");
+        assert!(
+            index.contains("Cross-Origin-Opener-Policy: same-origin\r\n")
+                && index.contains("Cross-Origin-Embedder-Policy: require-corp\r\n")
+                && index.ends_with("<p>hi</p>"),
+            "{index}"
+        );
     }
 }

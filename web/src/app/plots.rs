@@ -58,6 +58,12 @@ pub struct Plot {
     /// A second trace drawn over the plot's own (the Device page's virtual
     /// twin), if the page added one.
     overlay: Option<Overlay>,
+    /// What the canvas shows, if the next frame may scroll it.
+    drawn: Option<Drawn>,
+    /// Whether the pointer was over the plot at the last drawing.
+    hovered_last: bool,
+    /// Drawings so far: in full, and by scrolling.
+    redraws: (u32, u32),
 }
 
 /// A plot's second trace: its own series, samples and legend entries, on
@@ -174,6 +180,9 @@ fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) 
         css_size: (1.0, 1.0),
         hover_t: None,
         overlay: None,
+        drawn: None,
+        hovered_last: false,
+        redraws: (0, 0),
     })
 }
 
@@ -211,59 +220,148 @@ pub fn update_readouts(plots: &[Plot]) {
     }
 }
 
+/// Per series, the dash phase [px] on arrival at each of the newest
+/// columns of a drawing, by absolute column index: where the next frame's
+/// stroke, which starts a few columns back, picks the dashes up.
+type Phases = Vec<(i64, f64)>;
+
+/// Columns of [`Phases`] kept per series (the next frame starts at most
+/// [`SEAM_COLUMNS`] + [`JOIN_COLUMNS`] columns before the last end).
+const PHASES_KEPT: usize = 32;
+
+/// Columns drawn again to the left of the newest at a scroll, so that the
+/// seam between the kept pixels and the new ones carries no anti-aliasing
+/// difference.
+const SEAM_COLUMNS: usize = 3;
+
+/// Columns of the trace stroked to the left of the region drawn again, so
+/// that every segment and line join (miter spikes included) reaching into
+/// it is drawn.
+const JOIN_COLUMNS: usize = 10;
+
+/// A path coordinate as the canvas reads it (one decimal, as
+/// [`plotview::push_fixed1`] writes it), for the dash length.
+fn as_written(v: f64) -> f64 {
+    let v = if v.is_finite() { v } else { 0.0 };
+    (v.clamp(-1e6, 1e6) * 10.0).round() / 10.0
+}
+
 /// Stroke `series` from their min/max `columns` (one per pixel column
-/// from `x0` [CSS px]) on the value axis `vy`: one SVG path per series, one
-/// vertical min–max stroke per column, joined. Returns the columns that
-/// held data.
+/// from `x0` [CSS px]) on the value axis `vy`, from column `from` on: one
+/// SVG path per series, one vertical min–max stroke per column, joined.
+/// `abs0` is the absolute index of column 0 ([`plotview::ColumnWindow`]);
+/// a dashed series continues the dashes of `last` (the previous drawing's
+/// [`Phases`]) at column `from`. Returns this drawing's [`Phases`].
 fn stroke_columns(
     ctx: &CanvasRenderingContext2d,
     series: &[Series],
     columns: &[Vec<Option<(f64, f64)>>],
-    x0: f64,
-    vy: &Axis,
-) -> usize {
+    geometry: (f64, &Axis),
+    from: usize,
+    abs0: i64,
+    last: Option<&[Phases]>,
+) -> Vec<Phases> {
+    let (x0, vy) = geometry;
     let dash = js_sys::Array::of2(&JsValue::from_f64(5.0), &JsValue::from_f64(4.0));
-    let mut drawn = 0;
-    for (series, cols) in series.iter().zip(columns) {
+    let mut out = Vec::with_capacity(series.len());
+    for (i, (series, cols)) in series.iter().zip(columns).enumerate() {
         ctx.set_stroke_style_str(series.colour);
+        let start = abs0 + from as i64;
+        let offset = if series.dashed {
+            last.and_then(|p| p.get(i))
+                .and_then(|p| p.iter().find(|(k, _)| *k == start))
+                .map_or(0.0, |(_, phase)| *phase)
+        } else {
+            0.0
+        };
         let _ = if series.dashed {
             ctx.set_line_dash(&dash)
         } else {
             ctx.set_line_dash(&js_sys::Array::new())
         };
+        ctx.set_line_dash_offset(offset);
         // One SVG path string per series: one call into the canvas
         // instead of two per pixel column.
-        let mut d = String::with_capacity(cols.len() * 24);
-        let mut drawing = false;
-        for (c, span) in cols.iter().enumerate() {
+        let mut d = String::with_capacity(cols.len().saturating_sub(from) * 24);
+        let mut pen: Option<(f64, f64)> = None;
+        let mut phase = offset;
+        let mut phases = Phases::new();
+        let keep_from = cols.len().saturating_sub(PHASES_KEPT);
+        for (c, span) in cols.iter().enumerate().skip(from) {
             let Some((lo, hi)) = span else {
-                drawing = false;
+                pen = None;
                 continue;
             };
-            drawn += 1;
             let x = x0 + c as f64 + 0.5;
             let (ylo, yhi) = (vy.to_px(*lo), vy.to_px(*hi));
-            d.push(if drawing { 'L' } else { 'M' });
+            let (xw, ylow) = (as_written(x), as_written(ylo));
+            match pen {
+                Some((px, py)) => {
+                    phase += (xw - px).hypot(ylow - py);
+                    d.push('L');
+                }
+                // Each subpath starts its dashes at the stroke's offset.
+                None => {
+                    phase = offset;
+                    d.push('M');
+                }
+            }
+            if c >= keep_from {
+                phases.push((abs0 + c as i64, phase));
+            }
             plotview::push_fixed1(&mut d, x);
             d.push(' ');
             plotview::push_fixed1(&mut d, ylo);
-            drawing = true;
+            pen = Some((xw, ylow));
             if (yhi - ylo).abs() >= 0.05 {
                 d.push('V');
                 plotview::push_fixed1(&mut d, yhi);
+                let yhiw = as_written(yhi);
+                phase += (yhiw - ylow).abs();
+                pen = Some((xw, yhiw));
             }
         }
         if let Ok(path) = web_sys::Path2d::new_with_path_string(&d) {
             ctx.stroke_with_path(&path);
         }
+        out.push(phases);
     }
-    drawn
+    out
 }
+
+/// What a plot's canvas shows, so that the next frame can scroll it
+/// instead of drawing every column again.
+struct Drawn {
+    /// Size, axes and traces: anything else changed, the plot is drawn
+    /// again in full.
+    layout: Layout,
+    /// Its [`plotview::ColumnWindow::end_col`].
+    end_col: i64,
+    /// The samples held then (own, overlay): a change is new data.
+    data: (DataStamp, DataStamp),
+    /// The dash phases of its own series, then of its overlay's.
+    phases: (Vec<Phases>, Vec<Phases>),
+}
+
+/// See [`Drawn::layout`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Layout {
+    canvas_px: (u32, u32),
+    css_size: (f64, f64),
+    dpr: f64,
+    span_s: f64,
+    range: (f64, f64),
+    overlay_shown: bool,
+}
+
+/// A ring's sample count and newest time.
+type DataStamp = (usize, Option<(f64, f64)>);
 
 impl Plot {
     /// Forget the data (a new run).
     pub fn clear(&mut self) {
         self.ring.clear();
+        self.drawn = None;
     }
 
     /// Record the plot's values at `sample` (non-finite values become gaps).
@@ -324,6 +422,7 @@ impl Plot {
         if let Some(o) = &mut self.overlay {
             o.ring.clear();
         }
+        self.drawn = None;
     }
 
     /// Show or hide the overlay and its legend entries; whether that
@@ -361,6 +460,11 @@ impl Plot {
         self.overlay.as_ref().filter(|o| o.shown)
     }
 
+    /// Drawings so far: (in full, by scrolling).
+    pub fn redraws(&self) -> (u32, u32) {
+        self.redraws
+    }
+
     /// The plot's kind.
     pub fn kind(&self) -> PlotKind {
         self.kind
@@ -373,28 +477,33 @@ impl Plot {
 
     /// Show or hide a plot that needs a compared model.
     pub fn set_available(&mut self, compare: bool) {
+        self.drawn = None;
         self.available = self.kind != PlotKind::Residual || compare;
         self.figure.set_hidden(!self.available);
     }
 
-    /// Draw the window `window` ending at the newest sample, and the readout.
+    /// Draw the window `window` ending at the newest sample: in full when
+    /// the size, the axes, the traces or the cursor changed, otherwise by
+    /// scrolling the drawn columns and drawing only the newest
+    /// ([`plotview::redraw`]).
     pub fn draw(&mut self, window: &TimeWindow) {
         if !self.available {
             return;
         }
-        let Some(ctx) = &self.ctx else {
+        let Some(ctx) = self.ctx.clone() else {
             return;
         };
         let dpr = dom::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0);
         let (w_css, h_css) = self.css_size;
         let (w_px, h_px) = ((w_css * dpr).round() as u32, (h_css * dpr).round() as u32);
+        let mut resized = false;
         if self.canvas.width() != w_px || self.canvas.height() != h_px {
+            // A new size clears the canvas.
             self.canvas.set_width(w_px);
             self.canvas.set_height(h_px);
+            resized = true;
         }
         let _ = ctx.set_transform(dpr, 0.0, 0.0, dpr, 0.0, 0.0);
-        ctx.set_fill_style_str(BACKGROUND);
-        ctx.fill_rect(0.0, 0.0, w_css, h_css);
         let (ml, mr, mt, mb) = MARGIN;
         let (x0, x1, y0, y1) = (
             ml,
@@ -403,23 +512,49 @@ impl Plot {
             (h_css - mb).max(mt + 1.0),
         );
         let newest = self.ring.time_range().map(|(_, t1)| t1).unwrap_or(0.0);
-        let (t0, t1) = window.range(newest);
         let width = (x1 - x0).round().max(1.0) as usize;
+        let cw = window.columns(newest, width);
+        let (t0, t1) = (cw.t0_s, cw.t1_s);
         let columns = self.ring.columns(t0, t1, width);
         let overlay_columns = self
             .shown_overlay()
             .map(|o| o.ring.columns(t0, t1, width))
             .unwrap_or_default();
-        let (v0, v1) = self
-            .kind
-            .fixed_range()
-            .or_else(|| {
-                plotview::value_range(
-                    columns.iter().chain(&overlay_columns).flatten(),
-                    self.kind.min_span(),
-                )
-            })
-            .unwrap_or((-1.0, 1.0));
+        let wanted = plotview::value_range(
+            columns.iter().chain(&overlay_columns).flatten(),
+            self.kind.min_span(),
+        )
+        .unwrap_or((-1.0, 1.0));
+        let (v0, v1) = self.kind.fixed_range().unwrap_or_else(|| {
+            plotview::steady_range(self.drawn.as_ref().map(|d| d.layout.range), wanted)
+        });
+        let layout = Layout {
+            canvas_px: (w_px, h_px),
+            css_size: (w_css, h_css),
+            dpr,
+            span_s: window.span_s(),
+            range: (v0, v1),
+            overlay_shown: self.shown_overlay().is_some(),
+        };
+        let data = (
+            (self.ring.len(), self.ring.time_range()),
+            self.shown_overlay()
+                .map_or((0, None), |o| (o.ring.len(), o.ring.time_range())),
+        );
+        let hovered = self.hover_x_css.is_some();
+        // Whole device pixels per column (an integer ratio), so that a
+        // scroll moves the pixels exactly.
+        let scrollable = dpr.fract() == 0.0 && (x1 - x0) == width as f64;
+        let last = self.drawn.take().filter(|d| {
+            !resized && !hovered && !self.hovered_last && scrollable && d.layout == layout
+        });
+        let plan = plotview::redraw(
+            last.as_ref().map(|d| d.end_col),
+            cw.end_col,
+            width,
+            last.as_ref().is_none_or(|d| d.data != data),
+        );
+        self.hovered_last = hovered;
         let tx = Axis {
             v0: t0,
             v1: t1,
@@ -433,6 +568,72 @@ impl Plot {
             px1: y0,
         };
         self.time_axis = Some(tx);
+        if let Some(o) = &mut self.overlay {
+            o.drawn_columns = if o.shown {
+                overlay_columns
+                    .iter()
+                    .flatten()
+                    .filter(|c| c.is_some())
+                    .count()
+            } else {
+                0
+            };
+        }
+        let abs0 = cw.end_col - width as i64;
+        let (from, last_phases) = match plan {
+            plotview::Redraw::Nothing => {
+                self.drawn = last;
+                return;
+            }
+            plotview::Redraw::Full => {
+                self.redraws.0 = self.redraws.0.saturating_add(1);
+                ctx.set_fill_style_str(BACKGROUND);
+                ctx.fill_rect(0.0, 0.0, w_css, h_css);
+                (0, None)
+            }
+            plotview::Redraw::Scroll(d) => {
+                self.redraws.1 = self.redraws.1.saturating_add(1);
+                // Move the plot area's columns left by `d` (a canvas drawn
+                // onto itself is copied first), then draw again from the
+                // column of the newest sample drawn last time (before the
+                // window fills, new samples land left of its end).
+                if d > 0 {
+                    let keep = (width - d) as f64;
+                    let _ = ctx
+                        .draw_image_with_html_canvas_element_and_sw_and_sh_and_dx_and_dy_and_dw_and_dh(
+                            &self.canvas,
+                            (x0 + d as f64) * dpr,
+                            y0 * dpr,
+                            keep * dpr,
+                            (y1 - y0) * dpr,
+                            x0,
+                            y0,
+                            keep,
+                            y1 - y0,
+                        );
+                }
+                let newest_col =
+                    |stamp: &DataStamp| stamp.1.map(|(_, t)| (t / cw.dt_s).floor() as i64);
+                let first_new = last
+                    .as_ref()
+                    .and_then(|l| {
+                        [newest_col(&l.data.0), newest_col(&l.data.1)]
+                            .into_iter()
+                            .flatten()
+                            .min()
+                    })
+                    .unwrap_or(cw.end_col)
+                    .min(cw.end_col - d as i64);
+                let from = usize::try_from(first_new - abs0 - SEAM_COLUMNS as i64).unwrap_or(0);
+                ctx.set_fill_style_str(BACKGROUND);
+                ctx.fill_rect(x0 + from as f64, y0, x1 - x0 - from as f64, y1 - y0);
+                // The time labels' strip, below the plot area.
+                ctx.fill_rect(0.0, y1 + 1.0, w_css, h_css - y1 - 1.0);
+                (from, last.map(|l| l.phases))
+            }
+        };
+        let full = from == 0 && last_phases.is_none();
+        let region_x = x0 + from as f64;
 
         // Grid and tick labels.
         ctx.set_line_width(1.0);
@@ -444,24 +645,37 @@ impl Plot {
         let v_step = plotview::nice_step((v1 - v0) / 4.0);
         let t_ticks = plotview::nice_ticks(t0, t1, 6);
         let t_step = plotview::nice_step((t1 - t0) / 6.0);
-        // The grid as one path (one call into the canvas, not one per line).
+        // The grid as one path (one call into the canvas, not one per line),
+        // over the region drawn.
         let mut grid = String::new();
         for v in &v_ticks {
             let y = vy.to_px(*v).round() + 0.5;
-            let _ = write!(grid, "M{x0:.1} {y:.1}H{x1:.1}");
+            let _ = write!(grid, "M{region_x:.1} {y:.1}H{x1:.1}");
         }
         for t in &t_ticks {
             let x = tx.to_px(*t).round() + 0.5;
-            let _ = write!(grid, "M{x:.1} {y0:.1}V{y1:.1}");
+            if x >= region_x - 1.0 {
+                let _ = write!(grid, "M{x:.1} {y0:.1}V{y1:.1}");
+            }
         }
+        ctx.save();
+        ctx.begin_path();
+        ctx.rect(region_x, 0.0, x1 - region_x, y1);
+        ctx.clip();
         if let Ok(path) = web_sys::Path2d::new_with_path_string(&grid) {
             ctx.stroke_with_path(&path);
         }
-        ctx.set_text_align("right");
-        ctx.set_text_baseline("middle");
-        for v in &v_ticks {
-            let y = vy.to_px(*v).round() + 0.5;
-            let _ = ctx.fill_text(&plotview::tick_label(*v, v_step), x0 - 4.0, y);
+        ctx.restore();
+        if full {
+            ctx.set_text_align("right");
+            ctx.set_text_baseline("middle");
+            for v in &v_ticks {
+                let y = vy.to_px(*v).round() + 0.5;
+                let _ = ctx.fill_text(&plotview::tick_label(*v, v_step), x0 - 4.0, y);
+            }
+            ctx.set_text_align("left");
+            ctx.set_text_baseline("top");
+            let _ = ctx.fill_text(&format!("[{}]", self.kind.unit()), 4.0, 2.0);
         }
         ctx.set_text_align("center");
         ctx.set_text_baseline("top");
@@ -469,29 +683,41 @@ impl Plot {
             let x = tx.to_px(*t).round() + 0.5;
             let _ = ctx.fill_text(&plotview::tick_label(*t, t_step), x, y1 + 3.0);
         }
-        ctx.set_text_align("left");
-        ctx.set_text_baseline("top");
-        let _ = ctx.fill_text(&format!("[{}]", self.kind.unit()), 4.0, 2.0);
         ctx.set_text_align("right");
         let _ = ctx.fill_text("t [s]", w_css - 2.0, y1 + 3.0);
 
         // The series: one vertical min–max stroke per column, joined.
         ctx.save();
         ctx.begin_path();
-        ctx.rect(x0, y0, x1 - x0, y1 - y0);
+        ctx.rect(region_x, y0, x1 - region_x, y1 - y0);
         ctx.clip();
         ctx.set_line_width(1.5);
-        stroke_columns(ctx, self.kind.series(), &columns, x0, &vy);
-        if let Some(o) = &mut self.overlay {
-            o.drawn_columns = if o.shown {
-                stroke_columns(ctx, o.series, &overlay_columns, x0, &vy)
-            } else {
-                0
-            };
-        }
+        let stroke_from = from.saturating_sub(JOIN_COLUMNS);
+        let own = stroke_columns(
+            &ctx,
+            self.kind.series(),
+            &columns,
+            (x0, &vy),
+            stroke_from,
+            abs0,
+            last_phases.as_ref().map(|p| p.0.as_slice()),
+        );
+        let overlay = match &self.overlay {
+            Some(o) if o.shown => stroke_columns(
+                &ctx,
+                o.series,
+                &overlay_columns,
+                (x0, &vy),
+                stroke_from,
+                abs0,
+                last_phases.as_ref().map(|p| p.1.as_slice()),
+            ),
+            _ => Vec::new(),
+        };
         ctx.restore();
 
-        // Hover cursor and readout.
+        // Hover cursor (a plot with the pointer over it is drawn in full
+        // at every frame, and once more after the pointer leaves).
         let hover_t = self
             .hover_x_css
             .filter(|x| *x >= x0 && *x <= x1)
@@ -507,6 +733,12 @@ impl Plot {
             ctx.stroke();
         }
         self.hover_t = hover_t;
+        self.drawn = Some(Drawn {
+            layout,
+            end_col: cw.end_col,
+            data,
+            phases: (own, overlay),
+        });
     }
 
     /// Read the canvas's layout size (call for every plot before drawing any).
@@ -637,5 +869,105 @@ pub fn install_input<P: PlotHost + 'static>(page: &Rc<RefCell<P>>) {
                 }
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    // Test code: a failed check should stop the test loudly.
+    #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
+    use super::*;
+    use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
+
+    wasm_bindgen_test_configure!(run_in_browser);
+
+    /// A plot of `kind` in a fixed-size box of the test page.
+    fn plot(kind: PlotKind, id: &str) -> Plot {
+        let doc = dom::document().expect("a document");
+        let body = doc.body().expect("a body");
+        let container = doc.create_element("div").expect("a div");
+        container.set_id(id);
+        body.append_child(&container).expect("appended");
+        let plot = build_one(&doc, &container, id, kind).expect("a plot");
+        plot.canvas
+            .set_attribute("style", "display:block;width:600px;height:160px")
+            .expect("styled");
+        plot
+    }
+
+    fn pixels(plot: &Plot) -> Vec<u8> {
+        let ctx = plot.ctx.as_ref().expect("a 2D context");
+        let (w, h) = (plot.canvas.width(), plot.canvas.height());
+        ctx.get_image_data(0, 0, w as i32, h as i32)
+            .expect("image data")
+            .data()
+            .0
+    }
+
+    /// Motor commands [%] at `t_s`: four waves of different periods, one
+    /// with steps (the plot's range is fixed, 0–100 %).
+    fn commands(t_s: f64) -> [f64; 4] {
+        let step = if (t_s * 1.3).fract() < 0.5 {
+            70.0
+        } else {
+            30.0
+        };
+        [
+            50.0 + 30.0 * (2.0 * t_s).sin(),
+            50.0 + 10.0 * (13.0 * t_s).sin(),
+            step,
+            20.0 + 5.0 * (t_s * 40.0).sin(),
+        ]
+    }
+
+    #[wasm_bindgen_test]
+    fn a_plot_drawn_by_scrolling_shows_what_one_drawn_in_full_shows() {
+        let window = TimeWindow::default();
+        let mut scrolled = plot(PlotKind::Commands, "test-scrolled");
+        let mut full = plot(PlotKind::Commands, "test-full");
+        scrolled.measure();
+        full.measure();
+        // 8 s at 1 kHz, drawn at 60 frames per second of simulated time.
+        let mut next_frame_s = 0.0;
+        for i in 0..8000 {
+            let t = f64::from(i) * 1e-3;
+            scrolled.push_values(t, &commands(t));
+            full.push_values(t, &commands(t));
+            if t >= next_frame_s {
+                scrolled.draw(&window);
+                next_frame_s += 1.0 / 60.0;
+            }
+        }
+        scrolled.draw(&window);
+        full.draw(&window);
+        let (full_draws, scrolls) = scrolled.redraws();
+        assert!(
+            scrolls > 400 && full_draws <= 2,
+            "{full_draws} full drawings, {scrolls} by scrolling"
+        );
+        assert_eq!(full.redraws(), (1, 0));
+        let (a, b) = (pixels(&scrolled), pixels(&full));
+        assert_eq!(a.len(), b.len());
+        assert!(a.len() >= 600 * 160 * 4);
+        let differ = a
+            .chunks(4)
+            .zip(b.chunks(4))
+            .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 40))
+            .count();
+        let traced = b
+            .chunks(4)
+            .filter(|p| p[0] > 0x30 || p[1] > 0x40 || p[2] > 0x50)
+            .count();
+        // A scroll that moved the pixels by a column too many or too few
+        // would differ along every trace (thousands of pixels).
+        assert!(traced > 2000, "{traced} traced pixels");
+        assert!(
+            differ * 200 < traced,
+            "{differ} of {traced} drawn pixels differ between the scrolled and the full drawing"
+        );
+        // Nothing new: nothing drawn.
+        scrolled.draw(&window);
+        assert_eq!(scrolled.redraws(), (full_draws, scrolls));
     }
 }

@@ -895,7 +895,8 @@ pub fn sim_reset(paused: bool) -> Result<(), JsValue> {
 /// (`work_p95_ms`: the p95 wall time of the page's own work per frame over
 /// the last 600 frames, physics, plots and text, without the 3D view [ms];
 /// `work_physics_mean_ms`, `…_scene_…`, `…_plots_…`, `…_text_…`: the mean
-/// per frame of each part since the page started [ms]).
+/// per frame of each part since the page started [ms]; `plot_draws_full`,
+/// `plot_draws_scrolled`: the plots' drawings so far, summed over them).
 #[wasm_bindgen]
 pub fn sim_status() -> Result<js_sys::Object, JsValue> {
     let page = page()?;
@@ -942,6 +943,13 @@ pub fn sim_status() -> Result<js_sys::Object, JsValue> {
             JsValue::from_f64(sum / frames),
         )?;
     }
+    let (full, scrolled) = p
+        .plots
+        .iter()
+        .map(plots::Plot::redraws)
+        .fold((0, 0), |a, r| (a.0 + u64::from(r.0), a.1 + u64::from(r.1)));
+    set("plot_draws_full", JsValue::from_f64(full as f64))?;
+    set("plot_draws_scrolled", JsValue::from_f64(scrolled as f64))?;
     Ok(out)
 }
 
