@@ -268,7 +268,12 @@ impl NewtonEuler {
 }
 
 impl Dynamics for NewtonEuler {
-    #[inline]
+    // Always inlined into the integrator's stages: with a plain `#[inline]`
+    // LLVM kept it out of line (four calls per RK4 step, each result a
+    // 12-vector through memory), and the core's step ran at 0.83× the flat
+    // RK4 of `crate::bench::flat`; inlined, 0.98× (`quadlab bench --only
+    // newton-euler-rk4-flat`). Inlining does not change the arithmetic.
+    #[inline(always)]
     fn derivative(&self, x: &StateVector, wrench: &Wrench) -> Result<StateVector, ModelError> {
         let [_, velocity, euler, body_rates] = split(x);
         let trig = EulerTrig::new(&euler);
