@@ -9,7 +9,7 @@
 use super::dom;
 use crate::plotview::{self, Axis, TimeWindow};
 use crate::simview::{PlotKind, Series, fmt_unit};
-use quadlab_lab::plot::Ring;
+use quadlab_lab::plot::{Ring, Span};
 use quadlab_lab::session::Sample;
 use std::cell::RefCell;
 use std::fmt::Write as _;
@@ -64,6 +64,8 @@ pub struct Plot {
     hovered_last: bool,
     /// Drawings so far: in full, and by scrolling.
     redraws: (u32, u32),
+    /// The min/max columns of the plot's own ring.
+    cache: ColumnCache,
 }
 
 /// A plot's second trace: its own series, samples and legend entries, on
@@ -77,6 +79,8 @@ struct Overlay {
     /// Pixel columns with overlay data in the last drawing, summed over
     /// its series.
     drawn_columns: usize,
+    /// The min/max columns of its ring.
+    cache: ColumnCache,
 }
 
 /// A page that owns plots, as the plots' input handlers (hover, wheel
@@ -183,6 +187,7 @@ fn build_one(doc: &Document, container: &Element, prefix: &str, kind: PlotKind) 
         drawn: None,
         hovered_last: false,
         redraws: (0, 0),
+        cache: ColumnCache::default(),
     })
 }
 
@@ -357,10 +362,72 @@ struct Layout {
 /// A ring's sample count and newest time.
 type DataStamp = (usize, Option<(f64, f64)>);
 
+/// A ring's min/max columns over a [`plotview::ColumnWindow`], kept from
+/// frame to frame: a frame computes again only the columns that can hold
+/// samples that arrived since (from the column of the newest one it had
+/// seen), and shifts the rest, instead of going over every sample of the
+/// window for every plot at every frame.
+#[derive(Default)]
+struct ColumnCache {
+    /// The columns' width and time step (bits) when computed.
+    key: Option<(usize, u64)>,
+    end_col: i64,
+    newest_s: Option<f64>,
+    columns: Vec<Vec<Option<Span>>>,
+}
+
+impl ColumnCache {
+    /// The columns of `ring` over `cw` (`width` of them per series).
+    fn update(
+        &mut self,
+        ring: &Ring,
+        cw: &plotview::ColumnWindow,
+        width: usize,
+    ) -> &[Vec<Option<Span>>] {
+        let key = Some((width, cw.dt_s.to_bits()));
+        let newest_s = ring.time_range().map(|(_, t)| t);
+        let moved = cw.end_col - self.end_col;
+        let reusable = self.key == key
+            && (0..width as i64).contains(&moved)
+            && matches!((self.newest_s, newest_s), (Some(a), Some(b)) if b >= a)
+            && self.columns.len() == ring.series();
+        match (reusable, self.newest_s) {
+            (true, Some(seen_s)) => {
+                let d = moved as usize;
+                // One column more than the newest sample's: its column by
+                // t / dt and by the ring's binning from the window's start
+                // can differ by one at a boundary (rounding).
+                let first = ((seen_s / cw.dt_s).floor() as i64 - 1)
+                    .clamp(cw.end_col - width as i64, cw.end_col);
+                let n = (cw.end_col - first) as usize;
+                let fresh = ring.columns(first as f64 * cw.dt_s, cw.t1_s, n);
+                for (col, new) in self.columns.iter_mut().zip(fresh) {
+                    col.drain(..d.min(col.len()));
+                    col.resize(width, None);
+                    if let Some(tail) = col.get_mut(width - n..) {
+                        tail.copy_from_slice(new.get(..n).unwrap_or(&[]));
+                    }
+                }
+            }
+            _ => self.columns = ring.columns(cw.t0_s, cw.t1_s, width),
+        }
+        self.key = key;
+        self.end_col = cw.end_col;
+        self.newest_s = newest_s;
+        &self.columns
+    }
+
+    /// Forget the columns (the ring was cleared).
+    fn clear(&mut self) {
+        self.key = None;
+    }
+}
+
 impl Plot {
     /// Forget the data (a new run).
     pub fn clear(&mut self) {
         self.ring.clear();
+        self.cache.clear();
         self.drawn = None;
     }
 
@@ -406,6 +473,7 @@ impl Plot {
             legend,
             shown: false,
             drawn_columns: 0,
+            cache: ColumnCache::default(),
         });
     }
 
@@ -421,6 +489,7 @@ impl Plot {
     pub fn clear_overlay(&mut self) {
         if let Some(o) = &mut self.overlay {
             o.ring.clear();
+            o.cache.clear();
         }
         self.drawn = None;
     }
@@ -515,11 +584,11 @@ impl Plot {
         let width = (x1 - x0).round().max(1.0) as usize;
         let cw = window.columns(newest, width);
         let (t0, t1) = (cw.t0_s, cw.t1_s);
-        let columns = self.ring.columns(t0, t1, width);
-        let overlay_columns = self
-            .shown_overlay()
-            .map(|o| o.ring.columns(t0, t1, width))
-            .unwrap_or_default();
+        let columns = self.cache.update(&self.ring, &cw, width).to_vec();
+        let overlay_columns = match &mut self.overlay {
+            Some(o) if o.shown => o.cache.update(&o.ring, &cw, width).to_vec(),
+            _ => Vec::new(),
+        };
         let wanted = plotview::value_range(
             columns.iter().chain(&overlay_columns).flatten(),
             self.kind.min_span(),

@@ -1,0 +1,13 @@
+import { BACKENDS, launch, newPage } from './lib.mjs';
+const base = process.argv[2];
+const browser = await launch(BACKENDS[0].args);
+const { page } = await newPage(browser);
+await page.goto(`${base}/#/sim?v=1&scenario=fig8-roll-step&duration=60`);
+await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+await page.waitForTimeout(6000);
+const a = await page.evaluate(() => ({ p: window.wasmBindings.plots_profile(), f: window.wasmBindings.sim_status().frames }));
+await page.waitForTimeout(3000);
+const b = await page.evaluate(() => ({ p: window.wasmBindings.plots_profile(), f: window.wasmBindings.sim_status().frames, s: window.wasmBindings.sim_status() }));
+const n = b.f - a.f;
+console.log('frames', n, ['columns+range', 'shift+fill', 'grid', 'labels', 'strokes'].map((k, i) => `${k} ${((b.p[i] - a.p[i]) / n).toFixed(3)}`).join(' | '), 'plots mean', b.s.work_plots_mean_ms.toFixed(2));
+await browser.close();
