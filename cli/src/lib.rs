@@ -673,6 +673,11 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
             continue;
         }
         let workload = Workload::new(kind, integrator).map_err(|e| anyhow!("{name}: {e}"))?;
+        // Untimed first, as the browser's timer does (its JIT needs it).
+        let warm_up = Instant::now();
+        while warm_up.elapsed().as_secs_f64() < quadlab_core::bench::WARM_UP_S {
+            std::hint::black_box(workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?);
+        }
         let start = Instant::now();
         let mut steps: u64 = 0;
         while start.elapsed() < budget {

@@ -1,14 +1,88 @@
 //! Scalar maths that works with and without `std`.
 //!
-//! Trigonometry always comes from the `libm` crate, with or without `std`:
-//! the native CLI, the browser (wasm) and the firmware then compute
-//! bit-identical trajectories, and on x86-64 `libm::sincos` measured slightly
-//! faster than std's `sin_cos` (15.7 vs 17.6 ns per call). Nothing here allocates.
+//! Trigonometry always comes from the `libm` crate's algorithm, with or
+//! without `std`: the native CLI, the browser (wasm) and the firmware then
+//! compute bit-identical trajectories, and on x86-64 `libm::sincos` measured
+//! slightly faster than std's `sin_cos` (15.7 vs 17.6 ns per call). Nothing
+//! here allocates.
 
-/// `(sin x, cos x)` of `x` \[rad\].
+/// `(sin x, cos x)` of `x` \[rad\], bit for bit what `libm::sincos`
+/// returns.
+///
+/// In wasm, for the angles a flying vehicle has, `2⁻²⁷·√2 ≤ |x| ≤ π/4`, it
+/// evaluates libm's own polynomial kernels (FreeBSD's `__kernel_sin` and
+/// `__kernel_cos`, the same constants in the same operation order) inline,
+/// so that they compile into the caller; every other `x` goes to
+/// `libm::sincos`. In wasm, the call into libm (its result returned through
+/// memory, and the shadow stack moved) made the trigonometry 2.5 × dearer
+/// than natively: it took 60 % of a Newton–Euler RK4 step in Chromium
+/// against 25 % natively (measured 2026-12-24 by replacing it with a
+/// polynomial); inline, the Newton–Euler step ran about 20 % faster in
+/// Chromium. Natively the same inlining made the step about 15 % slower
+/// (x86-64), so other targets call `libm::sincos`. The test
+/// `sin_cos_is_libms_bit_for_bit` proves the inline path equal to libm's
+/// on 400,000 angles (natively: wasm's f64 arithmetic is IEEE 754 with no
+/// fused operations, so the same operations give the same bits).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
+    #[cfg(target_arch = "wasm32")]
+    {
+        sin_cos_inline(x)
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        libm::sincos(x)
+    }
+}
+
+/// [`sin_cos`] with libm's kernels inline for `2⁻²⁷·√2 ≤ |x| ≤ π/4`.
+#[inline]
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+fn sin_cos_inline(x: f64) -> (f64, f64) {
+    // |x|'s high word, as libm tests it.
+    let high = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+    if (0x3e46_a09e..=0x3fe9_21fb).contains(&high) {
+        (kernel_sin(x), kernel_cos(x))
+    } else {
+        libm::sincos(x)
+    }
+}
+
+/// libm's `k_sin(x, 0.0, 0)`: sin x for |x| ≤ π/4 (its constants, by bit
+/// pattern).
+#[inline(always)]
+fn kernel_sin(x: f64) -> f64 {
+    const S1: f64 = f64::from_bits(0xbfc5_5555_5555_5549); // -1.6667e-1
+    const S2: f64 = f64::from_bits(0x3f81_1111_1110_f8a6); // 8.3333e-3
+    const S3: f64 = f64::from_bits(0xbf2a_01a0_19c1_61d5); // -1.9841e-4
+    const S4: f64 = f64::from_bits(0x3ec7_1de3_57b1_fe7d); // 2.7557e-6
+    const S5: f64 = f64::from_bits(0xbe5a_e5e6_8a2b_9ceb); // -2.5051e-8
+    const S6: f64 = f64::from_bits(0x3de5_d93a_5acf_d57c); // 1.5897e-10
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x + v * (S1 + z * r)
+}
+
+/// libm's `k_cos(x, 0.0)`: cos x for |x| ≤ π/4 (its constants, by bit
+/// pattern).
+#[inline(always)]
+fn kernel_cos(x: f64) -> f64 {
+    const C1: f64 = f64::from_bits(0x3fa5_5555_5555_554c); // 4.1667e-2
+    const C2: f64 = f64::from_bits(0xbf56_c16c_16c1_5177); // -1.3889e-3
+    const C3: f64 = f64::from_bits(0x3efa_01a0_19cb_1590); // 2.4802e-5
+    const C4: f64 = f64::from_bits(0xbe92_7e4f_809c_52ad); // -2.7557e-7
+    const C5: f64 = f64::from_bits(0x3e21_ee9e_bdb4_b1c4); // 2.0876e-9
+    const C6: f64 = f64::from_bits(0xbda8_fae9_be88_38d4); // -1.1360e-11
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    // libm's tail is `z * r - x * y` with y = 0: `x * 0.0` kept, as a
+    // signed zero it is part of the bit pattern.
+    w + (((1.0 - w) - hz) + (z * r - x * 0.0))
 }
 
 /// Square root of `x` (correctly rounded on every platform, so the choice of
@@ -44,4 +118,63 @@ pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
 #[inline]
 pub fn abs(x: f64) -> f64 {
     if x < 0.0 { -x } else { x }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::Rng;
+
+    /// Bit patterns equal, NaN included.
+    fn same(a: (f64, f64), b: (f64, f64)) -> bool {
+        a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
+    }
+
+    #[test]
+    fn sin_cos_is_libms_bit_for_bit() {
+        let mut rng = Rng::new(17);
+        let mut checked = 0;
+        // Edges of the inline range, and their neighbours.
+        let edges = [
+            f64::from_bits(0x3e46_a09e_0000_0000),
+            f64::from_bits(0x3e46_a09d_ffff_ffff),
+            f64::from_bits(0x3fe9_21fb_ffff_ffff),
+            f64::from_bits(0x3fe9_21fc_0000_0000),
+            core::f64::consts::FRAC_PI_4,
+        ];
+        let specials = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e300,
+            core::f64::consts::PI,
+        ];
+        for x in edges.iter().chain(&specials) {
+            for x in [*x, -*x] {
+                assert!(same(sin_cos_inline(x), libm::sincos(x)), "x = {x:e}");
+                checked += 1;
+            }
+        }
+        // Uniform over ±π/4 (the inline kernels), log-uniform over 1e-12
+        // to 1e6 (both paths), both signs.
+        for _ in 0..200_000 {
+            let a = rng.range(-core::f64::consts::FRAC_PI_4, core::f64::consts::FRAC_PI_4);
+            let b = libm::pow(10.0, rng.range(-12.0, 6.0))
+                * if rng.next_f64() < 0.5 { -1.0 } else { 1.0 };
+            for x in [a, b] {
+                let ours = sin_cos_inline(x);
+                assert!(same(ours, libm::sincos(x)), "x = {x:e}");
+                // The Lagrange model's separate sin and cos are the same.
+                assert!(same(ours, (libm::sin(x), libm::cos(x))), "x = {x:e}");
+                assert!(same(sin_cos(x), ours), "x = {x:e}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 400_030);
+    }
 }

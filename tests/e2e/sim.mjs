@@ -30,8 +30,22 @@ function cliCsvOfFile(file) {
   return execFileSync(cmd, args, { cwd: root, maxBuffer: 1 << 28, stdio: ['ignore', 'pipe', 'ignore'] }).toString();
 }
 
-/** Every number of two CSV texts within 1e-9 (relative to max(1, |x|)). */
+/** Two CSV texts the same bytes; where they are not, the first number
+ * off by more than 1e-9 (relative to max(1, |x|)), or the first line that
+ * differs. The browser and the CLI run the same core, and its sin/cos is
+ * libm's bit for bit on every target (`core/src/math.rs`). */
 function compareCsv(a, b) {
+  const near = compareCsvNumbers(a, b);
+  if (a !== b) {
+    const la = a.split('\n'), lb = b.split('\n');
+    const i = la.findIndex((line, k) => line !== lb[k]);
+    throw new Error(`the CSVs differ (all numbers within 1e-9, worst ${near.worst}); first at line ${i + 1}:\nbrowser ${la[i]}\nCLI     ${lb[i]}`);
+  }
+  return near;
+}
+
+/** Every number of two CSV texts within 1e-9 (relative to max(1, |x|)). */
+function compareCsvNumbers(a, b) {
   const la = a.trim().split('\n'), lb = b.trim().split('\n');
   assert(la.length === lb.length, `row counts differ: browser ${la.length}, CLI ${lb.length}`);
   assert(la[0] === lb[0], `headers differ:\n${la[0]}\n${lb[0]}`);
@@ -134,7 +148,7 @@ for (const backend of BACKENDS) {
     if (process.env.VERBOSE) console.log(`     tilt ${tilt.toFixed(3)}, noise ${noise.toFixed(3)}`);
   });
 
-  await check(`${backend.name}: exported CSV equals quadlab simulate (1e-9)`, async () => {
+  await check(`${backend.name}: exported CSV equals quadlab simulate byte for byte`, async () => {
     await page.locator('#sim-reset').click();
     await runUntil(page, Infinity);
     const s = await status(page);

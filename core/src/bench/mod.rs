@@ -20,6 +20,14 @@ use nalgebra::Vector3;
 /// Steps per batch.
 pub const BATCH_STEPS: u32 = 10_000;
 
+/// Wall time [s] a timer runs a workload untimed before timing it, in
+/// `quadlab bench` and in the browser alike. Chromium first runs wasm
+/// compiled by its baseline compiler and swaps in the optimised code only
+/// at a later call: without the warm-up the first workload timed in the
+/// page ran at 3.3–3.5 M steps/s and the same one timed again at
+/// 4.2–4.5 M (measured 2026-12-24).
+pub const WARM_UP_S: f64 = 0.5;
+
 /// Steps between input switches within a batch.
 const SWITCH_EVERY: u32 = 500;
 

@@ -3,12 +3,13 @@
 //! core's own (`quadlab_core::bench`), the same ones `quadlab bench` times
 //! natively, so the two figures compare like with like.
 
-use quadlab_core::bench::{BATCH_STEPS, Workload};
+use quadlab_core::bench::{BATCH_STEPS, WARM_UP_S, Workload};
 use wasm_bindgen::prelude::*;
 
 /// Run the core workload `name` (e.g. `"newton-euler-rk4"`) for about
-/// `seconds` [s] of wall time on this thread and return its speed
-/// [steps/s]. Blocks the page meanwhile: a benchmark hook, not for the UI.
+/// `seconds` [s] of wall time on this thread, after [`WARM_UP_S`] untimed,
+/// and return its speed [steps/s]. Blocks the page meanwhile: a benchmark
+/// hook, not for the UI.
 #[wasm_bindgen]
 pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> {
     if !(seconds.is_finite() && seconds > 0.0) {
@@ -20,9 +21,15 @@ pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> 
     let perf = web_sys::window()
         .and_then(|w| w.performance())
         .ok_or_else(|| JsValue::from_str("no performance clock"))?;
+    let mut sink = 0.0;
+    let warm_up_ms = perf.now();
+    while perf.now() - warm_up_ms < WARM_UP_S * 1000.0 {
+        sink += workload
+            .run_batch()
+            .map_err(|e| JsValue::from_str(&e.to_string()))?;
+    }
     let start_ms = perf.now();
     let mut steps = 0u64;
-    let mut sink = 0.0;
     loop {
         sink += workload
             .run_batch()
