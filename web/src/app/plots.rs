@@ -559,6 +559,24 @@ impl Plot {
         if !self.available {
             return;
         }
+        // The caches lent to the drawing, so that it reads their columns
+        // in place while it updates the plot's other fields.
+        let mut cache = std::mem::take(&mut self.cache);
+        let mut overlay_cache = self.overlay.as_mut().map(|o| std::mem::take(&mut o.cache));
+        self.draw_with(window, &mut cache, overlay_cache.as_mut());
+        self.cache = cache;
+        if let (Some(o), Some(c)) = (&mut self.overlay, overlay_cache) {
+            o.cache = c;
+        }
+    }
+
+    /// [`Plot::draw`] with the plot's column caches (own, overlay's).
+    fn draw_with(
+        &mut self,
+        window: &TimeWindow,
+        cache: &mut ColumnCache,
+        overlay_cache: Option<&mut ColumnCache>,
+    ) {
         let Some(ctx) = self.ctx.clone() else {
             return;
         };
@@ -584,13 +602,13 @@ impl Plot {
         let width = (x1 - x0).round().max(1.0) as usize;
         let cw = window.columns(newest, width);
         let (t0, t1) = (cw.t0_s, cw.t1_s);
-        let columns = self.cache.update(&self.ring, &cw, width).to_vec();
-        let overlay_columns = match &mut self.overlay {
-            Some(o) if o.shown => o.cache.update(&o.ring, &cw, width).to_vec(),
-            _ => Vec::new(),
+        let columns = cache.update(&self.ring, &cw, width);
+        let overlay_columns = match (&self.overlay, overlay_cache) {
+            (Some(o), Some(c)) if o.shown => c.update(&o.ring, &cw, width),
+            _ => &[],
         };
         let wanted = plotview::value_range(
-            columns.iter().chain(&overlay_columns).flatten(),
+            columns.iter().chain(overlay_columns).flatten(),
             self.kind.min_span(),
         )
         .unwrap_or((-1.0, 1.0));
@@ -765,7 +783,7 @@ impl Plot {
         let own = stroke_columns(
             &ctx,
             self.kind.series(),
-            &columns,
+            columns,
             (x0, &vy),
             stroke_from,
             abs0,
@@ -775,7 +793,7 @@ impl Plot {
             Some(o) if o.shown => stroke_columns(
                 &ctx,
                 o.series,
-                &overlay_columns,
+                overlay_columns,
                 (x0, &vy),
                 stroke_from,
                 abs0,
