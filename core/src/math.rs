@@ -6,6 +6,8 @@
 //! slightly faster than std's `sin_cos` (15.7 vs 17.6 ns per call). Nothing
 //! here allocates.
 
+use core::ops::{Add, Mul, Sub};
+
 /// `(sin x, cos x)` of `x` \[rad\], bit for bit what `libm::sincos`
 /// returns.
 ///
@@ -39,50 +41,163 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[inline]
 #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
 fn sin_cos_inline(x: f64) -> (f64, f64) {
-    // |x|'s high word, as libm tests it.
-    let high = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
-    if (0x3e46_a09e..=0x3fe9_21fb).contains(&high) {
+    if in_kernel_range(x) {
         (kernel_sin(x), kernel_cos(x))
     } else {
         libm::sincos(x)
     }
 }
 
+/// What libm's kernels compute with: `f64`, and in wasm two `f64` lanes
+/// at once (lane by lane the same IEEE 754 operations, so the same bits).
+trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+    /// `c` in every lane.
+    fn splat(c: f64) -> Self;
+}
+
+impl Lanes for f64 {
+    #[inline(always)]
+    fn splat(c: f64) -> f64 {
+        c
+    }
+}
+
 /// libm's `k_sin(x, 0.0, 0)`: sin x for |x| ≤ π/4 (its constants, by bit
-/// pattern).
+/// pattern, and its operation order).
 #[inline(always)]
-fn kernel_sin(x: f64) -> f64 {
-    const S1: f64 = f64::from_bits(0xbfc5_5555_5555_5549); // -1.6667e-1
-    const S2: f64 = f64::from_bits(0x3f81_1111_1110_f8a6); // 8.3333e-3
-    const S3: f64 = f64::from_bits(0xbf2a_01a0_19c1_61d5); // -1.9841e-4
-    const S4: f64 = f64::from_bits(0x3ec7_1de3_57b1_fe7d); // 2.7557e-6
-    const S5: f64 = f64::from_bits(0xbe5a_e5e6_8a2b_9ceb); // -2.5051e-8
-    const S6: f64 = f64::from_bits(0x3de5_d93a_5acf_d57c); // 1.5897e-10
+fn kernel_sin<T: Lanes>(x: T) -> T {
+    let c = |bits: u64| T::splat(f64::from_bits(bits));
+    let (s1, s2, s3) = (
+        c(0xbfc5_5555_5555_5549),
+        c(0x3f81_1111_1110_f8a6),
+        c(0xbf2a_01a0_19c1_61d5),
+    );
+    let (s4, s5, s6) = (
+        c(0x3ec7_1de3_57b1_fe7d),
+        c(0xbe5a_e5e6_8a2b_9ceb),
+        c(0x3de5_d93a_5acf_d57c),
+    );
     let z = x * x;
     let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let r = s2 + z * (s3 + z * s4) + z * w * (s5 + z * s6);
     let v = z * x;
-    x + v * (S1 + z * r)
+    x + v * (s1 + z * r)
 }
 
 /// libm's `k_cos(x, 0.0)`: cos x for |x| ≤ π/4 (its constants, by bit
-/// pattern).
+/// pattern, and its operation order).
 #[inline(always)]
-fn kernel_cos(x: f64) -> f64 {
-    const C1: f64 = f64::from_bits(0x3fa5_5555_5555_554c); // 4.1667e-2
-    const C2: f64 = f64::from_bits(0xbf56_c16c_16c1_5177); // -1.3889e-3
-    const C3: f64 = f64::from_bits(0x3efa_01a0_19cb_1590); // 2.4802e-5
-    const C4: f64 = f64::from_bits(0xbe92_7e4f_809c_52ad); // -2.7557e-7
-    const C5: f64 = f64::from_bits(0x3e21_ee9e_bdb4_b1c4); // 2.0876e-9
-    const C6: f64 = f64::from_bits(0xbda8_fae9_be88_38d4); // -1.1360e-11
+fn kernel_cos<T: Lanes>(x: T) -> T {
+    let c = |bits: u64| T::splat(f64::from_bits(bits));
+    let (c1, c2, c3) = (
+        c(0x3fa5_5555_5555_554c),
+        c(0xbf56_c16c_16c1_5177),
+        c(0x3efa_01a0_19cb_1590),
+    );
+    let (c4, c5, c6) = (
+        c(0xbe92_7e4f_809c_52ad),
+        c(0x3e21_ee9e_bdb4_b1c4),
+        c(0xbda8_fae9_be88_38d4),
+    );
     let z = x * x;
     let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
+    let r = z * (c1 + z * (c2 + z * c3)) + w * w * (c4 + z * (c5 + z * c6));
+    let hz = T::splat(0.5) * z;
+    let one = T::splat(1.0);
+    let w = one - hz;
     // libm's tail is `z * r - x * y` with y = 0: `x * 0.0` kept, as a
     // signed zero it is part of the bit pattern.
-    w + (((1.0 - w) - hz) + (z * r - x * 0.0))
+    w + (((one - w) - hz) + (z * r - x * T::splat(0.0)))
+}
+
+/// Whether libm's `sincos(x)` evaluates its kernels with no argument
+/// reduction: `2⁻²⁷·√2 ≤ |x| ≤ π/4`, tested on |x|'s high word as libm
+/// tests it.
+#[inline(always)]
+fn in_kernel_range(x: f64) -> bool {
+    let high = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+    (0x3e46_a09e..=0x3fe9_21fb).contains(&high)
+}
+
+/// `[(sin, cos)]` of three angles \[rad\], each bit for bit what
+/// `libm::sincos` returns. In wasm (with `simd128`) the first two go
+/// through libm's kernels side by side in one 128-bit vector when both are
+/// in their range: the Newton–Euler RK4 step ran 5–7 % faster in Chromium
+/// than with three scalar [`sin_cos`] (measured 2026-12-24). The wasm test
+/// `web/tests/trig_web.rs` proves it equal to libm in the browser.
+#[inline]
+pub fn sin_cos3(x: [f64; 3]) -> [(f64, f64); 3] {
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    {
+        if in_kernel_range(x[0]) && in_kernel_range(x[1]) {
+            let v = wasm::F64x2::new(x[0], x[1]);
+            let (s, c) = (kernel_sin(v), kernel_cos(v));
+            return [
+                (s.lane0(), c.lane0()),
+                (s.lane1(), c.lane1()),
+                sin_cos(x[2]),
+            ];
+        }
+    }
+    [sin_cos(x[0]), sin_cos(x[1]), sin_cos(x[2])]
+}
+
+/// Two `f64` lanes of a wasm `v128`, for [`Lanes`].
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod wasm {
+    use core::arch::wasm32::{
+        f64x2, f64x2_add, f64x2_extract_lane, f64x2_mul, f64x2_splat, f64x2_sub, v128,
+    };
+    use core::ops::{Add, Mul, Sub};
+
+    #[derive(Clone, Copy)]
+    pub(super) struct F64x2(v128);
+
+    impl F64x2 {
+        #[inline(always)]
+        pub(super) fn new(a: f64, b: f64) -> F64x2 {
+            F64x2(f64x2(a, b))
+        }
+        #[inline(always)]
+        pub(super) fn lane0(self) -> f64 {
+            f64x2_extract_lane::<0>(self.0)
+        }
+        #[inline(always)]
+        pub(super) fn lane1(self) -> f64 {
+            f64x2_extract_lane::<1>(self.0)
+        }
+    }
+
+    impl Add for F64x2 {
+        type Output = F64x2;
+        #[inline(always)]
+        fn add(self, o: F64x2) -> F64x2 {
+            F64x2(f64x2_add(self.0, o.0))
+        }
+    }
+
+    impl Sub for F64x2 {
+        type Output = F64x2;
+        #[inline(always)]
+        fn sub(self, o: F64x2) -> F64x2 {
+            F64x2(f64x2_sub(self.0, o.0))
+        }
+    }
+
+    impl Mul for F64x2 {
+        type Output = F64x2;
+        #[inline(always)]
+        fn mul(self, o: F64x2) -> F64x2 {
+            F64x2(f64x2_mul(self.0, o.0))
+        }
+    }
+
+    impl super::Lanes for F64x2 {
+        #[inline(always)]
+        fn splat(c: f64) -> F64x2 {
+            F64x2(f64x2_splat(c))
+        }
+    }
 }
 
 /// Square root of `x` (correctly rounded on every platform, so the choice of

@@ -41,9 +41,8 @@ impl EulerTrig {
     /// Trig of ZYX Euler angles `euler = (φ, θ, ψ)` \[rad\].
     #[inline]
     pub fn new(euler: &Vector3<f64>) -> EulerTrig {
-        let (s_phi, c_phi) = math::sin_cos(euler.x);
-        let (s_theta, c_theta) = math::sin_cos(euler.y);
-        let (s_psi, c_psi) = math::sin_cos(euler.z);
+        let [(s_phi, c_phi), (s_theta, c_theta), (s_psi, c_psi)] =
+            math::sin_cos3([euler.x, euler.y, euler.z]);
         EulerTrig {
             s_phi,
             c_phi,
