@@ -29,6 +29,8 @@ if (want('load')) for (const backend of BACKENDS) {
     const { page, context } = await newPage(browser);
     await page.goto(`${base}/#/sim`);
     await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
+    // The run starts after the first frame: its mark too.
+    await page.waitForFunction(() => performance.getEntriesByName('quadlab-run-started').length > 0, null, { timeout: 60_000 });
     // The start-up steps (the app's performance marks, and the main wasm
     // module's download), so a slower first frame says where it went.
     const { ms, split } = await page.evaluate(() => {
@@ -36,7 +38,7 @@ if (want('load')) for (const backend of BACKENDS) {
       const wasm = performance.getEntriesByType('resource')
         .find((r) => /quadlab-web[^/]*\.wasm$/.test(r.name));
       const split = { 'wasm-downloaded': wasm?.responseEnd };
-      for (const m of ['wasm-start', 'sim-started', 'app-started', 'gpu-device', 'renderer-ready']) {
+      for (const m of ['wasm-start', 'sim-started', 'app-started', 'gpu-device', 'renderer-ready', 'run-started']) {
         split[m] = at(`quadlab-${m}`);
       }
       for (const k of Object.keys(split)) split[k] = split[k] === undefined ? null : Math.round(split[k]);

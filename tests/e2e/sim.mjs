@@ -125,6 +125,11 @@ for (const backend of BACKENDS) {
     assert((await page.locator('#sim-motor-diagram svg text').count()) >= 4, 'motor diagram has no numbers');
     const tune = await page.locator('#sim-tune-report').textContent();
     assert(/rad\/s/.test(tune) && /roll/.test(tune), `tune report '${tune}'`);
+    // The run (and its auto-tune) starts after the 3D view's first frame,
+    // not between navigation and it.
+    const [frame, run] = await page.evaluate(() => ['quadlab-first-frame', 'quadlab-run-started']
+      .map((n) => performance.getEntriesByName(n)[0]?.startTime ?? null));
+    assert(frame !== null && run !== null && run >= frame, `first frame at ${frame} ms, run started at ${run} ms`);
   });
 
   await check(`${backend.name}: the 3D view tilts during the roll step`, async () => {

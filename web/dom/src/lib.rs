@@ -155,3 +155,10 @@ pub fn mark(name: &str) {
         let _ = perf.mark(name);
     }
 }
+
+/// `performance.now()` [ms since navigation], 0 without a clock.
+pub fn now_ms() -> f64 {
+    window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}

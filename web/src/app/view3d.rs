@@ -161,6 +161,16 @@ impl View3d {
         Some(view)
     }
 
+    /// Whether the view has shown a frame or given up (a page may wait
+    /// for this before work that would delay the first frame).
+    pub fn settled(&self) -> bool {
+        match &*self.inner.phase.borrow() {
+            Phase::Failed => true,
+            Phase::Running(gpu) => gpu.try_borrow().is_ok_and(|g| g.frames > 0),
+            Phase::Idle | Phase::Starting => false,
+        }
+    }
+
     /// Start the GPU now rather than at the first frame.
     pub fn start(&self) {
         if matches!(*self.inner.phase.borrow(), Phase::Idle) {

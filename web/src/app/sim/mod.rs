@@ -48,6 +48,9 @@ pub(super) struct Page {
     session: Option<Session>,
     /// Why the last start failed.
     start_error: Option<String>,
+    /// The first run waits for the 3D view's first frame
+    /// ([`Page::start_due`]): since when, `performance.now()` [ms].
+    start_pending: Option<f64>,
     clock: LiveClock,
     window: TimeWindow,
     plots: Vec<plots::Plot>,
@@ -75,6 +78,9 @@ pub(super) struct Page {
     work_split_ms: [f64; 4],
 }
 
+/// The longest the first run waits for the 3D view's first frame [ms].
+const START_WAIT_MS: f64 = 1500.0;
+
 /// Frames whose work time [`Page::work_ms`] keeps.
 const WORK_SAMPLES: usize = 600;
 
@@ -97,6 +103,7 @@ pub fn start(document: &Document) {
         setup,
         session: None,
         start_error: None,
+        start_pending: Some(dom::now_ms()),
         clock: LiveClock::default(),
         window: TimeWindow::default(),
         plots: plots::build(document, &plots_box, "sim", &PlotKind::ALL),
@@ -116,11 +123,12 @@ pub fn start(document: &Document) {
     {
         let mut p = page.borrow_mut();
         // At once, not at the first frame: the lesson widgets share its
-        // device, also when the page opens on another route.
+        // device, also when the page opens on another route. The run itself
+        // starts once the view shows its first frame (`Page::start_due`).
         if let Some(view) = &p.view {
             view.start();
         }
-        p.restart();
+        p.update_text(true);
         p.refresh_fields();
         p.show_link_messages(&messages);
     }
@@ -147,6 +155,9 @@ fn initial_setup() -> (Setup, Vec<String>) {
 impl Page {
     /// Start the set-up's run from t = 0 (reset, or after a change).
     fn restart(&mut self) {
+        if self.start_pending.take().is_some() {
+            dom::mark("quadlab-run-started");
+        }
         match Session::start(&self.setup) {
             Ok(session) => self.install(session),
             Err(e) => {
@@ -155,6 +166,20 @@ impl Page {
                 self.update_text(true);
             }
         }
+    }
+
+    /// Whether the first run should start now. Starting it (the scenario's
+    /// auto-tune, 70–90 ms measured in Chromium on 2026-12-24) before the
+    /// 3D view's first frame put that time between navigation and the
+    /// frame: it waits for the view's first frame, for its failure, for
+    /// another route (no frame to wait for), or [`START_WAIT_MS`] at most.
+    fn start_due(&self, tick: Tick) -> bool {
+        let Some(since_ms) = self.start_pending else {
+            return false;
+        };
+        tick == Tick::Away
+            || self.view.as_ref().is_none_or(View3d::settled)
+            || dom::now_ms() - since_ms >= START_WAIT_MS
     }
 
     /// Make `session` the live run.
@@ -352,6 +377,11 @@ impl Page {
         let doc = &self.doc;
         let Some(session) = &self.session else {
             dom::set_text(doc, "sim-clock", "t = – s");
+            if self.start_pending.is_some() {
+                dom::set_text(doc, "sim-clock", "t = – s (starting…)");
+                banner(doc, None);
+                return;
+            }
             let why = self.start_error.clone().unwrap_or_default();
             banner(
                 doc,
@@ -554,6 +584,9 @@ fn run_loop(page: Rc<RefCell<Page>>) {
         let Ok(mut p) = page.try_borrow_mut() else {
             return;
         };
+        if p.start_due(tick) {
+            p.restart();
+        }
         match tick {
             Tick::Frame(time_ms) => {
                 let perf = dom::window().and_then(|w| w.performance());
