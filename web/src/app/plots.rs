@@ -27,6 +27,10 @@ const RING_CAPACITY: usize = 30_000;
 /// Plot margins [CSS px]: left (y labels), right, top, bottom (t labels).
 const MARGIN: (f64, f64, f64, f64) = (52.0, 8.0, 8.0, 20.0);
 
+/// How far a time label reaches either side of its tick [CSS px] (the
+/// widest, e.g. "1234.5", is about 32 px at 11 px; "t [s]" about 22 px).
+const LABEL_REACH: f64 = 40.0;
+
 /// The readout shows an overlay sample only this near the readout's time [s].
 const READOUT_MATCH_S: f64 = 0.1;
 
@@ -667,7 +671,7 @@ impl Plot {
             };
         }
         let abs0 = cw.end_col - width as i64;
-        let (from, last_phases) = match plan {
+        let (from, last_phases, strip_redrawn) = match plan {
             plotview::Redraw::Nothing => {
                 self.drawn = last;
                 return;
@@ -676,27 +680,28 @@ impl Plot {
                 self.redraws.0 = self.redraws.0.saturating_add(1);
                 ctx.set_fill_style_str(BACKGROUND);
                 ctx.fill_rect(0.0, 0.0, w_css, h_css);
-                (0, None)
+                (0, None, None)
             }
             plotview::Redraw::Scroll(d) => {
                 self.redraws.1 = self.redraws.1.saturating_add(1);
-                // Move the plot area's columns left by `d` (a canvas drawn
-                // onto itself is copied first), then draw again from the
-                // column of the newest sample drawn last time (before the
-                // window fills, new samples land left of its end).
+                // Move the plot area's columns and the time labels below
+                // them left by `d`, in one copy (a canvas drawn onto itself
+                // is copied first), then draw again from the column of the
+                // newest sample drawn last time (before the window fills,
+                // new samples land left of its end).
                 if d > 0 {
-                    let keep = (width - d) as f64;
+                    let keep = w_css - x0 - d as f64;
                     let _ = ctx
                         .draw_image_with_html_canvas_element_and_sw_and_sh_and_dx_and_dy_and_dw_and_dh(
                             &self.canvas,
                             (x0 + d as f64) * dpr,
                             y0 * dpr,
                             keep * dpr,
-                            (y1 - y0) * dpr,
+                            (h_css - y0) * dpr,
                             x0,
                             y0,
                             keep,
-                            y1 - y0,
+                            h_css - y0,
                         );
                 }
                 let newest_col =
@@ -714,9 +719,17 @@ impl Plot {
                 let from = usize::try_from(first_new - abs0 - SEAM_COLUMNS as i64).unwrap_or(0);
                 ctx.set_fill_style_str(BACKGROUND);
                 ctx.fill_rect(x0 + from as f64, y0, x1 - x0 - from as f64, y1 - y0);
-                // The time labels' strip, below the plot area.
-                ctx.fill_rect(0.0, y1 + 1.0, w_css, h_css - y1 - 1.0);
-                (from, last.map(|l| l.phases))
+                // The time labels' strip, below the plot area: the moved
+                // labels stay, except within a label's reach of its ends,
+                // where labels leave (left), arrive and the "t [s]" sits
+                // (right).
+                let strip = (
+                    x0 + LABEL_REACH,
+                    (x0 + from as f64).min(x1 - d as f64) - LABEL_REACH,
+                );
+                ctx.fill_rect(0.0, y1 + 1.0, strip.0, h_css - y1 - 1.0);
+                ctx.fill_rect(strip.1, y1 + 1.0, w_css - strip.1, h_css - y1 - 1.0);
+                (from, last.map(|l| l.phases), Some(strip))
             }
         };
         let full = from == 0 && last_phases.is_none();
@@ -766,12 +779,26 @@ impl Plot {
         }
         ctx.set_text_align("center");
         ctx.set_text_baseline("top");
+        ctx.save();
+        if let Some((left, right)) = strip_redrawn {
+            // Only the strip's cleared ends: a label drawn again over its
+            // moved copy would double its anti-aliased edges.
+            ctx.begin_path();
+            ctx.rect(0.0, y1 + 1.0, left, h_css - y1 - 1.0);
+            ctx.rect(right, y1 + 1.0, w_css - right, h_css - y1 - 1.0);
+            ctx.clip();
+        }
         for t in &t_ticks {
             let x = tx.to_px(*t).round() + 0.5;
-            let _ = ctx.fill_text(&plotview::tick_label(*t, t_step), x, y1 + 3.0);
+            let reaches = strip_redrawn
+                .is_none_or(|(left, right)| x - LABEL_REACH < left || x + LABEL_REACH > right);
+            if reaches {
+                let _ = ctx.fill_text(&plotview::tick_label(*t, t_step), x, y1 + 3.0);
+            }
         }
         ctx.set_text_align("right");
         let _ = ctx.fill_text("t [s]", w_css - 2.0, y1 + 3.0);
+        ctx.restore();
 
         // The series: one vertical min–max stroke per column, joined.
         ctx.save();
@@ -1008,47 +1035,106 @@ mod tests {
         ]
     }
 
+    /// Pixels (RGBA) that differ by more than 40 in a channel.
+    fn differing(a: &[u8], b: &[u8]) -> usize {
+        a.chunks(4)
+            .zip(b.chunks(4))
+            .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 40))
+            .count()
+    }
+
+    /// How many pixels of two equal-sized drawings differ, how many of
+    /// those are in the time labels' strip below the plot area, and how
+    /// many the full one traced (neither background nor grid).
+    fn compare(scrolled: &Plot, full: &Plot) -> (usize, usize, usize) {
+        let (a, b) = (pixels(scrolled), pixels(full));
+        assert_eq!(a.len(), b.len());
+        assert!(a.len() >= 600 * 160 * 4);
+        // The test page's device pixel ratio is 1: the strip is the
+        // bottom margin's rows below the plot area's last one.
+        let (w, h) = (full.canvas.width() as usize, full.canvas.height() as usize);
+        let strip = (h - (MARGIN.3 as usize - 1)) * w * 4;
+        let traced = b
+            .chunks(4)
+            .filter(|p| p[0] > 0x30 || p[1] > 0x40 || p[2] > 0x50)
+            .count();
+        (
+            differing(&a, &b),
+            differing(&a[strip..], &b[strip..]),
+            traced,
+        )
+    }
+
+    /// A plot drawn once, in full, from the samples up to `n`.
+    fn drawn_in_full(n: u32, id: &str, window: &TimeWindow) -> Plot {
+        let mut full = plot(PlotKind::Commands, id);
+        full.measure();
+        for i in 0..n {
+            let t = f64::from(i) * 1e-3;
+            full.push_values(t, &commands(t));
+        }
+        full.draw(window);
+        assert_eq!(full.redraws(), (1, 0));
+        full
+    }
+
+    /// Pixels of the time labels' strip that may differ between a scrolled
+    /// and a full drawing.
+    const STRIP_DIFFER_MAX: usize = 10;
+
     #[wasm_bindgen_test]
     fn a_plot_drawn_by_scrolling_shows_what_one_drawn_in_full_shows() {
         let window = TimeWindow::default();
         let mut scrolled = plot(PlotKind::Commands, "test-scrolled");
-        let mut full = plot(PlotKind::Commands, "test-full");
         scrolled.measure();
-        full.measure();
-        // 8 s at 1 kHz, drawn at 60 frames per second of simulated time.
+        // 8 s at 1 kHz, drawn at 60 frames per second of simulated time,
+        // and compared with a plot drawn in full at some of those frames
+        // (the time labels move across the strip below the plot).
         let mut next_frame_s = 0.0;
+        let mut frames = 0;
+        let mut compared = 0;
         for i in 0..8000 {
             let t = f64::from(i) * 1e-3;
             scrolled.push_values(t, &commands(t));
-            full.push_values(t, &commands(t));
             if t >= next_frame_s {
                 scrolled.draw(&window);
                 next_frame_s += 1.0 / 60.0;
+                frames += 1;
+                if frames % 37 == 0 {
+                    let full = drawn_in_full(i + 1, &format!("test-full-{frames}"), &window);
+                    let (differ, in_strip, traced) = compare(&scrolled, &full);
+                    // A scroll that moved the pixels by a column too many
+                    // or too few would differ along every trace (thousands
+                    // of pixels); a time label left behind or drawn twice,
+                    // by tens in the strip (measured: 24–42).
+                    assert!(traced > 1000, "frame {frames}: {traced} traced pixels");
+                    assert!(
+                        differ * 100 < traced + 2000,
+                        "frame {frames}: {differ} of {traced} drawn pixels differ between the scrolled and the full drawing"
+                    );
+                    assert!(
+                        in_strip <= STRIP_DIFFER_MAX,
+                        "frame {frames}: {in_strip} pixels of the time labels differ between the scrolled and the full drawing"
+                    );
+                    compared += 1;
+                    let _ = full.figure.remove();
+                }
             }
         }
         scrolled.draw(&window);
-        full.draw(&window);
+        let full = drawn_in_full(8000, "test-full", &window);
         let (full_draws, scrolls) = scrolled.redraws();
         assert!(
             scrolls > 400 && full_draws <= 2,
             "{full_draws} full drawings, {scrolls} by scrolling"
         );
-        assert_eq!(full.redraws(), (1, 0));
-        let (a, b) = (pixels(&scrolled), pixels(&full));
-        assert_eq!(a.len(), b.len());
-        assert!(a.len() >= 600 * 160 * 4);
-        let differ = a
-            .chunks(4)
-            .zip(b.chunks(4))
-            .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 40))
-            .count();
-        let traced = b
-            .chunks(4)
-            .filter(|p| p[0] > 0x30 || p[1] > 0x40 || p[2] > 0x50)
-            .count();
-        // A scroll that moved the pixels by a column too many or too few
-        // would differ along every trace (thousands of pixels).
+        assert!(compared >= 12, "{compared} comparisons");
+        let (differ, in_strip, traced) = compare(&scrolled, &full);
         assert!(traced > 2000, "{traced} traced pixels");
+        assert!(
+            in_strip <= STRIP_DIFFER_MAX,
+            "{in_strip} pixels of the time labels differ"
+        );
         assert!(
             differ * 200 < traced,
             "{differ} of {traced} drawn pixels differ between the scrolled and the full drawing"
