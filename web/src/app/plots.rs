@@ -1117,7 +1117,7 @@ mod tests {
                         "frame {frames}: {in_strip} pixels of the time labels differ between the scrolled and the full drawing"
                     );
                     compared += 1;
-                    let _ = full.figure.remove();
+                    full.figure.remove();
                 }
             }
         }
