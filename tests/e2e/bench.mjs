@@ -81,10 +81,19 @@ if (want('wasm')) {
 // view and the five live plots of a run without a compared model (the fig8
 // scenario, lengthened so it runs through the whole measurement). The p95 of
 // the intervals between animation frames over 5 s, after 1 s of warm-up, the
-// frames that missed a vsync, and the main thread's time per frame.
-if (want('sim')) for (const backend of BACKENDS) {
+// frames that missed a vsync, and the main thread's time per frame. Then
+// the same with Chromium's CPU throttling at 2× (DevTools' "CPU slowdown":
+// the page's own threads run at half speed; the GPU process does not), for
+// "a machine twice as slow": the figures' names end in `-cpu-2x-slower`.
+const SIM_SLOWDOWNS = [1, 2];
+if (want('sim')) for (const slowdown of SIM_SLOWDOWNS) for (const backend of BACKENDS) {
+  const suffix = slowdown > 1 ? `-cpu-${slowdown}x-slower` : '';
   const browser = await launch(backend.args);
   const { page, context } = await newPage(browser, { width: 1280, height: 720 });
+  if (slowdown > 1) {
+    const cdp = await context.newCDPSession(page);
+    await cdp.send('Emulation.setCPUThrottlingRate', { rate: slowdown });
+  }
   await page.goto(`${base}/#/sim?v=1&scenario=fig8-roll-step&duration=60`);
   await page.waitForFunction(() => document.body.dataset.firstFrame !== undefined, null, { timeout: 60_000 });
   await page.waitForFunction(() => window.wasmBindings?.sim_status !== undefined, null, { timeout: 60_000 });
@@ -124,18 +133,18 @@ if (want('sim')) for (const backend of BACKENDS) {
     requestAnimationFrame(tick);
   }));
   console.log(JSON.stringify({
-    name: `sim-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
+    name: `sim-frame-p95-${backend.name}${suffix}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
     frames: r.frames, plots: r.plots, timer: await timerResolution(page),
   }));
   console.log(JSON.stringify({
-    name: `sim-frames-missed-${backend.name}`, value: r.missed, unit: 'frames', of: r.frames,
+    name: `sim-frames-missed-${backend.name}${suffix}`, value: r.missed, unit: 'frames', of: r.frames,
   }));
   console.log(JSON.stringify({
-    name: `sim-frame-work-p95-${backend.name}`, value: Math.round(r.work * 100) / 100, unit: 'ms',
+    name: `sim-frame-work-p95-${backend.name}${suffix}`, value: Math.round(r.work * 100) / 100, unit: 'ms',
     mean_split_ms: r.split,
   }));
   console.log(JSON.stringify({
-    name: `sim-physics-rate-${backend.name}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',
+    name: `sim-physics-rate-${backend.name}${suffix}`, value: Math.round(r.simPerWall * 1000), unit: 'steps/s',
   }));
   // The main thread's time per frame (Chromium's `ProxyMain::BeginMainFrame`:
   // the animation-frame callbacks, style, layout, paint and the commit,
@@ -155,7 +164,7 @@ if (want('sim')) for (const backend of BACKENDS) {
     .sort((a, b) => a - b);
   if (main.length > 0) {
     console.log(JSON.stringify({
-      name: `sim-main-thread-frame-p95-${backend.name}`,
+      name: `sim-main-thread-frame-p95-${backend.name}${suffix}`,
       value: Math.round(main[Math.min(main.length - 1, Math.floor(main.length * 0.95))] * 10) / 10,
       unit: 'ms',
       mean: Math.round((main.reduce((a, b) => a + b, 0) / main.length) * 10) / 10,
@@ -175,14 +184,21 @@ if (want('sim')) for (const backend of BACKENDS) {
 // gaps and CRC errors its link statistics counted over the whole session
 // (`device_status`, what the status line shows), and the p95 of the
 // intervals between animation frames (goal: 0 gaps, p95 ≤ 16.7 ms).
-const DEVICE_RATES_HZ = [100, 1000];
+// Then 1 kHz again with the CPU throttled 2× (as the Simulator's), the
+// figures' names ending in `-cpu-2x-slower`.
+const DEVICE_CASES = [[100, 1], [1000, 1], [1000, 2]];
 const DEVICE_SECONDS = 10;
 if (want('device')) {
   const bin = quadlabBin('bench');
   for (const backend of BACKENDS) {
-    for (const hz of DEVICE_RATES_HZ) {
+    for (const [hz, slowdown] of DEVICE_CASES) {
+      const suffix = slowdown > 1 ? `-cpu-${slowdown}x-slower` : '';
       const browser = await launch(backend.args);
       const { page, context, problems } = await newPage(browser, { width: 1280, height: 720 });
+      if (slowdown > 1) {
+        const cdp = await context.newCDPSession(page);
+        await cdp.send('Emulation.setCPUThrottlingRate', { rate: slowdown });
+      }
       const sitl = new Sitl(bin, ['--telemetry-hz', String(hz)]);
       await page.exposeFunction('__sitlRead', (id) => (id === 'bench' ? sitl.read() : { end: 'error' }));
       await page.exposeFunction('__sitlWrite', (id, bytes) => { if (id === 'bench') sitl.write(bytes); });
@@ -241,15 +257,15 @@ if (want('device')) {
       if (problems.length > 0) throw new Error(`device ${hz} Hz on ${backend.name}: ${problems.join('; ')}`);
       const name = `device-${hz}hz`;
       console.log(JSON.stringify({
-        name: `${name}-telemetry-rate-${backend.name}`, value: Math.round(r.rate * 10) / 10, unit: 'frames/s',
+        name: `${name}-telemetry-rate-${backend.name}${suffix}`, value: Math.round(r.rate * 10) / 10, unit: 'frames/s',
         frames: r.telemetry, seconds: DEVICE_SECONDS, plot_samples: r.plots.angles,
       }));
       console.log(JSON.stringify({
-        name: `${name}-sequence-gaps-${backend.name}`, value: r.gaps, unit: 'gaps',
+        name: `${name}-sequence-gaps-${backend.name}${suffix}`, value: r.gaps, unit: 'gaps',
         crc_errors: r.crc, of_frames: r.total,
       }));
       console.log(JSON.stringify({
-        name: `${name}-frame-p95-${backend.name}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
+        name: `${name}-frame-p95-${backend.name}${suffix}`, value: Math.round(r.p95 * 10) / 10, unit: 'ms',
         intervals: r.intervals, missed: r.missed, timer: await timerResolution(page),
       }));
       sitl.unplug('end');
