@@ -147,10 +147,14 @@ impl Sizes {
 /// Runs of the sweep figure: the 10,000 closed-loop 5 s roll steps.
 const SWEEP_RUNS: u32 = 10_000;
 
+/// Times the sweep is timed on one core and on all (the best of each).
+const SWEEP_REPEATS: usize = 2;
+
 /// `quadlab sweep` of `runs` fig8 roll steps (5 s at dt = 1 ms, the gains
 /// tuned once and written into the file, the vehicle mass drawn per run),
-/// on one core and on all: the wall time of each, their ratio, and whether
-/// the two CSVs are the same bytes (they must be).
+/// on one core and on all: the wall time of each (the best of
+/// [`SWEEP_REPEATS`]), their ratio, and whether all the CSVs are the same
+/// bytes (they must be).
 fn sweep_times(runs: u32) -> Result<()> {
     let root = crate::root();
     let dir = std::env::temp_dir().join(format!("quadlab-bench-sweep-{}", std::process::id()));
@@ -196,8 +200,22 @@ fn sweep_times(runs: u32) -> Result<()> {
         ])
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let (one_s, one) = sweep("1")?;
-    let (all_s, all) = sweep(&cores.to_string())?;
+    // The best of SWEEP_REPEATS runs each, alternating: one slow minute of
+    // the shared host must not decide the ratio (measured 2026-12-24: 1.75×
+    // in one run, 1.93–1.95× in the runs before and after). Every run must
+    // write the same bytes.
+    let (mut one_s, mut all_s) = (f64::INFINITY, f64::INFINITY);
+    let mut csvs = Vec::new();
+    for _ in 0..SWEEP_REPEATS {
+        let (s, csv) = sweep("1")?;
+        one_s = one_s.min(s);
+        csvs.push(csv);
+        let (s, csv) = sweep(&cores.to_string())?;
+        all_s = all_s.min(s);
+        csvs.push(csv);
+    }
+    let one = csvs.first().cloned().unwrap_or_default();
+    let same = csvs.iter().all(|c| *c == one);
     let _ = std::fs::remove_dir_all(&dir);
     let rows = one
         .iter()
@@ -220,8 +238,8 @@ fn sweep_times(runs: u32) -> Result<()> {
         "ratio",
     );
     figure("sweep-rows", rows as u64, "rows");
-    if one != all {
-        bail!("`quadlab sweep --jobs 1` and `--jobs {cores}` wrote different CSVs");
+    if !same {
+        bail!("`quadlab sweep` runs (`--jobs 1` and `--jobs {cores}`) wrote different CSVs");
     }
     figure("sweep-1-core-equals-all-cores", true, "bool");
     Ok(())
