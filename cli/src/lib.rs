@@ -139,7 +139,8 @@ enum Command {
     /// Measure steps per second of each model and integrator, and the
     /// protocol decoder's telemetry frames per second (JSON lines).
     Bench {
-        /// Wall time per benchmark [s].
+        /// Wall time per benchmark [s] (a model's workload is first run
+        /// 0.5 s untimed, then timed twice this long; the faster run counts).
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
         /// Run only the benchmarks whose name starts with this.
@@ -678,14 +679,17 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
         while warm_up.elapsed().as_secs_f64() < quadlab_core::bench::WARM_UP_S {
             std::hint::black_box(workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?);
         }
-        let start = Instant::now();
-        let mut steps: u64 = 0;
-        while start.elapsed() < budget {
-            let roll = workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?;
-            std::hint::black_box(roll);
-            steps += u64::from(quadlab_core::bench::BATCH_STEPS);
+        let mut sps = 0.0_f64;
+        for _ in 0..quadlab_core::bench::TIMED_RUNS {
+            let start = Instant::now();
+            let mut steps: u64 = 0;
+            while start.elapsed() < budget {
+                let roll = workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?;
+                std::hint::black_box(roll);
+                steps += u64::from(quadlab_core::bench::BATCH_STEPS);
+            }
+            sps = sps.max(steps as f64 / start.elapsed().as_secs_f64());
         }
-        let sps = steps as f64 / start.elapsed().as_secs_f64();
         writeln!(
             out,
             "{{\"name\":{},\"steps_per_second\":{}}}",

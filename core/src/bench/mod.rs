@@ -28,6 +28,13 @@ pub const BATCH_STEPS: u32 = 10_000;
 /// 4.2–4.5 M (measured 2026-12-24).
 pub const WARM_UP_S: f64 = 0.5;
 
+/// Timed runs of a workload after its warm-up, in `quadlab bench` and in
+/// the browser alike; the faster one is reported. One in five whole bench
+/// runs on 2026-12-24 timed the page's Newton–Euler workload at 4.4 M
+/// steps/s where the runs around it gave 5.2–5.4 M: a slow minute of the
+/// shared host, or the optimised code arriving late.
+pub const TIMED_RUNS: u32 = 2;
+
 /// Steps between input switches within a batch.
 const SWITCH_EVERY: u32 = 500;
 
