@@ -151,19 +151,19 @@ mod wasm {
     use core::ops::{Add, Mul, Sub};
 
     #[derive(Clone, Copy)]
-    pub(super) struct F64x2(v128);
+    pub(crate) struct F64x2(v128);
 
     impl F64x2 {
         #[inline(always)]
-        pub(super) fn new(a: f64, b: f64) -> F64x2 {
+        pub(crate) fn new(a: f64, b: f64) -> F64x2 {
             F64x2(f64x2(a, b))
         }
         #[inline(always)]
-        pub(super) fn lane0(self) -> f64 {
+        pub(crate) fn lane0(self) -> f64 {
             f64x2_extract_lane::<0>(self.0)
         }
         #[inline(always)]
-        pub(super) fn lane1(self) -> f64 {
+        pub(crate) fn lane1(self) -> f64 {
             f64x2_extract_lane::<1>(self.0)
         }
     }
@@ -192,7 +192,7 @@ mod wasm {
         }
     }
 
-    impl super::Lanes for F64x2 {
+    impl crate::math::Lanes for F64x2 {
         #[inline(always)]
         fn splat(c: f64) -> F64x2 {
             F64x2(f64x2_splat(c))
