@@ -121,7 +121,12 @@ tf = 0.03333333333333333
             + GAINS;
         let dir = std::env::temp_dir().join(format!("quadlab-sweep-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("fig8-short.toml");
+        // A file per call: the tests run in parallel, and one test reading
+        // the file while another rewrote it failed with a parse error
+        // (seen once in a CI run on 2026-12-24).
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = dir.join(format!("fig8-short-{n}.toml"));
         std::fs::write(&path, text).unwrap();
         path
     }
