@@ -674,22 +674,10 @@ fn bench(seconds: f64, only: &str, out: &mut dyn Write) -> Result<()> {
             continue;
         }
         let workload = Workload::new(kind, integrator).map_err(|e| anyhow!("{name}: {e}"))?;
-        // Untimed first, as the browser's timer does (its JIT needs it).
-        let warm_up = Instant::now();
-        while warm_up.elapsed().as_secs_f64() < quadlab_core::bench::WARM_UP_S {
-            std::hint::black_box(workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?);
-        }
-        let mut sps = 0.0_f64;
-        for _ in 0..quadlab_core::bench::TIMED_RUNS {
-            let start = Instant::now();
-            let mut steps: u64 = 0;
-            while start.elapsed() < budget {
-                let roll = workload.run_batch().map_err(|e| anyhow!("{name}: {e}"))?;
-                std::hint::black_box(roll);
-                steps += u64::from(quadlab_core::bench::BATCH_STEPS);
-            }
-            sps = sps.max(steps as f64 / start.elapsed().as_secs_f64());
-        }
+        let clock = Instant::now();
+        let sps = workload
+            .steps_per_second(seconds, || clock.elapsed().as_secs_f64())
+            .map_err(|e| anyhow!("{name}: {e}"))?;
         writeln!(
             out,
             "{{\"name\":{},\"steps_per_second\":{}}}",

@@ -100,6 +100,40 @@ impl Workload {
         }
         Ok(sim.state().euler.x)
     }
+
+    /// The workload's speed [steps/s]: batches run untimed for
+    /// [`WARM_UP_S`], then for `seconds` [s] [`TIMED_RUNS`] times; the
+    /// faster timed run counts. `now_s` is the caller's clock [s] (the core
+    /// has none): `quadlab bench` passes a monotonic clock, the browser
+    /// `performance.now()`, so both time the same way.
+    #[allow(clippy::result_large_err)]
+    pub fn steps_per_second(
+        &self,
+        seconds: f64,
+        mut now_s: impl FnMut() -> f64,
+    ) -> Result<f64, SimError> {
+        let mut sink = 0.0;
+        let warm_up_s = now_s();
+        while now_s() - warm_up_s < WARM_UP_S {
+            sink += self.run_batch()?;
+        }
+        let mut best = 0.0_f64;
+        for _ in 0..TIMED_RUNS {
+            let start_s = now_s();
+            let mut steps = 0u64;
+            loop {
+                sink += self.run_batch()?;
+                steps += u64::from(BATCH_STEPS);
+                let elapsed_s = now_s() - start_s;
+                if elapsed_s >= seconds {
+                    best = best.max(steps as f64 / elapsed_s);
+                    break;
+                }
+            }
+        }
+        core::hint::black_box(sink);
+        Ok(best)
+    }
 }
 
 #[cfg(test)]
@@ -119,5 +153,24 @@ mod tests {
             assert!(a != 0.0, "{name}: no motion");
         }
         assert!(Workload::named("nope").is_none());
+    }
+
+    #[test]
+    fn steps_per_second_counts_the_timed_batches_on_the_callers_clock() {
+        let w = Workload::named("newton-euler-rk4")
+            .expect("known")
+            .expect("valid");
+        // A clock that moves 0.25 s at every reading: one warm-up batch,
+        // then four batches in each 1 s run.
+        let mut t = -0.25;
+        let mut clock = || {
+            t += 0.25;
+            t
+        };
+        let sps = w.steps_per_second(1.0, &mut clock).expect("runs");
+        assert_eq!(sps, f64::from(4 * BATCH_STEPS));
+        // The warm-up read the clock three times (start, and before and
+        // after its batch), each run five (start, and after each batch).
+        assert_eq!(clock(), 0.25 * f64::from(3 + TIMED_RUNS * 5));
     }
 }

@@ -3,13 +3,14 @@
 //! core's own (`quadlab_core::bench`), the same ones `quadlab bench` times
 //! natively, so the two figures compare like with like.
 
-use quadlab_core::bench::{BATCH_STEPS, TIMED_RUNS, WARM_UP_S, Workload};
+use quadlab_core::bench::Workload;
 use wasm_bindgen::prelude::*;
 
 /// Run the core workload `name` (e.g. `"newton-euler-rk4"`) for about
-/// `seconds` [s] of wall time on this thread, [`TIMED_RUNS`] times after
-/// [`WARM_UP_S`] untimed, and return the faster run's speed [steps/s]. Blocks the page meanwhile: a benchmark
-/// hook, not for the UI.
+/// `seconds` [s] of wall time on this thread, as `quadlab bench` does
+/// (`Workload::steps_per_second`: a warm-up, then the faster of two timed
+/// runs), and return its speed [steps/s]. Blocks the page meanwhile: a
+/// benchmark hook, not for the UI.
 #[wasm_bindgen]
 pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> {
     if !(seconds.is_finite() && seconds > 0.0) {
@@ -21,31 +22,9 @@ pub fn bench_steps_per_second(name: &str, seconds: f64) -> Result<f64, JsValue> 
     let perf = web_sys::window()
         .and_then(|w| w.performance())
         .ok_or_else(|| JsValue::from_str("no performance clock"))?;
-    let mut sink = 0.0;
-    let warm_up_ms = perf.now();
-    while perf.now() - warm_up_ms < WARM_UP_S * 1000.0 {
-        sink += workload
-            .run_batch()
-            .map_err(|e| JsValue::from_str(&e.to_string()))?;
-    }
-    let mut best = 0.0_f64;
-    for _ in 0..TIMED_RUNS {
-        let start_ms = perf.now();
-        let mut steps = 0u64;
-        loop {
-            sink += workload
-                .run_batch()
-                .map_err(|e| JsValue::from_str(&e.to_string()))?;
-            steps += u64::from(BATCH_STEPS);
-            let elapsed_s = (perf.now() - start_ms) / 1000.0;
-            if elapsed_s >= seconds {
-                best = best.max(steps as f64 / elapsed_s);
-                break;
-            }
-        }
-    }
-    std::hint::black_box(sink);
-    Ok(best)
+    workload
+        .steps_per_second(seconds, || perf.now() / 1000.0)
+        .map_err(|e| JsValue::from_str(&e.to_string()))
 }
 
 /// Time the core's auto-tune of all four axes (`bench::flight::

@@ -376,12 +376,12 @@ impl Page {
     fn update_text(&mut self, force: bool) {
         let doc = &self.doc;
         let Some(session) = &self.session else {
-            dom::set_text(doc, "sim-clock", "t = – s");
             if self.start_pending.is_some() {
                 dom::set_text(doc, "sim-clock", "t = – s (starting…)");
                 banner(doc, None);
                 return;
             }
+            dom::set_text(doc, "sim-clock", "t = – s");
             let why = self.start_error.clone().unwrap_or_default();
             banner(
                 doc,
